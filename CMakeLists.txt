@@ -1,0 +1,92 @@
+cmake_minimum_required(VERSION 3.25)
+project(esvo VERSION 0.1.0 LANGUAGES C CXX)
+
+# ---------------------------------------------------------------------------------------------
+# Options
+option(ESVO_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(ESVO_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(ESVO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(ESVO_WERROR "Treat warnings as errors" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+# ---------------------------------------------------------------------------------------------
+# Dependencies: Debian 12 packages only (tools/setup.sh installs them)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(Threads REQUIRED)
+
+# ---------------------------------------------------------------------------------------------
+# Version and git describe, baked in at configure time
+execute_process(COMMAND git describe --always --dirty --tags
+                WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+                OUTPUT_VARIABLE ESVO_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET RESULT_VARIABLE _git_rc)
+if(NOT _git_rc EQUAL 0 OR ESVO_GIT_DESCRIBE STREQUAL "")
+  set(ESVO_GIT_DESCRIBE "unknown")
+endif()
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/common/version.cpp.in
+               ${CMAKE_CURRENT_BINARY_DIR}/generated/version.cpp @ONLY)
+
+# ---------------------------------------------------------------------------------------------
+# Compiler flags (never fast-math, never -march=native: results must not depend on the machine)
+# -Wno-array-bounds: GCC 12 reports false positives inside libstdc++ maps used by nlohmann-json at -O2
+# (GCC bug 107138); real out-of-bounds accesses are caught by the ESVO_SANITIZE build.
+set(ESVO_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wno-array-bounds)
+if(ESVO_WERROR)
+  list(APPEND ESVO_WARNINGS -Werror)
+endif()
+if(ESVO_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# ---------------------------------------------------------------------------------------------
+# The library: one target, visible modules (include/esvo/<module>, src/<module>)
+set(ESVO_MODULES common geometry frontend estimation pipeline io config sim eval)
+set(ESVO_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/generated/version.cpp)
+foreach(module IN LISTS ESVO_MODULES)
+  file(GLOB _module_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/*.cpp)
+  list(APPEND ESVO_SOURCES ${_module_sources})
+endforeach()
+
+add_library(esvo STATIC ${ESVO_SOURCES})
+target_include_directories(esvo PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_options(esvo PRIVATE ${ESVO_WARNINGS} -ffp-contract=off)
+target_compile_definitions(esvo PUBLIC JSON_DIAGNOSTICS=1
+                           ESVO_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(esvo
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt
+  PRIVATE ${OpenCV_LIBS} HDF5::HDF5 yaml-cpp Threads::Threads)
+target_include_directories(esvo SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+
+# ---------------------------------------------------------------------------------------------
+# The thin command-line tool
+file(GLOB ESVO_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*.cpp)
+list(FILTER ESVO_CLI_SOURCES EXCLUDE REGEX ".*/main\\.cpp$")
+add_library(esvo_cli_lib STATIC ${ESVO_CLI_SOURCES})
+target_include_directories(esvo_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_options(esvo_cli_lib PRIVATE ${ESVO_WARNINGS})
+target_link_libraries(esvo_cli_lib PUBLIC esvo CLI11::CLI11)
+
+add_executable(esvo-cli src/cli/main.cpp)
+target_compile_options(esvo-cli PRIVATE ${ESVO_WARNINGS})
+target_link_libraries(esvo-cli PRIVATE esvo_cli_lib)
+
+# ---------------------------------------------------------------------------------------------
+if(ESVO_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

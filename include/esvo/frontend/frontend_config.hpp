@@ -1,0 +1,112 @@
+#pragma once
+// Configuration of the frontend: event maps + Arc*, time-surface descriptors, matching.
+// Defaults follow ../shared/method.md (paper values where it gives them, our choices otherwise).
+
+#include <cstdint>
+
+#include "esvo/config/visit.hpp"
+
+namespace esvo::frontend {
+
+struct ArcStarConfig {
+  std::int64_t filter_us = 50'000;  // kappa of the Arc* filter (reference: 50 ms)
+  bool operator==(const ArcStarConfig&) const = default;
+};
+
+enum class DescriptorSmoothing { None, Box3 };
+inline constexpr config::EnumNames<DescriptorSmoothing, 2> kDescriptorSmoothingNames{{
+    {"none", DescriptorSmoothing::None}, {"box3", DescriptorSmoothing::Box3}}};
+
+struct TimeSurfaceConfig {
+  std::int64_t decay_us = 30'000;  // tau = exp(-(t - t_last) / decay)
+  DescriptorSmoothing smoothing = DescriptorSmoothing::Box3;
+  bool operator==(const TimeSurfaceConfig&) const = default;
+};
+
+struct FeatureConfig {
+  std::int64_t corner_window_us = 0;  // 0: all corners since the previous estimate
+  double dedup_radius_px = 1.0;
+  int bucket_size_px = 16;
+  int max_per_bucket = 4;
+  bool operator==(const FeatureConfig&) const = default;
+};
+
+enum class StereoMode { DenseRow, Corners };
+inline constexpr config::EnumNames<StereoMode, 2> kStereoModeNames{{
+    {"dense_row", StereoMode::DenseRow}, {"corners", StereoMode::Corners}}};
+
+struct StereoMatchConfig {
+  StereoMode mode = StereoMode::DenseRow;
+  double min_depth_m = 0.5;
+  double max_depth_m = 10.0;
+  double max_row_diff_px = 1.0;
+  double min_zncc = 0.8;
+  bool operator==(const StereoMatchConfig&) const = default;
+};
+
+struct TemporalMatchConfig {
+  double search_radius_px = 12.0;
+  double min_zncc = 0.8;
+  bool operator==(const TemporalMatchConfig&) const = default;
+};
+
+struct CircularMatchConfig {
+  double max_loop_error_px = 1.5;
+  bool operator==(const CircularMatchConfig&) const = default;
+};
+
+struct FrontendConfig {
+  ArcStarConfig arc_star;
+  TimeSurfaceConfig time_surface;
+  FeatureConfig features;
+  StereoMatchConfig stereo;
+  TemporalMatchConfig temporal;
+  CircularMatchConfig circular;
+  bool operator==(const FrontendConfig&) const = default;
+};
+
+template <class V>
+void visit_fields(V& v, ArcStarConfig& c) {
+  v.field("filter_us", c.filter_us, "Arc* filter kappa [µs]", config::at_least<std::int64_t>(0));
+}
+template <class V>
+void visit_fields(V& v, TimeSurfaceConfig& c) {
+  v.field("decay_us", c.decay_us, "time-surface decay constant [µs]", config::greater_than<std::int64_t>(0));
+  v.enumeration("smoothing", c.smoothing, kDescriptorSmoothingNames, "filter under each descriptor sample");
+}
+template <class V>
+void visit_fields(V& v, FeatureConfig& c) {
+  v.field("corner_window_us", c.corner_window_us, "corners used: newer than t - window [µs]; 0 = since last estimate",
+          config::at_least<std::int64_t>(0));
+  v.field("dedup_radius_px", c.dedup_radius_px, "suppress corners closer than this [px]", config::at_least(0.0));
+  v.field("bucket_size_px", c.bucket_size_px, "bucket side for spreading features [px]", config::in_range(1, 1024));
+  v.field("max_per_bucket", c.max_per_bucket, "features kept per bucket", config::at_least(1));
+}
+template <class V>
+void visit_fields(V& v, StereoMatchConfig& c) {
+  v.enumeration("mode", c.mode, kStereoModeNames, "dense_row: search the right time surface along the row; corners: right corners only");
+  v.field("min_depth_m", c.min_depth_m, "nearest depth searched [m] (sets the max disparity)", config::greater_than(0.0));
+  v.field("max_depth_m", c.max_depth_m, "farthest depth searched [m] (sets the min disparity)", config::greater_than(0.0));
+  v.field("max_row_diff_px", c.max_row_diff_px, "rectified row tolerance [px]", config::in_range(0.0, 5.0));
+  v.field("min_zncc", c.min_zncc, "minimum normalised ZNCC", config::in_range(-1.0, 1.0));
+}
+template <class V>
+void visit_fields(V& v, TemporalMatchConfig& c) {
+  v.field("search_radius_px", c.search_radius_px, "radius around the predicted position [px]", config::greater_than(0.0));
+  v.field("min_zncc", c.min_zncc, "minimum normalised ZNCC", config::in_range(-1.0, 1.0));
+}
+template <class V>
+void visit_fields(V& v, CircularMatchConfig& c) {
+  v.field("max_loop_error_px", c.max_loop_error_px, "the loop must close within this distance [px]", config::at_least(0.0));
+}
+template <class V>
+void visit_fields(V& v, FrontendConfig& c) {
+  v.object("arc_star", c.arc_star, "Arc* corner detector");
+  v.object("time_surface", c.time_surface, "time-surface descriptors");
+  v.object("features", c.features, "feature selection");
+  v.object("stereo", c.stereo, "stereo matching L(t) <-> R(t)");
+  v.object("temporal", c.temporal, "temporal matching against the previous step");
+  v.object("circular", c.circular, "circular (quad) matching check");
+}
+
+}  // namespace esvo::frontend

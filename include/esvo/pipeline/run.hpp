@@ -1,0 +1,30 @@
+#pragma once
+// RunPipeline: reader -> odometry core -> writers -> evaluation, for `esvo-cli run`.
+// Writes into `output_dir` (which the caller has checked/created): trajectory.tum, estimates.jsonl,
+// metrics.json, config.resolved.json, each atomically (outputs.md).
+
+#include <cstdint>
+#include <filesystem>
+
+#include "esvo/common/progress.hpp"
+#include "esvo/config/run_config.hpp"
+
+namespace esvo::pipeline {
+
+struct RunSummary {
+  std::uint64_t estimates = 0;
+  std::uint64_t ok = 0;
+  std::uint64_t held = 0;
+  std::uint64_t failed = 0;
+  bool evaluated = false;
+  double paper_t_pct = 0.0;          // valid when evaluated
+  double paper_r_deg_per_m = 0.0;
+  double ate_trans_rmse_m = 0.0;
+  [[nodiscard]] bool has_valid_pose() const noexcept { return ok > 0; }
+};
+
+// Throws ConfigError / IoError / DataError for bad configuration or input.
+[[nodiscard]] RunSummary run_sequence(const config::RunConfig& config, const std::filesystem::path& output_dir,
+                                      ProgressSink* progress);
+
+}  // namespace esvo::pipeline

@@ -1,0 +1,95 @@
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+#include <fmt/format.h>
+
+#include "cli/commands.hpp"
+#include "cli/progress_bar.hpp"
+#include "esvo/common/error.hpp"
+#include "esvo/config/run_config_json.hpp"
+#include "esvo/pipeline/run.hpp"
+
+namespace esvo::cli {
+namespace fs = std::filesystem;
+
+namespace {
+
+struct RunOptions {
+  std::string config;
+  std::string output;
+  std::string input;
+  std::string reference;
+  std::string ref_extrinsic;
+  bool no_eval = false;
+  std::vector<std::string> overrides;
+  std::optional<std::uint64_t> seed;
+  bool force = false;
+};
+
+// Refuses a non-empty output directory unless --force; creates it otherwise.
+void prepare_output_dir(const fs::path& dir, bool force) {
+  std::error_code ec;
+  if (fs::exists(dir, ec)) {
+    if (!fs::is_directory(dir, ec)) {
+      throw ConfigError("--output", {{"--output", fmt::format("{} exists and is not a directory", dir.string())}});
+    }
+    if (!force && !fs::is_empty(dir, ec)) {
+      throw ConfigError("--output", {{"--output", fmt::format("{} is not empty (use --force to overwrite its outputs)",
+                                                              dir.string())}});
+    }
+  }
+  fs::create_directories(dir, ec);
+  if (ec) throw IoError(fmt::format("{}: cannot create output directory ({})", dir.string(), ec.message()));
+}
+
+}  // namespace
+
+Action setup_run(CLI::App& app, const GlobalOptions& global) {
+  describe(app,
+           "Run the odometry on one sequence: read events, estimate T_world_cam of the raw left event camera, "
+           "write trajectory.tum, estimates.jsonl, metrics.json and config.resolved.json into --output, and "
+           "evaluate against a reference when one is given or found (unless --no-eval).",
+           "esvo-cli run --config configs/mvsec_indoor_flying.json --input data/indoor_flying1 --output out/if1");
+  auto opt = std::make_shared<RunOptions>();
+  app.add_option("--config,-c", opt->config, "Run config (JSON)")->required()->check(CLI::ExistingFile);
+  app.add_option("--output,-o", opt->output, "Output directory (must be empty unless --force)")->required();
+  app.add_option("--input,-i", opt->input, "Sequence directory or file; overrides /input/path");
+  app.add_option("--reference", opt->reference, "Reference trajectory (TUM or MVSEC *_gt.hdf5); overrides /input/reference");
+  app.add_option("--ref-extrinsic", opt->ref_extrinsic,
+                 "T_ref_cam: 4x4 text file or calib:T_10; overrides /input/ref_extrinsic");
+  app.add_flag("--no-eval", opt->no_eval, "Do not evaluate, even when a reference is found");
+  app.add_option("--set", opt->overrides, "Override a config field: /json/pointer=value (repeatable)");
+  app.add_option("--seed", opt->seed, "Random seed; overrides /random_seed");
+  app.add_flag("--force", opt->force, "Write into a non-empty output directory");
+  return [opt, &global] {
+    std::vector<std::string> overrides = opt->overrides;
+    config::RunConfig cfg = config::load_run_config(opt->config, overrides);
+    // CLI flags take precedence over the config (outputs.md "Input precedence").
+    if (!opt->input.empty()) cfg.input.path = opt->input;
+    if (!opt->reference.empty()) cfg.input.reference = opt->reference;
+    if (!opt->ref_extrinsic.empty()) cfg.input.ref_extrinsic = opt->ref_extrinsic;
+    if (opt->no_eval) cfg.evaluation.enabled = false;
+    if (opt->seed) cfg.random_seed = *opt->seed;
+    prepare_output_dir(opt->output, opt->force);
+
+    ProgressBar bar("run", "ev", global.quiet);
+    const pipeline::RunSummary summary = pipeline::run_sequence(cfg, opt->output, &bar);
+    bar.finish();
+    if (!global.quiet) {
+      std::cout << fmt::format("estimates {}  ok {}  held {}  failed {}\n", summary.estimates, summary.ok,
+                               summary.held, summary.failed);
+      if (summary.evaluated) {
+        std::cout << fmt::format("t_pct {:.3f} %  r {:.4f} deg/m  ATE {:.4f} m\n", summary.paper_t_pct,
+                                 summary.paper_r_deg_per_m, summary.ate_trans_rmse_m);
+      }
+    }
+    if (!summary.has_valid_pose()) {
+      std::cerr << "esvo-cli run: the run finished without a valid pose\n";
+      return kExitNoPose;
+    }
+    return kExitOk;
+  };
+}
+
+}  // namespace esvo::cli

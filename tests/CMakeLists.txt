@@ -1,0 +1,49 @@
+# Test executables: one per module (tests/unit/<module>_<topic>_test.cpp) and one for the integration
+# tests, so that link time stays low on 2 cores. Labels: unit, integration, slow, thresholds.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+set(ESVO_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "The shared/ folder next to the project")
+set(ESVO_TEST_DATA_DIR "${PROJECT_BINARY_DIR}/testdata" CACHE PATH "Cache of generated test sequences")
+
+function(esvo_test_target name label)
+  set(sources ${ARGN})
+  add_executable(${name} ${sources})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/src)
+  target_compile_options(${name} PRIVATE ${ESVO_WARNINGS})
+  target_compile_definitions(${name} PRIVATE
+    ESVO_SHARED_DIR="${ESVO_SHARED_DIR}"
+    ESVO_TEST_DATA_DIR="${ESVO_TEST_DATA_DIR}"
+    ESVO_CLI_PATH="$<TARGET_FILE:esvo-cli>")
+  target_link_libraries(${name} PRIVATE esvo esvo_cli_lib GTest::gtest GTest::gmock GTest::gtest_main
+                        HDF5::HDF5 ${OpenCV_LIBS})
+  add_dependencies(${name} esvo-cli)
+  gtest_discover_tests(${name} PROPERTIES LABELS "${label}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+file(GLOB _support_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
+foreach(module IN LISTS ESVO_MODULES ITEMS cli)
+  file(GLOB _unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/${module}_*_test.cpp)
+  if(_unit_sources)
+    esvo_test_target(esvo_${module}_tests unit ${_unit_sources} ${_support_sources})
+  endif()
+endforeach()
+
+file(GLOB _integration_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*_test.cpp)
+if(_integration_sources)
+  esvo_test_target(esvo_integration_tests integration ${_integration_sources} ${_support_sources})
+endif()
+
+if(ESVO_BUILD_BENCH)
+  find_package(benchmark QUIET)
+  file(GLOB _bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cpp)
+  if(benchmark_FOUND)
+    foreach(src IN LISTS _bench_sources)
+      get_filename_component(_name ${src} NAME_WE)
+      add_executable(${_name} ${src} ${_support_sources})
+      target_include_directories(${_name} PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/src)
+      target_compile_definitions(${_name} PRIVATE ESVO_SHARED_DIR="${ESVO_SHARED_DIR}")
+      target_link_libraries(${_name} PRIVATE esvo benchmark::benchmark HDF5::HDF5)
+    endforeach()
+  endif()
+endif()
