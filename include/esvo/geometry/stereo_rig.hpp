@@ -3,8 +3,9 @@
 //
 // Frames: `left` / `right` are the raw (unrectified) camera frames; `rect_left` / `rect_right` the
 // rectified ones, which differ from the raw ones by a pure rotation (R_rect_left maps raw-left points
-// into the rectified-left frame). In the rectified pair the right camera sits at x = -baseline_m
-// ... i.e. p_rect_right = p_rect_left - (baseline_m, 0, 0), and both rectified views share K_rect.
+// into the rectified-left frame). In the rectified pair the right camera centre sits at
+// x = +baseline_m of the rectified left frame, i.e. p_rect_right = p_rect_left - (baseline_m, 0, 0),
+// and both rectified views share K_rect.
 //
 //   MVSEC camchain: T_right_left = T_cn_cnm1 of cam1, R_rect_* = rectification_matrix,
 //                   K_rect = projection_matrix[:, :3], baseline_m = -P1[0,3] / P1[0,0]
