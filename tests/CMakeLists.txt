@@ -40,7 +40,7 @@ if(ESVO_BUILD_BENCH)
   if(benchmark_FOUND)
     foreach(src IN LISTS _bench_sources)
       get_filename_component(_name ${src} NAME_WE)
-      add_executable(${_name} ${src} ${_support_sources})
+      add_executable(${_name} ${src} ${CMAKE_CURRENT_SOURCE_DIR}/support/temp_dir.cpp)  # cli_runner needs gtest
       target_include_directories(${_name} PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/src)
       target_compile_definitions(${_name} PRIVATE ESVO_SHARED_DIR="${ESVO_SHARED_DIR}")
       target_link_libraries(${_name} PRIVATE esvo benchmark::benchmark HDF5::HDF5)
