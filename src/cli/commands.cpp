@@ -14,6 +14,7 @@ namespace esvo::cli {
 Action setup_run(CLI::App& app, const GlobalOptions& global);
 Action setup_validate(CLI::App& app, const GlobalOptions& global);
 Action setup_eval(CLI::App& app, const GlobalOptions& global);
+Action setup_check_thresholds(CLI::App& app, const GlobalOptions& global);
 Action setup_version(CLI::App& app, const GlobalOptions& global);
 
 const std::vector<Command>& command_table() {
@@ -21,6 +22,7 @@ const std::vector<Command>& command_table() {
       {"run", "Run the stereo odometry on a sequence and evaluate it", &setup_run},
       {"validate", "Parse and validate a config; print it resolved, or every problem", &setup_validate},
       {"eval", "Evaluate a trajectory against a reference (rpg ATE/relative errors, TUM RPE)", &setup_eval},
+      {"check-thresholds", "Compare metrics.json values with CI thresholds; table metric/value/threshold/pass", &setup_check_thresholds},
       {"version", "Print the version and git describe", &setup_version},
   };
   return kCommands;
