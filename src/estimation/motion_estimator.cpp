@@ -1,0 +1,168 @@
+#include "esvo/estimation/motion_estimator.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "esvo/estimation/pose_solver.hpp"
+#include "esvo/estimation/stereo_reprojection.hpp"
+
+namespace esvo::estimation {
+namespace {
+
+bool is_finite(const SE3& T) noexcept {
+  return T.translation().allFinite() && T.so3().quaternion().coeffs().allFinite();
+}
+
+// Number of inliers of (R, t), or a value <= `must_beat` as soon as it cannot exceed `must_beat`
+// any more (the early exit never changes which hypothesis wins).
+std::uint32_t count_inliers(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
+                            const Vec3& t, double threshold_sq, std::uint32_t must_beat) noexcept {
+  const auto n = static_cast<std::uint32_t>(points.size());
+  if (n <= must_beat) return 0;
+  const std::uint32_t allowed_failures = n - must_beat - 1;
+  std::uint32_t inliers = 0;
+  std::uint32_t failures = 0;
+  Vec4 r;
+  for (const StereoPoint& point : points) {
+    if (stereo_residual(camera, R, t, point, &r) && is_inlier(r, threshold_sq)) {
+      ++inliers;
+    } else if (++failures > allowed_failures) {
+      return inliers;  // inliers <= must_beat here
+    }
+  }
+  return inliers;
+}
+
+// Indices (into `points`) of the inliers of T, appended to `out` (cleared first).
+void collect_inliers(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const SE3& T,
+                     double threshold_sq, std::vector<std::uint32_t>* out) {
+  out->clear();
+  const Mat3 R = T.rotation_matrix();
+  const Vec3& t = T.translation();
+  Vec4 r;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (stereo_residual(camera, R, t, points[i], &r) && is_inlier(r, threshold_sq)) {
+      out->push_back(static_cast<std::uint32_t>(i));
+    }
+  }
+}
+
+void gather(std::span<const StereoPoint> points, const std::vector<std::uint32_t>& indices,
+            std::vector<StereoPoint>* out) {
+  out->clear();
+  for (const std::uint32_t i : indices) out->push_back(points[i]);
+}
+
+}  // namespace
+
+std::string_view status_name(EstimateStatus s) noexcept {
+  switch (s) {
+    case EstimateStatus::Ok:
+      return "ok";
+    case EstimateStatus::TooFewMatches:
+      return "too_few_matches";
+    case EstimateStatus::TooFewInliers:
+      return "too_few_inliers";
+    case EstimateStatus::SolverFailed:
+      return "solver_failed";
+  }
+  return "?";
+}
+
+MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const RectifiedStereoCamera& camera,
+                               const EstimationConfig& config, Rng& rng, const SE3& prior_T_cur_prev) {
+  MotionEstimate est;
+  const SE3 prior = is_finite(prior_T_cur_prev) ? prior_T_cur_prev : SE3();
+  est.T_cur_prev = prior;
+
+  std::vector<StereoPoint> points;
+  triangulate_quads(quads, camera, config.triangulation, &points);
+  const auto n = static_cast<std::uint32_t>(points.size());
+  est.usable_quads = n;
+  const auto min_inliers = static_cast<std::uint32_t>(std::max(3, config.ransac.min_inliers));
+  if (n < min_inliers) {
+    est.status = EstimateStatus::TooFewMatches;
+    return est;
+  }
+
+  // --- RANSAC: 3-point hypotheses from the prior.
+  const double threshold_sq = config.ransac.inlier_threshold_px * config.ransac.inlier_threshold_px;
+  std::uint32_t best_inliers = 0;
+  SE3 best_T = prior;
+  std::array<std::uint32_t, 3> best_sample{};
+  bool have_best = false;
+  std::array<StereoPoint, 3> sample_points;
+  for (int k = 0; k < config.ransac.iterations; ++k) {
+    std::array<std::uint32_t, 3> s{};
+    s[0] = rng.uniform_index(n);
+    do {
+      s[1] = rng.uniform_index(n);
+    } while (s[1] == s[0]);
+    do {
+      s[2] = rng.uniform_index(n);
+    } while (s[2] == s[0] || s[2] == s[1]);
+    ++est.ransac.hypotheses;
+    for (int j = 0; j < 3; ++j) sample_points[static_cast<std::size_t>(j)] = points[s[static_cast<std::size_t>(j)]];
+    const SolverResult hyp = solve_pose(sample_points, camera, prior, config.ransac.hypothesis_max_iterations,
+                                        config.ransac.hypothesis_convergence_step);
+    if (!hyp.ok()) continue;
+    ++est.ransac.valid_hypotheses;
+    const std::uint32_t inl = count_inliers(points, camera, hyp.T_cur_prev.rotation_matrix(),
+                                            hyp.T_cur_prev.translation(), threshold_sq, have_best ? best_inliers : 0);
+    if (!have_best || inl > best_inliers) {
+      have_best = true;
+      best_inliers = inl;
+      best_T = hyp.T_cur_prev;
+      best_sample = {points[s[0]].quad_index, points[s[1]].quad_index, points[s[2]].quad_index};
+    }
+  }
+  if (!have_best) {
+    est.status = EstimateStatus::SolverFailed;
+    return est;
+  }
+  est.ransac.inliers = best_inliers;
+  est.ransac.chosen_samples.push_back(best_sample);
+  if (best_inliers < min_inliers) {
+    est.status = EstimateStatus::TooFewInliers;
+    return est;
+  }
+
+  // --- Refinement: GN on the inliers, inliers recomputed, GN again, final inliers.
+  std::vector<std::uint32_t> inliers;
+  std::vector<StereoPoint> inlier_points;
+  inliers.reserve(n);
+  inlier_points.reserve(n);
+  collect_inliers(points, camera, best_T, threshold_sq, &inliers);
+  SE3 T = best_T;
+  for (int pass = 0; pass < 2; ++pass) {
+    if (inliers.size() < min_inliers) {
+      est.status = EstimateStatus::TooFewInliers;
+      return est;
+    }
+    gather(points, inliers, &inlier_points);
+    const SolverResult refined =
+        solve_pose(inlier_points, camera, T, config.pose_solver.max_iterations, config.pose_solver.convergence_step);
+    est.gn_iterations += refined.iterations;
+    if (!refined.ok() || !is_finite(refined.T_cur_prev)) {
+      est.status = EstimateStatus::SolverFailed;
+      return est;
+    }
+    T = refined.T_cur_prev;
+    collect_inliers(points, camera, T, threshold_sq, &inliers);
+  }
+  if (inliers.size() < min_inliers) {
+    est.status = EstimateStatus::TooFewInliers;
+    return est;
+  }
+
+  gather(points, inliers, &inlier_points);
+  const double cost = reprojection_cost(inlier_points, camera, T);
+  est.rmse_px = std::sqrt(cost / (2.0 * static_cast<double>(inlier_points.size())));
+  est.inlier_indices.reserve(inliers.size());
+  for (const std::uint32_t i : inliers) est.inlier_indices.push_back(points[i].quad_index);
+  est.T_cur_prev = T;
+  est.status = EstimateStatus::Ok;
+  return est;
+}
+
+}  // namespace esvo::estimation
