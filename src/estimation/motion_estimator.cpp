@@ -104,7 +104,7 @@ MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const Rectif
     ++est.ransac.hypotheses;
     for (int j = 0; j < 3; ++j) sample_points[static_cast<std::size_t>(j)] = points[s[static_cast<std::size_t>(j)]];
     const SolverResult hyp = solve_pose(sample_points, camera, prior, config.ransac.hypothesis_max_iterations,
-                                        config.ransac.hypothesis_convergence_step);
+                                        config.ransac.hypothesis_convergence_step, 0);
     if (!hyp.ok()) continue;
     ++est.ransac.valid_hypotheses;
     const std::uint32_t inl = count_inliers(points, camera, hyp.T_cur_prev.rotation_matrix(),

@@ -3,40 +3,132 @@
 #include <cmath>
 #include <limits>
 
-#include <Eigen/Cholesky>
 
 namespace esvo::estimation {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Cost at (R, t) and the normal equations there; +inf if a point cannot be projected.
+// Cost at (R, t) and the normal equations there (upper triangle of H only); +inf if a point cannot
+// be projected. Same maths as stereo_residual's Jacobian, specialised: the two v rows of a point are
+// identical, so they enter H once with weight 2, and H gets rank-1 updates of its upper triangle.
 double accumulate(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
-                  const Vec3& t, Mat6* H, Vec6* g) noexcept {
+                  const Vec3& t, Mat6* H, Vec6* b) noexcept {
   H->setZero();
-  g->setZero();
+  b->setZero();
   double cost = 0.0;
-  Vec4 r;
-  Mat46 J;
+  const double f = camera.f;
   for (const StereoPoint& point : points) {
-    if (!stereo_residual(camera, R, t, point, &r, &J)) return kInf;
-    H->noalias() += J.transpose() * J;
-    g->noalias() += J.transpose() * r;
-    cost += r.squaredNorm();
+    const Vec3 p = R * point.X_prev + t;
+    const double z = p.z();
+    if (!(z >= kMinProjectionDepthM)) return kInf;
+    const double inv_z = 1.0 / z;
+    const double xl = p.x() * inv_z;
+    const double xr = (p.x() - camera.baseline_m) * inv_z;
+    const double yn = p.y() * inv_z;
+    const double r_lu = point.obs_cur(0) - (f * xl + camera.cx);
+    const double r_v = point.obs_cur(1) - (f * yn + camera.cy);
+    const double r_ru = point.obs_cur(2) - (f * xr + camera.cx);
+    const double r_rv = point.obs_cur(3) - (f * yn + camera.cy);
+    cost += r_lu * r_lu + r_v * r_v + r_ru * r_ru + r_rv * r_rv;
+    // Rows of d(prediction)/dδ = -dr/dδ: [a, p × a] for a = dπ/dp of each image coordinate.
+    const double fz = f * inv_z;
+    const Vec3 a_lu(fz, 0.0, -fz * xl);
+    const Vec3 a_v(0.0, fz, -fz * yn);
+    const Vec3 a_ru(fz, 0.0, -fz * xr);
+    Vec6 j_lu, j_v, j_ru;
+    j_lu << a_lu, p.cross(a_lu);
+    j_v << a_v, p.cross(a_v);
+    j_ru << a_ru, p.cross(a_ru);
+    for (int c = 0; c < 6; ++c) {
+      for (int r = 0; r <= c; ++r) {
+        (*H)(r, c) += j_lu(r) * j_lu(c) + 2.0 * j_v(r) * j_v(c) + j_ru(r) * j_ru(c);
+      }
+    }
+    // b = -Σ Jᵀ r = Σ rowsᵀ r; the Gauss-Newton step solves H δ = b.
+    b->noalias() += j_lu * r_lu + j_v * (r_v + r_rv) + j_ru * r_ru;
   }
   return std::isfinite(cost) ? cost : kInf;
+}
+
+// Solves H x = b for a symmetric 6×6 H given by its upper triangle, by an unpivoted LDLᵀ
+// factorisation (H is positive semi-definite as a sum of JᵀJ). Fails if a pivot D_j is not above
+// rel_tol × max_j H_jj: H is singular (rank-deficient geometry) or not finite.
+bool solve_ldlt6(const Mat6& H, const Vec6& b, double rel_tol, Vec6* x) noexcept {
+  double L[6][6];
+  double D[6];
+  const double h_max = H.diagonal().maxCoeff();
+  if (!(h_max > 0.0) || !std::isfinite(h_max)) return false;
+  const double min_pivot = rel_tol * h_max;
+  for (int j = 0; j < 6; ++j) {
+    double d = H(j, j);
+    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k] * D[k];
+    if (!(d > min_pivot)) return false;
+    D[j] = d;
+    const double inv_d = 1.0 / d;
+    for (int i = j + 1; i < 6; ++i) {
+      double v = H(j, i);
+      for (int k = 0; k < j; ++k) v -= L[i][k] * L[j][k] * D[k];
+      L[i][j] = v * inv_d;
+    }
+  }
+  double y[6];
+  for (int i = 0; i < 6; ++i) {
+    double v = b(i);
+    for (int k = 0; k < i; ++k) v -= L[i][k] * y[k];
+    y[i] = v;
+  }
+  for (int i = 0; i < 6; ++i) y[i] /= D[i];
+  for (int i = 5; i >= 0; --i) {
+    double v = y[i];
+    for (int k = i + 1; k < 6; ++k) v -= L[k][i] * (*x)(k);
+    (*x)(i) = v;
+  }
+  return x->allFinite();
+}
+
+// T ← exp(δ) T on a rotation-matrix representation, with one sincos: the same maths as
+// SE3::exp (Rodrigues, translation V(ω) ν with V the left Jacobian), without quaternion round trips.
+void apply_update(const Vec6& delta, const Mat3& R, const Vec3& t, Mat3* R_out, Vec3* t_out) noexcept {
+  const Vec3 nu = delta.head<3>();
+  const Vec3 omega = delta.tail<3>();
+  const double theta_sq = omega.squaredNorm();
+  double a = 0.0;  // sin θ / θ
+  double b = 0.0;  // (1 - cos θ) / θ²
+  double c = 0.0;  // (θ - sin θ) / θ³
+  if (theta_sq < 1e-8) {
+    a = 1.0 - theta_sq / 6.0;
+    b = 0.5 - theta_sq / 24.0;
+    c = 1.0 / 6.0 - theta_sq / 120.0;
+  } else {
+    const double theta = std::sqrt(theta_sq);
+    const double sn = std::sin(theta);
+    const double cs = std::cos(theta);
+    a = sn / theta;
+    b = (1.0 - cs) / theta_sq;
+    c = (theta - sn) / (theta_sq * theta);
+  }
+  const Mat3 W = hat(omega);
+  const Mat3 W2 = omega * omega.transpose() - theta_sq * Mat3::Identity();  // hat(ω)²
+  const Mat3 dR = Mat3::Identity() + a * W + b * W2;
+  const Mat3 V = Mat3::Identity() + b * W + c * W2;
+  *R_out = dR * R;
+  *t_out = dR * t + V * nu;
+}
+
+// Nearest rotation as an SO3 (the matrix drifts from orthonormality by ~1e-15 per update).
+SO3 to_so3(const Mat3& R) noexcept {
+  const Eigen::Quaterniond q(R);
+  if (!q.coeffs().allFinite() || q.norm() < 0.5) return SO3();
+  return SO3(q);  // normalises; cannot throw for a finite non-zero q
 }
 
 bool is_finite(const SE3& T) noexcept {
   return T.translation().allFinite() && T.so3().quaternion().coeffs().allFinite();
 }
 
-}  // namespace
-
-double reprojection_cost(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,
-                         const SE3& T_cur_prev) noexcept {
-  const Mat3 R = T_cur_prev.rotation_matrix();
-  const Vec3& t = T_cur_prev.translation();
+double cost_at(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
+               const Vec3& t) noexcept {
   double cost = 0.0;
   Vec4 r;
   for (const StereoPoint& point : points) {
@@ -46,65 +138,74 @@ double reprojection_cost(std::span<const StereoPoint> points, const RectifiedSte
   return std::isfinite(cost) ? cost : kInf;
 }
 
+}  // namespace
+
+double reprojection_cost(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,
+                         const SE3& T_cur_prev) noexcept {
+  return cost_at(points, camera, T_cur_prev.rotation_matrix(), T_cur_prev.translation());
+}
+
 SolverResult solve_pose(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const SE3& T_init,
-                        int max_iterations, double convergence_step) noexcept {
+                        int max_iterations, double convergence_step, int max_step_halvings) noexcept {
   SolverResult result;
   result.T_cur_prev = is_finite(T_init) ? T_init : SE3();
   if (points.size() < 3 || !is_finite(T_init)) return result;
 
-  SE3 T = T_init;
+  Mat3 R = T_init.rotation_matrix();
+  Vec3 t = T_init.translation();
   Mat6 H;
-  Vec6 g;
-  double cost = accumulate(points, camera, T.rotation_matrix(), T.translation(), &H, &g);
+  Vec6 b;
+  double cost = accumulate(points, camera, R, t, &H, &b);
   result.cost = cost;
   if (!std::isfinite(cost)) return result;
 
   Mat6 H_new;
-  Vec6 g_new;
-  Eigen::LDLT<Mat6> ldlt;
+  Vec6 b_new;
+  Mat3 R_new;
+  Vec3 t_new;
   SolverStatus status = SolverStatus::MaxIterations;
   std::uint32_t iterations = 0;
   for (int it = 0; it < max_iterations; ++it) {
-    ldlt.compute(H);
-    if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return result;
-    const Vec6 D = ldlt.vectorD();
-    const double d_max = D.maxCoeff();
-    if (!(d_max > 0.0) || !(D.minCoeff() > kRelativePivotTolerance * d_max)) return result;
-    Vec6 delta = ldlt.solve(-g);
-    if (!delta.allFinite()) return result;
+    Vec6 delta;
+    if (!solve_ldlt6(H, b, kRelativePivotTolerance, &delta)) return result;
     const bool small = delta.norm() < convergence_step;
     ++iterations;
 
     bool accepted = false;
-    SE3 T_new;
-    double cost_new = kInf;
-    for (int h = 0; h <= kMaxStepHalvings; ++h) {
-      T_new = SE3::exp(delta) * T;
-      cost_new = accumulate(points, camera, T_new.rotation_matrix(), T_new.translation(), &H_new, &g_new);
-      if (cost_new <= cost) {
-        accepted = true;
-        break;
-      }
-      if (small) break;  // a sub-tolerance step that does not help: we are at the minimum
-      delta *= 0.5;
-    }
-    if (accepted) {
-      T = T_new;
-      cost = cost_new;
-      H = H_new;
-      g = g_new;
-    }
     if (small) {
+      // Converged: apply the last step if it does not hurt; no Jacobians needed any more.
+      apply_update(delta, R, t, &R_new, &t_new);
+      const double cost_new = cost_at(points, camera, R_new, t_new);
+      if (cost_new <= cost) {
+        R = R_new;
+        t = t_new;
+        cost = cost_new;
+      }
       status = SolverStatus::Converged;
       break;
+    }
+    for (int h = 0; h <= max_step_halvings; ++h) {
+      apply_update(delta, R, t, &R_new, &t_new);
+      const double cost_new = accumulate(points, camera, R_new, t_new, &H_new, &b_new);
+      if (cost_new <= cost) {
+        accepted = true;
+        R = R_new;
+        t = t_new;
+        cost = cost_new;
+        H = H_new;
+        b = b_new;
+        break;
+      }
+      delta *= 0.5;
     }
     if (!accepted) {
       status = SolverStatus::Stalled;
       break;
     }
   }
+  if (!R.allFinite() || !t.allFinite()) return result;
   result.status = status;
-  result.T_cur_prev = T;
+  result.T_cur_prev = SE3(to_so3(R), t);
   result.cost = cost;
   result.iterations = iterations;
   return result;

@@ -7,7 +7,7 @@
 //      than max(3, min_inliers) usable quads: TooFewMatches.
 //   2. `ransac.iterations` hypotheses. Each draws 3 distinct usable quads with rng.uniform_index
 //      (a duplicate is redrawn), runs Gauss-Newton from the prior on them (hypothesis_max_iterations,
-//      hypothesis_convergence_step) and, if the solver did not fail, counts the inliers: quads with
+//      hypothesis_convergence_step, no step halving: a step that increases the cost ends it) and, if the solver did not fail, counts the inliers: quads with
 //      max(|r_left|, |r_right|) < inlier_threshold_px (both current views within the threshold).
 //      The best hypothesis has the most inliers; ties keep the first one found. Counting stops early
 //      once a hypothesis cannot beat the best one any more (deterministic; the result is unchanged).

@@ -1,13 +1,13 @@
 #pragma once
 // Gauss-Newton on SE(3) for the stereo reprojection cost  C(T) = Σ_i |r_i(T)|²  (stereo_reprojection.hpp).
 //
-// Each iteration builds the 6×6 normal equations H = Σ JᵀJ, g = Σ Jᵀr, solves H δ = -g with a
-// pivoting LDLT and updates T ← exp(δ) · T. A step that does not decrease the cost (or moves a point
-// behind the camera) is halved up to kMaxStepHalvings times; if none helps the solver stops (Stalled,
-// a valid result: the cost is at a numerical minimum). It stops with Converged when |δ| <
-// convergence_step. H is treated as singular (Failed) when its LDLT is not positive definite or its
-// smallest pivot is below kRelativePivotTolerance × the largest one: collinear points, fewer than 3
-// points, points at infinity. No allocation: fixed-size Eigen types only.
+// Each iteration builds the 6×6 normal equations H = Σ JᵀJ, g = Σ Jᵀr, solves H δ = -g by an
+// unpivoted LDLᵀ factorisation and updates T ← exp(δ) · T. A step that does not decrease the cost
+// (or moves a point behind the camera) is halved up to `max_step_halvings` times; if none helps, the
+// solver stops at the best pose so far (Stalled, a valid result). It stops with Converged when
+// |δ| < convergence_step (that last step is applied if it does not increase the cost).
+// H is singular (Failed) when a pivot of its LDLᵀ is not above kRelativePivotTolerance × its largest
+// diagonal entry: collinear points, fewer than 3 points. No allocation: fixed-size Eigen types only.
 
 #include <cstdint>
 #include <span>
@@ -29,9 +29,11 @@ struct SolverResult {
 inline constexpr int kMaxStepHalvings = 4;
 inline constexpr double kRelativePivotTolerance = 1e-12;
 
-// Minimises the stereo reprojection cost of `points` starting from `T_init`.
+// Minimises the stereo reprojection cost of `points` starting from `T_init`. RANSAC hypotheses use
+// max_step_halvings = 0 (libviso2 has no line search; a diverging 3-point sample then stops at once).
 [[nodiscard]] SolverResult solve_pose(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,
-                                      const SE3& T_init, int max_iterations, double convergence_step) noexcept;
+                                      const SE3& T_init, int max_iterations, double convergence_step,
+                                      int max_step_halvings = kMaxStepHalvings) noexcept;
 
 // Σ |r_i|² of `points` under T; +inf if a point lands behind the camera.
 [[nodiscard]] double reprojection_cost(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,
