@@ -77,11 +77,18 @@ Action setup_run(CLI::App& app, const GlobalOptions& global) {
     const pipeline::RunSummary summary = pipeline::run_sequence(cfg, opt->output, &bar);
     bar.finish();
     if (!global.quiet) {
-      std::cout << fmt::format("estimates {}  ok {}  held {}  failed {}\n", summary.estimates, summary.ok,
+      std::cout << fmt::format("{:<34} {}\n", "output", opt->output);
+      std::cout << fmt::format("{:<34} {} ({} ok, {} held, {} failed)\n", "estimates", summary.estimates, summary.ok,
                                summary.held, summary.failed);
+      std::cout << fmt::format("{:<34} {:.2f} M events/s, {:.2f}x real time\n", "throughput",
+                               summary.events_per_s / 1e6, summary.realtime_factor);
       if (summary.evaluated) {
-        std::cout << fmt::format("t_pct {:.3f} %  r {:.4f} deg/m  ATE {:.4f} m\n", summary.paper_t_pct,
-                                 summary.paper_r_deg_per_m, summary.ate_trans_rmse_m);
+        std::cout << fmt::format("{:<34} {:.3f}\n", "relative translation error [%]", summary.paper_t_pct);
+        std::cout << fmt::format("{:<34} {:.4f}\n", "relative rotation error [deg/m]", summary.paper_r_deg_per_m);
+        std::cout << fmt::format("{:<34} {:.4f}\n", "ATE translation RMSE (se3) [m]", summary.ate_trans_rmse_m);
+        std::cout << fmt::format("{:<34} {:.4f}\n", "path length estimate/reference", summary.path_ratio);
+      } else {
+        std::cout << fmt::format("{:<34} {}\n", "evaluation", "none (see metrics.json)");
       }
     }
     if (!summary.has_valid_pose()) {

@@ -20,6 +20,9 @@ struct RunSummary {
   double paper_t_pct = 0.0;          // valid when evaluated
   double paper_r_deg_per_m = 0.0;
   double ate_trans_rmse_m = 0.0;
+  double path_ratio = 0.0;           // estimate / reference path length
+  double realtime_factor = 0.0;      // wall clock: sequence duration / run time
+  double events_per_s = 0.0;
   [[nodiscard]] bool has_valid_pose() const noexcept { return ok > 0; }
 };
 
