@@ -67,6 +67,24 @@ TEST(EvalCli, EstimateReferenceWithAlignedOutputAndExtrinsic) {
   EXPECT_EQ(aligned.t_ns, est.t_ns);  // timestamps as written in the estimate
 }
 
+TEST(EvalCli, StartEndLengthsAndInterpolation) {
+  test::TempDir tmp;
+  const std::string est = (kFlying1 / "stamped_traj_estimate.txt").string();
+  const std::string ref = (kFlying1 / "stamped_groundtruth.txt").string();
+  ASSERT_EQ(test::run_cli({"eval", "-q", "-e", est, "-r", ref, "--start", "1504645190", "--end", "1504645200.5",
+                           "--lengths", "1,2.5", "--interpolate-reference", "--output", (tmp / "m.json").string()})
+                .exit_code,
+            0);
+  const auto e = nlohmann::json::parse(test::slurp(tmp / "m.json"))["evaluation"];
+  EXPECT_EQ(e["span_s"]["start"], 1504645190.0);
+  EXPECT_EQ(e["span_s"]["end"], 1504645200.5);
+  EXPECT_GE(e["span_s"]["first_matched"].get<double>(), 1504645190.0);
+  EXPECT_LE(e["span_s"]["last_matched"].get<double>(), 1504645200.5);
+  EXPECT_EQ(e["relative"]["lengths_m"], nlohmann::json::parse("[1.0, 2.5]"));
+  EXPECT_EQ(e["reference_interpolated"], true);
+  EXPECT_EQ(test::run_cli({"eval", "-e", est, "-r", ref, "--start", "ten"}).exit_code, 2);
+}
+
 TEST(EvalCli, ExitCodes) {
   test::TempDir tmp;
   // usage
