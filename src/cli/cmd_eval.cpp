@@ -13,6 +13,7 @@
 #include "esvo/eval/report_json.hpp"
 #include "esvo/eval/report_text.hpp"
 #include "esvo/io/atomic_file.hpp"
+#include "esvo/io/reference.hpp"
 
 namespace esvo::cli {
 
@@ -30,7 +31,7 @@ Action setup_eval(CLI::App& app, const GlobalOptions& global) {
     int align_frames = -1;
     std::string start, end;
     double max_diff_s = 0.02;
-    std::string ref_extrinsic, aligned_output, output;
+    std::string ref_extrinsic, calibration, aligned_output, output;
     bool interpolate_reference = false;
     bool no_crop = false;
     bool samples = false;
@@ -38,7 +39,7 @@ Action setup_eval(CLI::App& app, const GlobalOptions& global) {
   };
   auto opt = std::make_shared<Options>();
   app.add_option("--estimate,-e", opt->estimate, "Estimated trajectory (TUM: t tx ty tz qx qy qz qw)");
-  app.add_option("--reference,-r", opt->reference, "Reference trajectory (TUM)");
+  app.add_option("--reference,-r", opt->reference, "Reference trajectory (TUM, or MVSEC *_gt.hdf5)");
   app.add_option("--rpg-dir", opt->rpg_dir,
                  "rpg_trajectory_evaluation folder (stamped_traj_estimate.txt, stamped_groundtruth.txt, "
                  "eval_cfg.yaml, start_end_time.yaml)");
@@ -51,8 +52,9 @@ Action setup_eval(CLI::App& app, const GlobalOptions& global) {
   auto* end = app.add_option("--end", opt->end, "Evaluate up to this absolute time [s] (reference time)");
   auto* max_diff = app.add_option("--max-diff", opt->max_diff_s, "Association tolerance [s]")->capture_default_str();
   auto* extr = app.add_option("--ref-extrinsic", opt->ref_extrinsic,
-                              "4x4 row-major T_ref_cam (text, # comments): the estimate T_world_cam is compared as "
-                              "T_world_cam * T_ref_cam^-1");
+                              "T_ref_cam: a 4x4 row-major text file (# comments) or calib:T_10 (with --calibration); "
+                              "the estimate T_world_cam is compared as T_world_cam * T_ref_cam^-1");
+  app.add_option("--calibration", opt->calibration, "DSEC cam_to_cam.yaml for --ref-extrinsic calib:T_10");
   app.add_option("--aligned-output", opt->aligned_output, "Write the aligned estimate here (TUM)");
   auto* interp = app.add_flag("--interpolate-reference", opt->interpolate_reference,
                               "Interpolate the reference at the estimate's times (low-rate references)");
@@ -113,11 +115,11 @@ Action setup_eval(CLI::App& app, const GlobalOptions& global) {
       if (!opt->start.empty()) options.start_ns = parse_time(opt->start, "--start");
       if (!opt->end.empty()) options.end_ns = parse_time(opt->end, "--end");
       if (!opt->ref_extrinsic.empty()) {
-        options.T_ref_cam = eval::read_matrix4_text(opt->ref_extrinsic);
+        options.T_ref_cam = io::load_ref_extrinsic(opt->ref_extrinsic, opt->calibration);
         info.ref_extrinsic_source = opt->ref_extrinsic;
       }
       estimate = io::read_tum(opt->estimate);
-      reference = io::read_tum(opt->reference);
+      reference = io::load_reference(opt->reference);  // TUM text or MVSEC *_gt.hdf5
       info.estimate = opt->estimate;
       info.reference = opt->reference;
       info.alignment_source = align->count() > 0 ? "--align" : "default (se3)";

@@ -105,17 +105,14 @@ TEST(EvalCli, ExitCodes) {
   EXPECT_FALSE(fs::exists(tmp / "m.json"));
 }
 
-TEST(Matrix4Text, ParsesCommentsAndRejectsBadInput) {
+TEST(EvalCli, BadExtrinsicIsAnInputError) {
   test::TempDir tmp;
-  std::ofstream(tmp / "ok.txt") << "# comment\n0 -1 0 1  # trailing\n1 0 0 2\n0 0 1 3\n0 0 0 1\n";
-  const SE3 T = read_matrix4_text(tmp / "ok.txt");
-  EXPECT_EQ(T.translation(), Vec3(1, 2, 3));
-  EXPECT_NEAR((T.rotation_matrix() * Vec3(1, 0, 0) - Vec3(0, 1, 0)).norm(), 0.0, 1e-12);
   std::ofstream(tmp / "short.txt") << "1 0 0 0\n0 1 0 0\n";
-  EXPECT_THROW((void)read_matrix4_text(tmp / "short.txt"), DataError);
-  std::ofstream(tmp / "scaled.txt") << "2 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n";
-  EXPECT_THROW((void)read_matrix4_text(tmp / "scaled.txt"), DataError);
-  EXPECT_THROW((void)read_matrix4_text(tmp / "missing.txt"), IoError);
+  const auto r = test::run_cli({"eval", "-e", (kFlying1 / "stamped_traj_estimate.txt").string(), "-r",
+                                (kFlying1 / "stamped_groundtruth.txt").string(), "--ref-extrinsic",
+                                (tmp / "short.txt").string()});
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_THAT(r.err, HasSubstr("short.txt"));
 }
 
 const char* kThresholds = R"({

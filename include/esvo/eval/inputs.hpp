@@ -1,6 +1,6 @@
 #pragma once
-// Input helpers of the evaluation: an rpg_trajectory_evaluation results folder, and the 4×4 text
-// matrix of --ref-extrinsic.
+// Input helper of the evaluation: an rpg_trajectory_evaluation results folder. (The --ref-extrinsic
+// matrix is read by io::load_ref_extrinsic, esvo/io/reference.hpp.)
 
 #include <filesystem>
 #include <string>
@@ -25,11 +25,5 @@ struct RpgDirInput {
 // Throws IoError (missing/unreadable files), DataError (malformed trajectories) or ConfigError
 // (malformed or unsupported YAML values, naming the file and key).
 [[nodiscard]] RpgDirInput load_rpg_dir(const std::filesystem::path& dir);
-
-// A 4×4 row-major matrix as text: 16 numbers separated by whitespace or commas, `#` starts a
-// comment. Returns it as SE3 (rotation orthonormal within 1e-6, last row 0 0 0 1).
-// Throws IoError if unreadable, DataError naming the file otherwise.
-// NOTE: duplicate of the io module's planned load_ref_extrinsic; the lead dedupes.
-[[nodiscard]] SE3 read_matrix4_text(const std::filesystem::path& path);
 
 }  // namespace esvo::eval
