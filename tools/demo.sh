@@ -20,7 +20,7 @@ echo "demo: simulating ${duration} s of mvsec_indoor_flying (seed ${seed}) into 
 echo "demo: running the odometry (configs/demo.json)"
 "$cli" run --config configs/demo.json --input "$seq" --output "$out" --force
 echo "demo: plotting"
-python3 eval/plot_trajectory.py --estimate "$out/trajectory.tum" --reference "$seq/groundtruth.tum" \
-  --metrics "$out/metrics.json" --output "$out" --name demo
+/usr/bin/python3 eval/plot_trajectory.py --estimate "$out/trajectory.tum" --reference "$seq/groundtruth.tum" \
+  --metrics "$out/metrics.json" --output "$out" --name demo >/dev/null
 echo "demo: outputs in ${out}:"
 ls -1 "$out" | sed 's/^/  /'
