@@ -42,8 +42,10 @@ if(ESVO_BUILD_BENCH)
       get_filename_component(_name ${src} NAME_WE)
       add_executable(${_name} ${src} ${_support_sources})
       target_include_directories(${_name} PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/src)
-      target_compile_definitions(${_name} PRIVATE ESVO_SHARED_DIR="${ESVO_SHARED_DIR}")
-      target_link_libraries(${_name} PRIVATE esvo benchmark::benchmark HDF5::HDF5)
+      target_compile_definitions(${_name} PRIVATE ESVO_SHARED_DIR="${ESVO_SHARED_DIR}"
+                                 ESVO_TEST_DATA_DIR="${ESVO_TEST_DATA_DIR}" ESVO_CLI_PATH="$<TARGET_FILE:esvo-cli>")
+      # tests/support/cli_runner.cpp is part of the support sources: it needs the CLI library and gtest.
+      target_link_libraries(${_name} PRIVATE esvo esvo_cli_lib benchmark::benchmark GTest::gtest HDF5::HDF5)
     endforeach()
   endif()
 endif()

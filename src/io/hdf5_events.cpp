@@ -263,9 +263,11 @@ class DsecCameraFile final : public CameraFile {
     }
     block_rows_ = std::max<std::size_t>(1, block_rows);
     if (chunk > 0) block_rows_ = static_cast<std::size_t>((block_rows_ + chunk - 1) / chunk * chunk);
-    // A chunk cache holding at least two chunks of each array: every chunk is decompressed once.
+    // A chunk cache holding a few chunks of each array (the default 1 MiB may hold none).
     h5::Hid dapl(H5Pcreate(H5P_DATASET_ACCESS));
-    const std::size_t bytes = std::max<std::size_t>(cache_bytes, 2 * static_cast<std::size_t>(chunk) * max_type + (1u << 20));
+    const std::size_t bytes =
+        cache_bytes > 0 ? cache_bytes
+                        : std::max<std::size_t>(4 * static_cast<std::size_t>(chunk) * max_type, std::size_t{1} << 20);
     H5Pset_chunk_cache(dapl.get(), 12421, bytes, 1.0);
     x_ = h5::open_dataset(file_.get(), path_, kNames[0], dapl.get());
     y_ = h5::open_dataset(file_.get(), path_, kNames[1], dapl.get());

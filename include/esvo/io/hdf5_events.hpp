@@ -47,7 +47,9 @@ struct DsecEventsOptions {
   UnsortedPolicy unsorted_policy = UnsortedPolicy::Error;
   std::optional<TimeWindow> selection;
   std::size_t block_rows = std::size_t{1} << 16;    // rounded up to a multiple of the chunk length
-  std::size_t chunk_cache_bytes = std::size_t{32} << 20;  // per dataset (at least 2 chunks)
+  // HDF5 chunk cache per dataset; 0 = auto: 4 chunks (at least 1 MiB). Blocks are whole chunks, so each
+  // chunk is decompressed once; the cache serves the seeks. Bigger values only cost memory.
+  std::size_t chunk_cache_bytes = 0;
   std::string description;                          // default "dsec:<dir>"
 };
 
