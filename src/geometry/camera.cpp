@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <Eigen/LU>  // Matrix2d::inverse / determinant in undistort
+
 #include "esvo/common/check.hpp"
 
 namespace esvo {
