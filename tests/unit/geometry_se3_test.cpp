@@ -100,9 +100,9 @@ TEST(SO3, LogOfExpRecoversTheVectorBelowPi) {
     const Vec3 back = SO3::exp(w).log();
     if (w.norm() < kPi - 1e-7) {
       // Relative to the angle for tiny ones: log must not lose the direction of a 1e-12 rotation.
-      EXPECT_LT((back - w).norm(), 1e-15 + 1e-9 * w.norm()) << w.transpose();
+      EXPECT_LT((back - w).norm(), 1e-15 + 1e-12 * w.norm()) << w.transpose();
       if (w.norm() > 0.0) {
-        EXPECT_LT((back - w).norm() / w.norm(), 1e-9) << w.transpose();
+        EXPECT_LT((back - w).norm() / w.norm(), 1e-12) << w.transpose();
       }
     } else {
       // At π, ω and -ω are the same rotation.

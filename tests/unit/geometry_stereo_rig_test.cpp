@@ -105,7 +105,7 @@ TEST(StereoRig, RectifiedRowsAreAligned) {
     const RectifiedStereoCamera cam = RectifiedStereoCamera::from_rig(rig);
     Rng rng(3);
     int checked = 0;
-    double worst_row = 0.0, worst_disp = 0.0, worst_model = 0.0;
+    double worst_row = 0.0, worst_disp = 0.0, worst_model = 0.0, worst_tri = 0.0;
     for (int k = 0; k < 400; ++k) {
       const double z = 1.0 / rng.uniform(1.0 / 40.0, 1.0 / 0.8);
       const Vec3 p_left(rng.uniform(-0.5, 0.5) * z, rng.uniform(-0.4, 0.4) * z, z);
@@ -120,13 +120,14 @@ TEST(StereoRig, RectifiedRowsAreAligned) {
       worst_disp = std::max(worst_disp, std::abs((rl->x() - rr->x()) - cam.f * cam.baseline_m / p_rect.z()));
       worst_model = std::max({worst_model, (cam.project_left(p_rect) - *rl).norm(), (cam.project_right(p_rect) - *rr).norm()});
       // Triangulating the rectified pair gives the point back.
-      worst_model = std::max(worst_model, (cam.triangulate(*rl, rl->x() - rr->x()) - p_rect).norm() / z * 1e-3);
+      worst_tri = std::max(worst_tri, (cam.triangulate(*rl, rl->x() - rr->x()) - p_rect).norm() / z);
       ++checked;
     }
     EXPECT_GT(checked, 200) << name;
     EXPECT_LT(worst_row, 1e-6) << name;
     EXPECT_LT(worst_disp, 1e-6) << name;
     EXPECT_LT(worst_model, 1e-6) << name;
+    EXPECT_LT(worst_tri, 1e-9) << name << ": relative triangulation error";
   }
 }
 
@@ -161,8 +162,8 @@ TEST(RectificationLut, RawRectRawConsistency) {
         }
       }
       EXPECT_EQ(nan_fwd, 0) << name;
-      // Float storage: ~1e-4 px at a few hundred pixels.
-      EXPECT_LT(worst_fwd, 1e-3) << name << (left ? " left" : " right");
+      // Float storage: ~3e-5 px at a few hundred pixels.
+      EXPECT_LT(worst_fwd, 2e-4) << name << (left ? " left" : " right");
       // Inverse table: each rectified pixel's raw position rectifies back onto the rectified pixel.
       double worst_inv = 0.0;
       int valid_inv = 0;
@@ -179,7 +180,7 @@ TEST(RectificationLut, RawRectRawConsistency) {
         }
       }
       EXPECT_GT(valid_inv, 1000) << name;
-      EXPECT_LT(worst_inv, 1e-3) << name << (left ? " left" : " right");
+      EXPECT_LT(worst_inv, 2e-4) << name << (left ? " left" : " right");
       // The table agrees with rectify_point.
       const auto p = rectify_point(raw, R, rig.K_rect, Vec2(17, 23));
       ASSERT_TRUE(p.has_value());
