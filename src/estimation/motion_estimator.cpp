@@ -92,7 +92,9 @@ MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const Rectif
   std::array<std::uint32_t, 3> best_sample{};
   bool have_best = false;
   std::array<StereoPoint, 3> sample_points;
-  for (int k = 0; k < config.ransac.iterations; ++k) {
+  const double log_miss = config.ransac.confidence > 0.0 ? std::log(1.0 - config.ransac.confidence) : 0.0;
+  double needed = static_cast<double>(config.ransac.iterations);
+  for (int k = 0; k < config.ransac.iterations && static_cast<double>(k) < needed; ++k) {
     std::array<std::uint32_t, 3> s{};
     s[0] = rng.uniform_index(n);
     do {
@@ -114,6 +116,16 @@ MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const Rectif
       best_inliers = inl;
       best_T = hyp.T_cur_prev;
       best_sample = {points[s[0]].quad_index, points[s[1]].quad_index, points[s[2]].quad_index};
+      if (config.ransac.confidence > 0.0) {
+        // Hypotheses needed for an all-inlier sample with the configured probability.
+        const double w = static_cast<double>(best_inliers) / static_cast<double>(n);
+        const double p_good = w * w * w;
+        if (p_good >= 1.0) {
+          needed = 1.0;
+        } else if (p_good > 0.0) {
+          needed = std::ceil(log_miss / std::log1p(-p_good));
+        }
+      }
     }
   }
   if (!have_best) {

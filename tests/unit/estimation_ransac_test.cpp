@@ -21,20 +21,21 @@ using test::SE3Near;
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-// Accuracy bounds. The bound, translation within 1 % of the motion (at least 1 mm) and
-// rotation within 0.05°, holds for the DSEC-like rig. For the MVSEC-like rig (f b ≈ 23 px·m, depths
-// 1-5 m) σ = 0.3 px on all four observations is a disparity error of up to 9 % at 5 m: the maximum
-// likelihood estimate on the TRUE inliers from the TRUE pose (no RANSAC involved) is then off by
-// 0.8-1.2 mm on average and up to 2.2 mm / 0.075° (worst of 50 problem seeds, 60 inliers), so that rig
-// gets 3 mm / 0.1°, its noise floor. That RANSAC itself loses nothing is checked separately and much
-// tighter: against the oracle below, and exactly on noise-free data.
+// Accuracy bounds: translation within 1 % of the motion, rotation within 0.05° (MVSEC-like: 0.1°),
+// but never below the noise floor of the estimator on these rigs. σ = 0.3 px on all four observations
+// puts noise into the triangulated points, which the method (like libviso2) treats as exact: the
+// estimate on the TRUE inliers from the TRUE pose (no RANSAC involved) is off by 0.8-1.2 mm on average
+// and up to 2.2 mm / 0.075° on the MVSEC-like rig (f b ≈ 23 px·m, depths 1-5 m), and by 1.3-2.2 mm,
+// up to 4.8 mm / 0.045° on the DSEC-like one (f b ≈ 340 px·m, depths 4-40 m) (worst of 50 problem
+// seeds, 60 inliers). Hence floors of 3 mm and 5 mm instead of the 1 mm. That RANSAC itself
+// loses nothing is checked much tighter: against that oracle, and exactly on noise-free data.
 struct Bounds {
   double translation_m;
   double rotation_rad;
 };
 Bounds bounds_for(bool dsec, const SE3& motion) {
   const double one_percent = 0.01 * motion.translation().norm();
-  return dsec ? Bounds{std::max(1e-3, one_percent), 0.05 * kDeg} : Bounds{std::max(3e-3, one_percent), 0.1 * kDeg};
+  return dsec ? Bounds{std::max(5e-3, one_percent), 0.05 * kDeg} : Bounds{std::max(3e-3, one_percent), 0.1 * kDeg};
 }
 double max_translation_err_m(const SE3& motion) { return bounds_for(false, motion).translation_m; }
 constexpr double kMaxRotationErrRad = 0.1 * kDeg;
@@ -176,6 +177,51 @@ TEST(Ransac, PriorDoesNotChangeTheAnswer) {
   ASSERT_TRUE(e0.ok());
   ASSERT_TRUE(e1.ok());
   EXPECT_THAT(e1.T_cur_prev, SE3Near(e0.T_cur_prev, 1e-6, 1e-7));
+}
+
+// Adaptive stop: fewer hypotheses on easy data, the same answer, still deterministic; with many
+// outliers it needs more draws than with few.
+TEST(Ransac, ConfidenceStopsEarlyWithTheSameAnswer) {
+  EstimationConfig adaptive;
+  adaptive.ransac.confidence = 0.999;
+  std::uint32_t hyp_few_outliers = 0;
+  for (const double outliers : {0.0, 0.3, 0.6}) {
+    const test::PoseProblem p = test::make_pose_problem(test::dsec_like(150, outliers));
+    Rng a = Rng::derive(2, "ransac", 0);
+    Rng b = Rng::derive(2, "ransac", 0);
+    const MotionEstimate full = estimate_motion(p.quads, p.camera, EstimationConfig{}, a, SE3());
+    const MotionEstimate fast = estimate_motion(p.quads, p.camera, adaptive, b, SE3());
+    ASSERT_TRUE(full.ok());
+    ASSERT_TRUE(fast.ok());
+    EXPECT_THAT(fast.T_cur_prev, SE3Near(full.T_cur_prev, 1e-6, 1e-7)) << outliers;
+    EXPECT_EQ(fast.inlier_indices, full.inlier_indices);
+    EXPECT_EQ(full.ransac.hypotheses, 200U);
+    EXPECT_LT(fast.ransac.hypotheses, 200U) << outliers;
+    // With w the true inlier ratio, 1 - (1 - w³)^k >= 0.999 needs k >= 7 (w = 0.7) or 107 (w = 0.4).
+    if (outliers == 0.0) hyp_few_outliers = fast.ransac.hypotheses;
+    if (outliers == 0.6) {
+      EXPECT_GT(fast.ransac.hypotheses, hyp_few_outliers);
+    }
+    Rng c = Rng::derive(2, "ransac", 0);
+    const MotionEstimate again = estimate_motion(p.quads, p.camera, adaptive, c, SE3());
+    EXPECT_EQ(again.ransac.hypotheses, fast.ransac.hypotheses);
+    EXPECT_EQ(again.T_cur_prev.matrix(), fast.T_cur_prev.matrix());
+  }
+}
+
+// Hovering: no motion gives (nearly) no motion, never a drift of the noise's making.
+TEST(Ransac, ZeroMotion) {
+  for (const bool dsec : {false, true}) {
+    test::PoseProblemOptions o = dsec ? test::dsec_like(80, 0.3) : test::mvsec_like(80, 0.3);
+    o.T_cur_prev = SE3();
+    const test::PoseProblem p = test::make_pose_problem(o);
+    Rng rng = Rng::derive(0, "ransac", 9);
+    const MotionEstimate est = estimate_motion(p.quads, p.camera, EstimationConfig{}, rng, SE3());
+    ASSERT_TRUE(est.ok());
+    const Bounds b = bounds_for(dsec, SE3());
+    EXPECT_THAT(est.T_cur_prev, SE3Near(SE3(), b.translation_m, b.rotation_rad));
+    EXPECT_THAT(est.T_cur_prev, SE3Near(oracle_estimate(p, EstimationConfig{}), 1e-6, 1e-7));
+  }
 }
 
 TEST(Ransac, StatusNames) {

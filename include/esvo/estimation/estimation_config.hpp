@@ -18,6 +18,10 @@ struct RansacConfig {
   int min_inliers = 6;                // fewer: the estimate fails
   int hypothesis_max_iterations = 10;        // Gauss-Newton iterations of one 3-point hypothesis
   double hypothesis_convergence_step = 1e-6;  // |δ| at which a hypothesis has converged (libviso2: 1e-6)
+  // Adaptive stop (deterministic: depends only on the data and the draws): after k hypotheses, stop
+  // once 1 - (1 - w³)^k >= confidence, w = best inlier count / usable quads, i.e. an all-inlier sample
+  // has been drawn with that probability. 0 disables it: always `iterations` hypotheses (libviso2).
+  double confidence = 0.0;
   bool operator==(const RansacConfig&) const = default;
 };
 
@@ -49,6 +53,9 @@ void visit_fields(V& v, RansacConfig& c) {
           config::in_range(1, 1000));
   v.field("hypothesis_convergence_step", c.hypothesis_convergence_step,
           "a hypothesis has converged when the update norm is below this", config::greater_than(0.0));
+  v.field("confidence", c.confidence,
+          "stop early once an all-inlier sample was drawn with this probability (0: never, libviso2)",
+          config::in_range(0.0, 0.999999));
 }
 template <class V>
 void visit_fields(V& v, PoseSolverConfig& c) {

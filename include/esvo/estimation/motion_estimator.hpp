@@ -11,6 +11,8 @@
 //      max(|r_left|, |r_right|) < inlier_threshold_px (both current views within the threshold).
 //      The best hypothesis has the most inliers; ties keep the first one found. Counting stops early
 //      once a hypothesis cannot beat the best one any more (deterministic; the result is unchanged).
+//      With ransac.confidence > 0 the loop stops early once an all-inlier sample has been drawn with
+//      that probability (standard RANSAC bound on the best inlier ratio; deterministic).
 //      No valid hypothesis: SolverFailed.
 //   3. Gauss-Newton from the best hypothesis on its inliers (pose_solver), inliers recomputed at the
 //      refined pose, Gauss-Newton again on them, and the inliers recomputed once more at the final
