@@ -131,6 +131,34 @@ TEST(StereoResidual, AnalyticJacobianMatchesNumeric) {
   EXPECT_GT(checked, 150);
 }
 
+// The solver's specialised accumulation equals Σ JᵀJ, -Σ Jᵀr of the (numerically checked) residual.
+TEST(PoseSolver, NormalEquationsMatchTheResidualJacobians) {
+  for (const bool dsec : {false, true}) {
+    const test::PoseProblem p = test::make_pose_problem(dsec ? test::dsec_like(40, 0.3) : test::mvsec_like(40, 0.3));
+    const std::vector<StereoPoint> pts = points_of(p);
+    for (const SE3& T : {SE3(), p.T_cur_prev, SE3::exp((Vec6() << 0.1, 0.05, -0.1, 0.05, -0.03, 0.02).finished())}) {
+      Mat6 H_ref = Mat6::Zero();
+      Vec6 b_ref = Vec6::Zero();
+      double cost_ref = 0.0;
+      for (const StereoPoint& s : pts) {
+        Vec4 r;
+        Mat46 J;
+        ASSERT_TRUE(stereo_residual(p.camera, T, s, &r, &J));
+        H_ref += J.transpose() * J;
+        b_ref -= J.transpose() * r;
+        cost_ref += r.squaredNorm();
+      }
+      Mat6 H;
+      Vec6 b;
+      const double cost = normal_equations(pts, p.camera, T, &H, &b);
+      EXPECT_NEAR(cost, cost_ref, 1e-12 * cost_ref);
+      EXPECT_LT((H - H_ref).cwiseAbs().maxCoeff(), 1e-12 * H_ref.cwiseAbs().maxCoeff());
+      EXPECT_LT((b - b_ref).cwiseAbs().maxCoeff(), 1e-12 * b_ref.cwiseAbs().maxCoeff());
+      EXPECT_EQ(H, H.transpose());
+    }
+  }
+}
+
 TEST(JacobianCheck, FailsOnAWrongJacobian) {
   const auto f = [](const Vec2& x) { return Vec2(x(0) * x(1), std::sin(x(0))); };
   Mat2 J_right;

@@ -35,6 +35,12 @@ inline constexpr double kRelativePivotTolerance = 1e-12;
                                       const SE3& T_init, int max_iterations, double convergence_step,
                                       int max_step_halvings = kMaxStepHalvings) noexcept;
 
+// The normal equations at T: H = Σ JᵀJ (symmetric), b = -Σ Jᵀ r, so that the Gauss-Newton step
+// solves H δ = b; returns the cost Σ |r_i|², +inf if a point lands behind the camera (H, b then
+// unspecified). The solver's own (specialised) accumulation, exposed for tests and diagnostics.
+[[nodiscard]] double normal_equations(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,
+                                      const SE3& T_cur_prev, Mat6* H, Vec6* b) noexcept;
+
 // Σ |r_i|² of `points` under T; +inf if a point lands behind the camera.
 [[nodiscard]] double reprojection_cost(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,
                                        const SE3& T_cur_prev) noexcept;
