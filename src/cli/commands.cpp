@@ -11,12 +11,14 @@
 namespace esvo::cli {
 
 // One setup function per subcommand (cmd_<name>.cpp).
+Action setup_corners(CLI::App& app, const GlobalOptions& global);
 Action setup_run(CLI::App& app, const GlobalOptions& global);
 Action setup_validate(CLI::App& app, const GlobalOptions& global);
 Action setup_version(CLI::App& app, const GlobalOptions& global);
 
 const std::vector<Command>& command_table() {
   static const std::vector<Command> kCommands = {
+      {"corners", "Run the Arc* corner detector on the events of one camera and write the corners", &setup_corners},
       {"run", "Run the stereo odometry on a sequence and evaluate it", &setup_run},
       {"validate", "Parse and validate a config; print it resolved, or every problem", &setup_validate},
       {"version", "Print the version and git describe", &setup_version},

@@ -1,0 +1,165 @@
+#pragma once
+// Event maps of one camera (the "SAE" of Arc*) and the Arc* corner detector (Alzugaray & Chli 2018),
+// exactly as ../shared/method.md "Arc* exactly" states.
+//
+// Timestamps are unit-agnostic int64 ticks: the filter constant kappa is given in the same unit
+// (µs in the core; the `corners` command on ECD text uses exact ns, so that the results match the
+// reference that compares double seconds). Events must be fed in non-decreasing time order.
+//
+// State: per polarity p, t_last[p] (every event) and t_ref[p] (only events that pass the filter),
+// flat int64 arrays sized from the sensor, initialised to kLongAgo (far in the past, yet t - kLongAgo
+// and kLongAgo + kappa cannot overflow for any |t| < 2^61).
+//
+// Memory layout: t_last is interleaved by polarity ([2 * pixel + p]) so that the filter reads one
+// cache line; t_ref is one array per polarity so that a circle reads only its own polarity.
+// The circles are precomputed as flat-index deltas; the per-event work allocates nothing.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "esvo/common/types.hpp"
+
+namespace esvo::frontend {
+
+inline constexpr std::int64_t kLongAgo = std::numeric_limits<std::int64_t>::min() / 4;
+inline constexpr int kArcStarBorderPx = 4;
+
+// Circle offsets (dx, dy) in the fixed order of the reference.
+inline constexpr int kSmallCircleSize = 16;
+inline constexpr int kLargeCircleSize = 20;
+inline constexpr std::array<std::array<int, 2>, kSmallCircleSize> kSmallCircle{{
+    {0, 3}, {1, 3}, {2, 2}, {3, 1}, {3, 0}, {3, -1}, {2, -2}, {1, -3},
+    {0, -3}, {-1, -3}, {-2, -2}, {-3, -1}, {-3, 0}, {-3, 1}, {-2, 2}, {-1, 3}}};
+inline constexpr std::array<std::array<int, 2>, kLargeCircleSize> kLargeCircle{{
+    {0, 4}, {1, 4}, {2, 3}, {3, 2}, {4, 1}, {4, 0}, {4, -1}, {3, -2}, {2, -3}, {1, -4},
+    {0, -4}, {-1, -4}, {-2, -3}, {-3, -2}, {-4, -1}, {-4, 0}, {-4, 1}, {-3, 2}, {-2, 3}, {-1, 4}}};
+
+// The arc rule on one circle of n values (method.md step 4): true if the newest arc has a length
+// in [1, M] or [n - M, n - m]. Exposed for tests; `v` holds the n circle values in circle order.
+template <int N, int MinArc, int MaxArc>
+[[nodiscard]] inline bool arc_passes(const std::int64_t* v) noexcept {
+  static_assert(N > 2 * MaxArc - 2 && MinArc >= 1 && MinArc <= MaxArc);
+  int k = 0;
+  std::int64_t newest = v[0];
+  for (int i = 1; i < N; ++i) {
+    if (v[i] > newest) {
+      newest = v[i];
+      k = i;
+    }
+  }
+  std::int64_t seg_min = newest;
+  int left = k == 0 ? N - 1 : k - 1;
+  int right = k == N - 1 ? 0 : k + 1;
+  std::int64_t left_val = v[left];
+  std::int64_t right_val = v[right];
+  std::int64_t left_min = left_val;
+  std::int64_t right_min = right_val;
+  // Unconditional part: it = 1 .. m-1.
+  for (int it = 1; it < MinArc; ++it) {
+    if (right_val > left_val) {
+      if (right_min < seg_min) seg_min = right_min;
+      right = right == N - 1 ? 0 : right + 1;
+      right_val = v[right];
+      if (right_val < right_min) right_min = right_val;
+    } else {
+      if (left_min < seg_min) seg_min = left_min;
+      left = left == 0 ? N - 1 : left - 1;
+      left_val = v[left];
+      if (left_val < left_min) left_min = left_val;
+    }
+  }
+  int size = MinArc;
+  for (int it = MinArc; it < N; ++it) {
+    if (right_val > left_val) {
+      if (right_val >= seg_min) {
+        size = it + 1;
+        if (right_min < seg_min) seg_min = right_min;
+      }
+      right = right == N - 1 ? 0 : right + 1;
+      right_val = v[right];
+      if (right_val < right_min) right_min = right_val;
+    } else {
+      if (left_val >= seg_min) {
+        size = it + 1;
+        if (left_min < seg_min) seg_min = left_min;
+      }
+      left = left == 0 ? N - 1 : left - 1;
+      left_val = v[left];
+      if (left_val < left_min) left_min = left_val;
+    }
+  }
+  return size <= MaxArc || (size >= N - MaxArc && size <= N - MinArc);
+}
+
+class ArcStarDetector {
+ public:
+  // `filter_ticks` = kappa in the unit of the timestamps fed to process(). Throws ConfigError-free
+  // esvo::Error if the sensor is smaller than 1x1 or kappa is negative (caller contract).
+  ArcStarDetector(SensorSize sensor, std::int64_t filter_ticks);
+
+  // Updates the maps with event (t, x, y, polarity: true = positive) and returns whether Arc* flags
+  // it as a corner. Throws DataError if (x, y) lies outside the sensor (checked before any access).
+  bool process(std::int64_t t, int x, int y, bool positive) {
+    if (static_cast<unsigned>(x) >= static_cast<unsigned>(width_) ||
+        static_cast<unsigned>(y) >= static_cast<unsigned>(height_)) {
+      throw_out_of_range(x, y);
+    }
+    const std::size_t pixel = static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) +
+                              static_cast<std::size_t>(x);
+    const int p = positive ? 1 : 0;
+    std::int64_t* last = &t_last_[2 * pixel];
+    const std::int64_t mine = last[p];
+    const std::int64_t other = last[1 - p];
+    last[p] = t;
+    // Filter: only the first event of a burst (or after a polarity change) reaches t_ref.
+    if (!(t > mine + filter_ticks_ || other > mine)) return false;
+    std::int64_t* ref = t_ref_[p].data() + pixel;
+    *ref = t;
+    if (x < kArcStarBorderPx || x >= width_ - kArcStarBorderPx || y < kArcStarBorderPx ||
+        y >= height_ - kArcStarBorderPx) {
+      return false;
+    }
+    std::array<std::int64_t, kLargeCircleSize> v;
+    for (int i = 0; i < kSmallCircleSize; ++i) v[static_cast<std::size_t>(i)] = ref[small_delta_[static_cast<std::size_t>(i)]];
+    if (!arc_passes<kSmallCircleSize, 3, 6>(v.data())) return false;
+    for (int i = 0; i < kLargeCircleSize; ++i) v[static_cast<std::size_t>(i)] = ref[large_delta_[static_cast<std::size_t>(i)]];
+    return arc_passes<kLargeCircleSize, 4, 8>(v.data());
+  }
+
+  [[nodiscard]] const SensorSize& sensor() const noexcept { return sensor_; }
+  [[nodiscard]] std::int64_t filter_ticks() const noexcept { return filter_ticks_; }
+  // Latest event time of either polarity at flat pixel index y * W + x (kLongAgo if none).
+  [[nodiscard]] std::int64_t t_latest(std::size_t pixel) const noexcept {
+    const std::int64_t a = t_last_[2 * pixel];
+    const std::int64_t b = t_last_[2 * pixel + 1];
+    return a > b ? a : b;
+  }
+  [[nodiscard]] std::int64_t t_last(int x, int y, bool positive) const noexcept {
+    return t_last_[2 * flat(x, y) + (positive ? 1 : 0)];
+  }
+  [[nodiscard]] std::int64_t t_ref(int x, int y, bool positive) const noexcept {
+    return t_ref_[positive ? 1 : 0][flat(x, y)];
+  }
+  // Back to the initial state (every map "long ago").
+  void reset();
+
+ private:
+  [[noreturn]] void throw_out_of_range(int x, int y) const;
+  [[nodiscard]] std::size_t flat(int x, int y) const noexcept {
+    return static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x);
+  }
+
+  SensorSize sensor_;
+  int width_ = 0;
+  int height_ = 0;
+  std::int64_t filter_ticks_ = 0;
+  std::vector<std::int64_t> t_last_;                 // [2 * pixel + polarity]
+  std::array<std::vector<std::int64_t>, 2> t_ref_;   // [polarity][pixel]
+  std::array<std::ptrdiff_t, kSmallCircleSize> small_delta_{};
+  std::array<std::ptrdiff_t, kLargeCircleSize> large_delta_{};
+};
+
+}  // namespace esvo::frontend
