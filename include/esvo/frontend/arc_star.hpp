@@ -37,11 +37,15 @@ inline constexpr std::array<std::array<int, 2>, kLargeCircleSize> kLargeCircle{{
     {0, 4}, {1, 4}, {2, 3}, {3, 2}, {4, 1}, {4, 0}, {4, -1}, {3, -2}, {2, -3}, {1, -4},
     {0, -4}, {-1, -4}, {-2, -3}, {-3, -2}, {-4, -1}, {-4, 0}, {-4, 1}, {-3, 2}, {-2, 3}, {-1, 4}}};
 
-// The arc rule on one circle of n values (method.md step 4): true if the newest arc has a length
-// in [1, M] or [n - M, n - m]. Exposed for tests; `v` holds the n circle values in circle order.
-template <int N, int MinArc, int MaxArc>
-[[nodiscard]] inline bool arc_passes(const std::int64_t* v) noexcept {
-  static_assert(N > 2 * MaxArc - 2 && MinArc >= 1 && MinArc <= MaxArc);
+// The length of the newest arc on one circle of N values (method.md step 4); `v` holds the circle
+// values in circle order. `on_step(it, index)` is called for every frontier step it = 1 .. N-1 with the
+// circle index taken (tests observe the traversal order with it; pass a no-op otherwise).
+struct NoArcTrace {
+  void operator()(int /*it*/, int /*index*/) const noexcept {}
+};
+template <int N, int MinArc, class OnStep = NoArcTrace>
+[[nodiscard]] inline int arc_length(const std::int64_t* v, OnStep&& on_step = {}) noexcept {
+  static_assert(N > 2 && MinArc >= 1 && MinArc < N);
   int k = 0;
   std::int64_t newest = v[0];
   for (int i = 1; i < N; ++i) {
@@ -60,11 +64,13 @@ template <int N, int MinArc, int MaxArc>
   // Unconditional part: it = 1 .. m-1.
   for (int it = 1; it < MinArc; ++it) {
     if (right_val > left_val) {
+      on_step(it, right);
       if (right_min < seg_min) seg_min = right_min;
       right = right == N - 1 ? 0 : right + 1;
       right_val = v[right];
       if (right_val < right_min) right_min = right_val;
     } else {
+      on_step(it, left);
       if (left_min < seg_min) seg_min = left_min;
       left = left == 0 ? N - 1 : left - 1;
       left_val = v[left];
@@ -74,6 +80,7 @@ template <int N, int MinArc, int MaxArc>
   int size = MinArc;
   for (int it = MinArc; it < N; ++it) {
     if (right_val > left_val) {
+      on_step(it, right);
       if (right_val >= seg_min) {
         size = it + 1;
         if (right_min < seg_min) seg_min = right_min;
@@ -82,6 +89,7 @@ template <int N, int MinArc, int MaxArc>
       right_val = v[right];
       if (right_val < right_min) right_min = right_val;
     } else {
+      on_step(it, left);
       if (left_val >= seg_min) {
         size = it + 1;
         if (left_min < seg_min) seg_min = left_min;
@@ -91,6 +99,14 @@ template <int N, int MinArc, int MaxArc>
       if (left_val < left_min) left_min = left_val;
     }
   }
+  return size;
+}
+
+// The arc rule: the circle passes if the newest arc length is <= M or in [N - M, N - m].
+template <int N, int MinArc, int MaxArc>
+[[nodiscard]] inline bool arc_passes(const std::int64_t* v) noexcept {
+  static_assert(MinArc <= MaxArc && MaxArc < N);
+  const int size = arc_length<N, MinArc>(v);
   return size <= MaxArc || (size >= N - MaxArc && size <= N - MinArc);
 }
 
