@@ -18,6 +18,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include "esvo/common/types.hpp"
@@ -37,77 +38,89 @@ inline constexpr std::array<std::array<int, 2>, kLargeCircleSize> kLargeCircle{{
     {0, 4}, {1, 4}, {2, 3}, {3, 2}, {4, 1}, {4, 0}, {4, -1}, {3, -2}, {2, -3}, {1, -4},
     {0, -4}, {-1, -4}, {-2, -3}, {-3, -2}, {-4, -1}, {-4, 0}, {-4, 1}, {-3, 2}, {-2, 3}, {-1, 4}}};
 
-// The length of the newest arc on one circle of N values (method.md step 4); `v` holds the circle
-// values in circle order. `on_step(it, index)` is called for every frontier step it = 1 .. N-1 with the
-// circle index taken (tests observe the traversal order with it; pass a no-op otherwise).
+// The length of the newest arc on one circle of N values (method.md step 4).
+// `w` holds the circle values in circle order TWICE (w[i] == w[i + N], 2N values), so that both
+// frontiers move without a modulo: right runs k+1, k+2, ... and left k+N-1, k+N-2, ... .
+// `on_step(it, index)` is called for every frontier step it = 1 .. N-1 with the circle index taken
+// (tests observe the traversal order with it; the default does nothing and compiles away).
 struct NoArcTrace {
   void operator()(int /*it*/, int /*index*/) const noexcept {}
 };
 template <int N, int MinArc, class OnStep = NoArcTrace>
-[[nodiscard]] inline int arc_length(const std::int64_t* v, OnStep&& on_step = {}) noexcept {
+[[nodiscard]] inline int arc_length_doubled(const std::int64_t* w, OnStep&& on_step = {}) noexcept {
   static_assert(N > 2 && MinArc >= 1 && MinArc < N);
   int k = 0;
-  std::int64_t newest = v[0];
-  for (int i = 1; i < N; ++i) {
-    if (v[i] > newest) {
-      newest = v[i];
+  std::int64_t seg_min = w[0];
+  for (int i = 1; i < N; ++i) {  // the first maximum in circle order
+    if (w[i] > seg_min) {
+      seg_min = w[i];
       k = i;
     }
   }
-  std::int64_t seg_min = newest;
-  int left = k == 0 ? N - 1 : k - 1;
-  int right = k == N - 1 ? 0 : k + 1;
-  std::int64_t left_val = v[left];
-  std::int64_t right_val = v[right];
-  std::int64_t left_min = left_val;
+  int right = k + 1;
+  int left = k + N - 1;
+  std::int64_t right_val = w[right];
+  std::int64_t left_val = w[left];
   std::int64_t right_min = right_val;
-  // Unconditional part: it = 1 .. m-1.
-  for (int it = 1; it < MinArc; ++it) {
-    if (right_val > left_val) {
-      on_step(it, right);
+  std::int64_t left_min = left_val;
+  // Plain branches: measured faster than a select-only (cmov) loop, because with branches the loads
+  // leave the dependency chain (the branch predictor runs ahead).
+  for (int it = 1; it < MinArc; ++it) {  // it < m: unconditional
+    if (right_val > left_val) {          // ties go left
+      on_step(it, right % N);
       if (right_min < seg_min) seg_min = right_min;
-      right = right == N - 1 ? 0 : right + 1;
-      right_val = v[right];
+      right_val = w[++right];
       if (right_val < right_min) right_min = right_val;
     } else {
-      on_step(it, left);
+      on_step(it, left % N);
       if (left_min < seg_min) seg_min = left_min;
-      left = left == 0 ? N - 1 : left - 1;
-      left_val = v[left];
+      left_val = w[--left];
       if (left_val < left_min) left_min = left_val;
     }
   }
   int size = MinArc;
-  for (int it = MinArc; it < N; ++it) {
+  for (int it = MinArc; it < N; ++it) {  // it >= m: only if the side is not older than the segment
     if (right_val > left_val) {
-      on_step(it, right);
+      on_step(it, right % N);
       if (right_val >= seg_min) {
         size = it + 1;
         if (right_min < seg_min) seg_min = right_min;
       }
-      right = right == N - 1 ? 0 : right + 1;
-      right_val = v[right];
+      right_val = w[++right];
       if (right_val < right_min) right_min = right_val;
     } else {
-      on_step(it, left);
+      on_step(it, left % N);
       if (left_val >= seg_min) {
         size = it + 1;
         if (left_min < seg_min) seg_min = left_min;
       }
-      left = left == 0 ? N - 1 : left - 1;
-      left_val = v[left];
+      left_val = w[--left];
       if (left_val < left_min) left_min = left_val;
     }
   }
   return size;
 }
 
+// Same on N values given once (copies them into a doubled buffer).
+template <int N, int MinArc, class OnStep = NoArcTrace>
+[[nodiscard]] inline int arc_length(const std::int64_t* v, OnStep&& on_step = {}) noexcept {
+  std::array<std::int64_t, 2 * N> w;
+  for (int i = 0; i < N; ++i) {
+    w[static_cast<std::size_t>(i)] = v[i];
+    w[static_cast<std::size_t>(i + N)] = v[i];
+  }
+  return arc_length_doubled<N, MinArc>(w.data(), std::forward<OnStep>(on_step));
+}
+
+[[nodiscard]] constexpr bool arc_length_passes(int size, int n, int min_arc, int max_arc) noexcept {
+  return size <= max_arc || (size >= n - max_arc && size <= n - min_arc);
+}
+
 // The arc rule: the circle passes if the newest arc length is <= M or in [N - M, N - m].
 template <int N, int MinArc, int MaxArc>
 [[nodiscard]] inline bool arc_passes(const std::int64_t* v) noexcept {
   static_assert(MinArc <= MaxArc && MaxArc < N);
-  const int size = arc_length<N, MinArc>(v);
-  return size <= MaxArc || (size >= N - MaxArc && size <= N - MinArc);
+  return arc_length_passes(arc_length<N, MinArc>(v), N, MinArc, MaxArc);
 }
 
 class ArcStarDetector {
@@ -138,12 +151,36 @@ class ArcStarDetector {
         y >= height_ - kArcStarBorderPx) {
       return false;
     }
-    std::array<std::int64_t, kLargeCircleSize> v;
-    for (int i = 0; i < kSmallCircleSize; ++i) v[static_cast<std::size_t>(i)] = ref[small_delta_[static_cast<std::size_t>(i)]];
-    if (!arc_passes<kSmallCircleSize, 3, 6>(v.data())) return false;
-    for (int i = 0; i < kLargeCircleSize; ++i) v[static_cast<std::size_t>(i)] = ref[large_delta_[static_cast<std::size_t>(i)]];
-    return arc_passes<kLargeCircleSize, 4, 8>(v.data());
+    std::array<std::int64_t, 2 * kLargeCircleSize> w;
+    for (std::size_t i = 0; i < kSmallCircleSize; ++i) {
+      const std::int64_t value = ref[small_delta_[i]];
+      w[i] = value;
+      w[i + kSmallCircleSize] = value;
+    }
+    if (!arc_length_passes(arc_length_doubled<kSmallCircleSize, 3>(w.data()), kSmallCircleSize, 3, 6)) return false;
+    for (std::size_t i = 0; i < kLargeCircleSize; ++i) {
+      const std::int64_t value = ref[large_delta_[i]];
+      w[i] = value;
+      w[i + kLargeCircleSize] = value;
+    }
+    return arc_length_passes(arc_length_doubled<kLargeCircleSize, 4>(w.data()), kLargeCircleSize, 4, 8);
   }
+
+  // Processes events [begin, end) of `chunk` in order and calls on_corner(i) for every corner.
+  // Same result as process() on each event; faster on large sensors because the map lines of the
+  // event `kPrefetchDistance` ahead are prefetched (the maps are much larger than the caches).
+  template <class OnCorner>
+  void process_range(const EventChunk& chunk, std::size_t begin, std::size_t end, OnCorner&& on_corner) {
+    const std::int64_t* t = chunk.t_us.data();
+    const std::uint16_t* xs = chunk.x.data();
+    const std::uint16_t* ys = chunk.y.data();
+    const std::int8_t* ps = chunk.polarity.data();
+    for (std::size_t i = begin; i < end; ++i) {
+      if (i + kPrefetchDistance < end) prefetch(xs[i + kPrefetchDistance], ys[i + kPrefetchDistance], ps[i + kPrefetchDistance] > 0);
+      if (process(t[i], xs[i], ys[i], ps[i] > 0)) on_corner(i);
+    }
+  }
+  static constexpr std::size_t kPrefetchDistance = 8;
 
   [[nodiscard]] const SensorSize& sensor() const noexcept { return sensor_; }
   [[nodiscard]] std::int64_t filter_ticks() const noexcept { return filter_ticks_; }
@@ -164,6 +201,21 @@ class ArcStarDetector {
 
  private:
   [[noreturn]] void throw_out_of_range(int x, int y) const;
+  void prefetch(int x, int y, bool positive) const noexcept {
+    if (x >= width_ || y >= height_) return;  // process() will throw on it
+    const std::size_t pixel = flat(x, y);
+    __builtin_prefetch(&t_last_[2 * pixel], 1, 3);
+    if (x < kArcStarBorderPx || x >= width_ - kArcStarBorderPx || y < kArcStarBorderPx ||
+        y >= height_ - kArcStarBorderPx) {
+      return;
+    }
+    const std::int64_t* ref = t_ref_[positive ? 1 : 0].data() + pixel - kArcStarBorderPx;
+    for (int dy = -kArcStarBorderPx; dy <= kArcStarBorderPx; ++dy) {
+      const std::int64_t* row = ref + static_cast<std::ptrdiff_t>(dy) * width_;
+      __builtin_prefetch(row, 0, 3);
+      __builtin_prefetch(row + 2 * kArcStarBorderPx, 0, 3);
+    }
+  }
   [[nodiscard]] std::size_t flat(int x, int y) const noexcept {
     return static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x);
   }
