@@ -28,6 +28,7 @@ struct FeatureConfig {
   double dedup_radius_px = 1.0;
   int bucket_size_px = 16;
   int max_per_bucket = 4;
+  int max_buffered_corners = 50'000;  // per camera; the oldest are dropped beyond it (memory bound)
   bool operator==(const FeatureConfig&) const = default;
 };
 
@@ -41,6 +42,7 @@ struct StereoMatchConfig {
   double max_depth_m = 10.0;
   double max_row_diff_px = 1.0;
   double min_zncc = 0.8;
+  bool subpixel = true;  // dense_row: parabola fit of the ZNCC over the neighbouring disparities
   bool operator==(const StereoMatchConfig&) const = default;
 };
 
@@ -80,7 +82,9 @@ void visit_fields(V& v, FeatureConfig& c) {
           config::at_least<std::int64_t>(0));
   v.field("dedup_radius_px", c.dedup_radius_px, "suppress corners closer than this [px]", config::at_least(0.0));
   v.field("bucket_size_px", c.bucket_size_px, "bucket side for spreading features [px]", config::in_range(1, 1024));
-  v.field("max_per_bucket", c.max_per_bucket, "features kept per bucket", config::at_least(1));
+  v.field("max_per_bucket", c.max_per_bucket, "features kept per bucket (newest first)", config::in_range(1, 65535));
+  v.field("max_buffered_corners", c.max_buffered_corners, "corners kept between estimates per camera (oldest dropped)",
+          config::at_least(1));
 }
 template <class V>
 void visit_fields(V& v, StereoMatchConfig& c) {
@@ -89,6 +93,7 @@ void visit_fields(V& v, StereoMatchConfig& c) {
   v.field("max_depth_m", c.max_depth_m, "farthest depth searched [m] (sets the min disparity)", config::greater_than(0.0));
   v.field("max_row_diff_px", c.max_row_diff_px, "rectified row tolerance [px]", config::in_range(0.0, 5.0));
   v.field("min_zncc", c.min_zncc, "minimum normalised ZNCC", config::in_range(-1.0, 1.0));
+  v.field("subpixel", c.subpixel, "dense_row: sub-pixel disparity by a parabola fit");
 }
 template <class V>
 void visit_fields(V& v, TemporalMatchConfig& c) {

@@ -1,0 +1,91 @@
+#pragma once
+// The stereo frontend of the VO core: per-camera event maps + Arc*, the corners since the previous
+// estimate, and at each estimate time the features, descriptors, stereo / temporal / circular matches.
+//
+// Memory is bounded whatever the sequence length: the maps (sensor-sized), the corners since the
+// previous frame (capped by features.max_buffered_corners, oldest dropped), and the previous frame's
+// stereo features.
+
+#include <cstdint>
+#include <vector>
+
+#include "esvo/common/types.hpp"
+#include "esvo/frontend/arc_star.hpp"
+#include "esvo/frontend/frontend_config.hpp"
+#include "esvo/frontend/matching.hpp"
+#include "esvo/frontend/time_surface.hpp"
+#include "esvo/geometry/stereo_features.hpp"
+#include "esvo/geometry/stereo_rig.hpp"
+
+namespace esvo::frontend {
+
+struct FrameStats {
+  std::uint32_t corners_left = 0, corners_right = 0, features_left = 0, stereo_matches = 0,
+                temporal_matches = 0, circular_matches = 0;
+};
+
+struct FrameResult {
+  FrameStats stats;
+  std::vector<QuadMatch> quads;
+};
+
+class StereoFrontend {
+ public:
+  // The LUTs are those of rig.left / rig.right (raw sizes must equal the cameras' sensors: esvo::Error).
+  StereoFrontend(const StereoRig& rig, RectificationLut left_lut, RectificationLut right_lut,
+                 const FrontendConfig& config);
+
+  // Feeds events [begin, end) of one camera's chunk, in time order (updates the event maps, runs
+  // Arc*, keeps the corners). Throws DataError for an event outside the sensor.
+  void process(CameraId camera, const EventChunk& chunk, std::size_t begin, std::size_t end);
+
+  // Builds the frame at estimate time t_us (all events with t < t_us have been processed): selects
+  // the features (corners in [previous frame, t_us) or [t_us - corner_window, t_us), newest first,
+  // dedup, bucketing), computes descriptors, stereo-matches, temporally matches against the previous
+  // frame (predicted motion T_cur_prev if given, else identity), circular check. Keeps this frame's
+  // stereo matches as the previous frame for the next call.
+  FrameResult make_frame(std::int64_t t_us, const SE3* predicted_T_cur_prev);
+
+  // Introspection (tests, diagnostics).
+  [[nodiscard]] const ArcStarDetector& maps(CameraId camera) const noexcept { return cam(camera).maps; }
+  [[nodiscard]] const std::vector<StereoFeature>& previous_features() const noexcept { return prev_; }
+  [[nodiscard]] const std::vector<FeaturePoint>& current_left_features() const noexcept { return left_features_; }
+  [[nodiscard]] std::uint64_t dropped_corners() const noexcept { return dropped_corners_; }
+  [[nodiscard]] std::size_t buffered_corners(CameraId camera) const noexcept { return cam(camera).corners.size(); }
+  [[nodiscard]] const RectifiedStereoCamera& rectified_camera() const noexcept { return rect_cam_; }
+
+ private:
+  struct Corner {
+    std::int64_t t_us;
+    std::uint16_t x, y;
+  };
+  struct Camera {
+    ArcStarDetector maps;
+    RectificationLut lut;
+    RectifiedTimeSurface surface;
+    std::vector<Corner> corners;  // time order
+  };
+  [[nodiscard]] Camera& cam(CameraId id) noexcept { return id == CameraId::Left ? left_ : right_; }
+  [[nodiscard]] const Camera& cam(CameraId id) const noexcept { return id == CameraId::Left ? left_ : right_; }
+  // Features of one camera from its corners in [lo, t_us), newest first.
+  std::uint32_t select_features(Camera& c, std::int64_t lo, std::int64_t t_us, bool bucketing,
+                                std::vector<FeaturePoint>* out);
+
+  FrontendConfig config_;
+  RectifiedStereoCamera rect_cam_;
+  Camera left_;
+  Camera right_;
+  FeatureSelector selector_;
+  DisparityRange disparity_;
+  DenseRowScratch scratch_;
+  std::vector<FeaturePoint> left_features_;
+  std::vector<FeaturePoint> right_features_;
+  std::vector<StereoFeature> cur_;
+  std::vector<StereoFeature> prev_;
+  bool have_prev_ = false;
+  bool have_frame_ = false;
+  std::int64_t last_frame_us_ = 0;
+  std::uint64_t dropped_corners_ = 0;
+};
+
+}  // namespace esvo::frontend

@@ -1,0 +1,75 @@
+#pragma once
+// Time-surface patches on the stereo-rectified grid, computed only where they are needed, and ZNCC.
+//
+// tau(x, t) = exp(-(t - t_last(x)) / decay), t_last of either polarity (0 where no event ever came).
+// A rectified pixel (u, v) samples the raw maps at the NEAREST raw pixel of rect_to_raw(u, v)
+// (choice: nearest, not bilinear — interpolating timestamps across an edge mixes two fronts, and the
+// optional box filter below already smooths; a rectified pixel without a raw pixel reads 0).
+// Smoothing box3 = the 3x3 mean on the rectified grid under each descriptor sample (method.md found a
+// light mean essential): a 5x5 descriptor reads a 7x7 rectified window.
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "esvo/frontend/arc_star.hpp"
+#include "esvo/frontend/frontend_config.hpp"
+#include "esvo/geometry/stereo_rig.hpp"
+
+namespace esvo::frontend {
+
+inline constexpr int kPatchRadius = 2;
+inline constexpr int kPatchSide = 2 * kPatchRadius + 1;
+inline constexpr int kPatchSize = kPatchSide * kPatchSide;
+
+// Zero-mean, unit-norm 5x5 patch (row-major): ZNCC of two descriptors = their dot product.
+using Descriptor = std::array<float, kPatchSize>;
+
+// ZNCC of two raw patches of n values in [-1, 1]; 0 if either is constant (no NaN).
+[[nodiscard]] double zncc(const float* a, const float* b, int n) noexcept;
+// Subtracts the mean and divides by the norm; false (out unchanged) if the patch is (nearly) constant.
+[[nodiscard]] bool normalize_patch(const float* in, int n, float* out) noexcept;
+// ZNCC of two normalised descriptors.
+[[nodiscard]] inline double descriptor_score(const Descriptor& a, const Descriptor& b) noexcept {
+  float s = 0.0F;
+  for (int i = 0; i < kPatchSize; ++i) s += a[static_cast<std::size_t>(i)] * b[static_cast<std::size_t>(i)];
+  return static_cast<double>(s);
+}
+// 3x3 mean: `in` is rows x cols (row-major), `out` (rows-2) x (cols-2).
+void box3(const float* in, int cols, int rows, float* out) noexcept;
+
+// The rectified view of one camera's event maps.
+class RectifiedTimeSurface {
+ public:
+  RectifiedTimeSurface() = default;
+  // `lut` must have been built for a raw sensor of the maps' size (checked: esvo::Error).
+  RectifiedTimeSurface(const RectificationLut& lut, SensorSize raw_size, const TimeSurfaceConfig& config);
+
+  [[nodiscard]] const SensorSize& rect_size() const noexcept { return rect_size_; }
+  // Margin the descriptor window needs around its centre (2, or 3 with box3).
+  [[nodiscard]] int margin() const noexcept { return kPatchRadius + (smooth_ ? 1 : 0); }
+  // Nearest raw flat index seen by rectified pixel (u, v); -1 if none.
+  [[nodiscard]] std::int32_t raw_index(int u, int v) const noexcept {
+    return raw_index_[static_cast<std::size_t>(v) * static_cast<std::size_t>(rect_size_.width_px) +
+                      static_cast<std::size_t>(u)];
+  }
+  // tau on rect pixels [u0, u0 + cols) x [v0, v0 + rows), all inside the rectified image.
+  void sample(const ArcStarDetector& maps, std::int64_t t_us, int u0, int v0, int cols, int rows,
+              float* out) const noexcept;
+  // The (smoothed) time-surface values of a rect block: the values a descriptor centred at (u, v)
+  // reads are block[(v - v0) * cols + (u - u0)]. `scratch` is reused. Block must satisfy
+  // u0 - s >= 0, u0 + cols + s <= W (same for v), s = margin() - 2.
+  void block(const ArcStarDetector& maps, std::int64_t t_us, int u0, int v0, int cols, int rows,
+             std::vector<float>* scratch, std::vector<float>* out) const;
+  // The normalised descriptor centred at rect pixel (uc, vc); false if the window leaves the
+  // rectified image or the patch is flat (e.g. no events).
+  [[nodiscard]] bool descriptor(const ArcStarDetector& maps, std::int64_t t_us, int uc, int vc, Descriptor* out) const;
+
+ private:
+  SensorSize rect_size_;
+  std::vector<std::int32_t> raw_index_;
+  double inv_decay_ = 0.0;
+  bool smooth_ = true;
+};
+
+}  // namespace esvo::frontend

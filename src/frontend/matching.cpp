@@ -1,0 +1,302 @@
+#include "esvo/frontend/matching.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "esvo/common/check.hpp"
+
+namespace esvo::frontend {
+
+DisparityRange disparity_range(const RectifiedStereoCamera& cam, const StereoMatchConfig& config) noexcept {
+  const double fb = cam.f * cam.baseline_m;
+  return {fb / config.max_depth_m, fb / config.min_depth_m};
+}
+
+// --- FeatureSelector ------------------------------------------------------------------------------
+
+FeatureSelector::FeatureSelector(SensorSize rect_size, const FeatureConfig& config)
+    : size_(rect_size),
+      radius_(config.dedup_radius_px),
+      cell_px_(std::max(1.0, config.dedup_radius_px)),
+      bucket_px_(config.bucket_size_px),
+      max_per_bucket_(config.max_per_bucket) {
+  ESVO_CHECK(rect_size.width_px > 0 && rect_size.height_px > 0) << "empty rectified image";
+  ESVO_CHECK(bucket_px_ > 0 && max_per_bucket_ > 0) << "bucketing " << bucket_px_ << " " << max_per_bucket_;
+  cells_x_ = static_cast<int>(std::ceil(rect_size.width_px / cell_px_)) + 1;
+  cells_y_ = static_cast<int>(std::ceil(rect_size.height_px / cell_px_)) + 1;
+  head_.assign(static_cast<std::size_t>(cells_x_) * static_cast<std::size_t>(cells_y_), -1);
+  buckets_x_ = (rect_size.width_px + bucket_px_ - 1) / bucket_px_;
+  buckets_y_ = (rect_size.height_px + bucket_px_ - 1) / bucket_px_;
+  bucket_count_.assign(static_cast<std::size_t>(buckets_x_) * static_cast<std::size_t>(buckets_y_), 0);
+}
+
+void FeatureSelector::clear() {
+  for (const std::int32_t c : touched_) head_[static_cast<std::size_t>(c)] = -1;
+  touched_.clear();
+  next_.clear();
+  points_.clear();
+  std::fill(bucket_count_.begin(), bucket_count_.end(), std::uint16_t{0});
+}
+
+int FeatureSelector::cell_of(const Vec2& p, int* cx, int* cy) const noexcept {
+  *cx = std::clamp(static_cast<int>(std::floor(p.x() / cell_px_)), 0, cells_x_ - 1);
+  *cy = std::clamp(static_cast<int>(std::floor(p.y() / cell_px_)), 0, cells_y_ - 1);
+  return *cy * cells_x_ + *cx;
+}
+
+int FeatureSelector::bucket_of(const Vec2& p) const noexcept {
+  const int bx = std::clamp(static_cast<int>(std::floor(p.x() / bucket_px_)), 0, buckets_x_ - 1);
+  const int by = std::clamp(static_cast<int>(std::floor(p.y() / bucket_px_)), 0, buckets_y_ - 1);
+  return by * buckets_x_ + bx;
+}
+
+bool FeatureSelector::admits(const Vec2& p, bool bucketing) const noexcept {
+  if (bucketing && bucket_count_[static_cast<std::size_t>(bucket_of(p))] >= max_per_bucket_) return false;
+  if (radius_ <= 0.0) return true;
+  int cx = 0, cy = 0;
+  (void)cell_of(p, &cx, &cy);
+  const double r2 = radius_ * radius_;
+  for (int y = std::max(0, cy - 1); y <= std::min(cells_y_ - 1, cy + 1); ++y) {
+    for (int x = std::max(0, cx - 1); x <= std::min(cells_x_ - 1, cx + 1); ++x) {
+      for (std::int32_t i = head_[static_cast<std::size_t>(y * cells_x_ + x)]; i >= 0;
+           i = next_[static_cast<std::size_t>(i)]) {
+        if ((points_[static_cast<std::size_t>(i)] - p).squaredNorm() <= r2) return false;
+      }
+    }
+  }
+  return true;
+}
+
+void FeatureSelector::accept(const Vec2& p) {
+  auto& count = bucket_count_[static_cast<std::size_t>(bucket_of(p))];
+  if (count < std::numeric_limits<std::uint16_t>::max()) ++count;
+  int cx = 0, cy = 0;
+  const int cell = cell_of(p, &cx, &cy);
+  auto& head = head_[static_cast<std::size_t>(cell)];
+  if (head < 0) touched_.push_back(cell);
+  next_.push_back(head);
+  head = static_cast<std::int32_t>(points_.size());
+  points_.push_back(p);
+}
+
+// --- stereo matching ------------------------------------------------------------------------------
+
+namespace {
+
+constexpr double kFlatSs = 1e-8 * kPatchSize;  // matches normalize_patch's flat threshold
+
+// ZNCC of a normalised descriptor with the 5x5 window of `block` (cols wide) at (q0, r0).
+double window_score(const Descriptor& d, const float* block, int cols, int q0, int r0) noexcept {
+  float w[kPatchSize];
+  double mean = 0.0;
+  for (int r = 0; r < kPatchSide; ++r) {
+    const float* row = block + static_cast<std::ptrdiff_t>(r0 + r) * cols + q0;
+    for (int q = 0; q < kPatchSide; ++q) {
+      w[r * kPatchSide + q] = row[q];
+      mean += row[q];
+    }
+  }
+  mean /= kPatchSize;
+  double ss = 0.0, dot = 0.0;
+  for (int i = 0; i < kPatchSize; ++i) {
+    const double c = w[i] - mean;
+    ss += c * c;
+    dot += static_cast<double>(d[static_cast<std::size_t>(i)]) * c;
+  }
+  if (ss <= kFlatSs) return 0.0;
+  return std::clamp(dot / std::sqrt(ss), -1.0, 1.0);
+}
+
+bool window_descriptor(const float* block, int cols, int q0, int r0, Descriptor* out) noexcept {
+  float w[kPatchSize];
+  for (int r = 0; r < kPatchSide; ++r) {
+    for (int q = 0; q < kPatchSide; ++q) w[r * kPatchSide + q] = block[static_cast<std::ptrdiff_t>(r0 + r) * cols + q0 + q];
+  }
+  return normalize_patch(w, kPatchSize, out->data());
+}
+
+}  // namespace
+
+std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint32_t left_index,
+                                             const RectifiedTimeSurface& right_surface,
+                                             const ArcStarDetector& right_maps, std::int64_t t_us,
+                                             const DisparityRange& range, const StereoMatchConfig& config,
+                                             DenseRowScratch* scratch) {
+  const SensorSize& rs = right_surface.rect_size();
+  const int m = right_surface.margin();
+  const int uc = left.uc, vc = left.vc;
+  // Right centres uc - d must keep the descriptor window (margin m) inside the image.
+  int d_lo = std::max(1, static_cast<int>(std::ceil(range.min_px)));
+  int d_hi = static_cast<int>(std::floor(range.max_px));
+  d_hi = std::min(d_hi, uc - m);
+  d_lo = std::max(d_lo, uc - (rs.width_px - 1 - m));
+  if (d_lo > d_hi) return std::nullopt;
+  const int dv_max = static_cast<int>(std::floor(config.max_row_diff_px));
+  const int v_lo = std::max(vc - dv_max, m);
+  const int v_hi = std::min(vc + dv_max, rs.height_px - 1 - m);
+  if (v_lo > v_hi) return std::nullopt;
+  // The block of (smoothed) values covering every candidate window.
+  const int u0 = uc - d_hi - kPatchRadius;
+  const int v0 = v_lo - kPatchRadius;
+  const int cols = (d_hi - d_lo) + kPatchSide;
+  const int rows = (v_hi - v_lo) + kPatchSide;
+  right_surface.block(right_maps, t_us, u0, v0, cols, rows, &scratch->raw, &scratch->block);
+  const int nd = d_hi - d_lo + 1;
+  const int nv = v_hi - v_lo + 1;
+  scratch->scores.assign(static_cast<std::size_t>(nd) * static_cast<std::size_t>(nv), 0.0);
+  double best = -std::numeric_limits<double>::infinity();
+  int best_d = 0, best_v = 0;
+  for (int v = v_lo; v <= v_hi; ++v) {
+    for (int d = d_lo; d <= d_hi; ++d) {
+      const int q0 = (uc - d - kPatchRadius) - u0;
+      const int r0 = (v - kPatchRadius) - v0;
+      const double s = window_score(left.desc, scratch->block.data(), cols, q0, r0);
+      scratch->scores[static_cast<std::size_t>((v - v_lo) * nd + (d - d_lo))] = s;
+      if (s > best) {
+        best = s;
+        best_d = d;
+        best_v = v;
+      }
+    }
+  }
+  if (!(best >= config.min_zncc)) return std::nullopt;
+  double d_sub = best_d;
+  if (config.subpixel && best_d > d_lo && best_d < d_hi) {
+    const double* row = scratch->scores.data() + static_cast<std::ptrdiff_t>(best_v - v_lo) * nd;
+    const double sm = row[best_d - 1 - d_lo], s0 = row[best_d - d_lo], sp = row[best_d + 1 - d_lo];
+    const double denom = sm - 2.0 * s0 + sp;
+    if (denom < 0.0) d_sub = best_d + std::clamp(0.5 * (sm - sp) / denom, -0.5, 0.5);
+  }
+  StereoFeature f;
+  f.left = left.pos;
+  f.right = Vec2(left.pos.x() - d_sub, left.pos.y() + (best_v - vc));
+  f.desc_left = left.desc;
+  f.left_index = left_index;
+  f.score = best;
+  if (!window_descriptor(scratch->block.data(), cols, (uc - best_d - kPatchRadius) - u0, (best_v - kPatchRadius) - v0,
+                         &f.desc_right)) {
+    return std::nullopt;
+  }
+  return f;
+}
+
+std::optional<StereoFeature> match_corner_row(const FeaturePoint& left, std::uint32_t left_index,
+                                              const std::vector<FeaturePoint>& right, const DisparityRange& range,
+                                              const StereoMatchConfig& config) {
+  double best = -std::numeric_limits<double>::infinity();
+  const FeaturePoint* best_r = nullptr;
+  for (const FeaturePoint& r : right) {
+    if (std::abs(r.pos.y() - left.pos.y()) > config.max_row_diff_px) continue;
+    const double d = left.pos.x() - r.pos.x();
+    if (d < range.min_px || d > range.max_px || d <= 0.0) continue;
+    const double s = descriptor_score(left.desc, r.desc);
+    if (s > best) {
+      best = s;
+      best_r = &r;
+    }
+  }
+  if (best_r == nullptr || !(best >= config.min_zncc)) return std::nullopt;
+  StereoFeature f;
+  f.left = left.pos;
+  f.right = best_r->pos;
+  f.desc_left = left.desc;
+  f.desc_right = best_r->desc;
+  f.left_index = left_index;
+  f.score = best;
+  return f;
+}
+
+// --- temporal + circular -------------------------------------------------------------------------
+
+std::vector<PredictedFeature> predict_features(const std::vector<StereoFeature>& prev,
+                                               const RectifiedStereoCamera& cam, const SE3* T_cur_prev) {
+  std::vector<PredictedFeature> out(prev.size());
+  for (std::size_t j = 0; j < prev.size(); ++j) {
+    const StereoFeature& p = prev[j];
+    PredictedFeature& o = out[j];
+    if (T_cur_prev == nullptr) {
+      o = {p.left, p.right, true};
+      continue;
+    }
+    const double d = p.disparity_px();
+    if (!(d > 0.0)) continue;
+    const Vec3 X = cam.triangulate(p.left, d);
+    const Vec3 Xc = *T_cur_prev * X;
+    if (!(Xc.z() > 1e-6)) continue;
+    o.left = p.left + (cam.project_left(Xc) - cam.project_left(X));
+    o.right = p.right + (cam.project_right(Xc) - cam.project_right(X));
+    o.valid = o.left.allFinite() && o.right.allFinite();
+  }
+  return out;
+}
+
+CircularResult circular_match(const std::vector<StereoFeature>& prev, const std::vector<PredictedFeature>& predicted,
+                              const std::vector<FeaturePoint>& cur_left, const std::vector<StereoFeature>& cur,
+                              const TemporalMatchConfig& temporal, const CircularMatchConfig& circular) {
+  ESVO_CHECK(predicted.size() == prev.size()) << predicted.size() << " vs " << prev.size();
+  CircularResult result;
+  const double r2 = temporal.search_radius_px * temporal.search_radius_px;
+  // L(t-dt) -> L(t): the best current left feature for every previous feature.
+  std::vector<std::int32_t> forward(prev.size(), -1);
+  for (std::size_t j = 0; j < prev.size(); ++j) {
+    if (!predicted[j].valid) continue;
+    double best = -std::numeric_limits<double>::infinity();
+    for (std::size_t a = 0; a < cur_left.size(); ++a) {
+      if ((cur_left[a].pos - predicted[j].left).squaredNorm() > r2) continue;
+      const double s = descriptor_score(prev[j].desc_left, cur_left[a].desc);
+      if (s > best) {
+        best = s;
+        forward[j] = static_cast<std::int32_t>(a);
+      }
+    }
+    if (forward[j] >= 0 && !(best >= temporal.min_zncc)) forward[j] = -1;
+    if (forward[j] >= 0) ++result.temporal_matches;
+  }
+  // R(t) -> R(t-dt), then close the loop.
+  struct Loop {
+    std::int32_t cur = -1;
+    double error = std::numeric_limits<double>::infinity();
+  };
+  std::vector<Loop> best_loop(prev.size());
+  const double max_err2 = circular.max_loop_error_px * circular.max_loop_error_px;
+  for (std::size_t c = 0; c < cur.size(); ++c) {
+    double best = -std::numeric_limits<double>::infinity();
+    std::int32_t jb = -1;
+    for (std::size_t j = 0; j < prev.size(); ++j) {
+      if (!predicted[j].valid || (cur[c].right - predicted[j].right).squaredNorm() > r2) continue;
+      const double s = descriptor_score(cur[c].desc_right, prev[j].desc_right);
+      if (s > best) {
+        best = s;
+        jb = static_cast<std::int32_t>(j);
+      }
+    }
+    if (jb < 0 || !(best >= temporal.min_zncc)) continue;
+    const std::int32_t a = forward[static_cast<std::size_t>(jb)];
+    if (a < 0) continue;
+    const double err2 = (cur_left[static_cast<std::size_t>(a)].pos - cur[c].left).squaredNorm();
+    if (err2 > max_err2) continue;
+    Loop& l = best_loop[static_cast<std::size_t>(jb)];
+    if (err2 < l.error) l = {static_cast<std::int32_t>(c), err2};
+  }
+  std::vector<std::pair<std::int32_t, std::int32_t>> kept;  // (cur, prev)
+  for (std::size_t j = 0; j < prev.size(); ++j) {
+    if (best_loop[j].cur >= 0) kept.emplace_back(best_loop[j].cur, static_cast<std::int32_t>(j));
+  }
+  std::sort(kept.begin(), kept.end());
+  result.quads.reserve(kept.size());
+  for (const auto& [c, j] : kept) {
+    const StereoFeature& sc = cur[static_cast<std::size_t>(c)];
+    const StereoFeature& sp = prev[static_cast<std::size_t>(j)];
+    QuadMatch q;
+    q.prev_left = sp.left;
+    q.prev_right = sp.right;
+    q.cur_left = sc.left;
+    q.cur_right = sc.right;
+    q.id = sc.left_index;
+    result.quads.push_back(q);
+  }
+  return result;
+}
+
+}  // namespace esvo::frontend

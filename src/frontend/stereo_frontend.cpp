@@ -1,0 +1,131 @@
+#include "esvo/frontend/stereo_frontend.hpp"
+
+#include <cmath>
+#include <limits>
+#include <utility>
+
+#include "esvo/common/check.hpp"
+
+namespace esvo::frontend {
+
+StereoFrontend::StereoFrontend(const StereoRig& rig, RectificationLut left_lut, RectificationLut right_lut,
+                               const FrontendConfig& config)
+    : config_(config),
+      rect_cam_(RectifiedStereoCamera::from_rig(rig)),
+      left_{ArcStarDetector(rig.left.size(), config.arc_star.filter_us), std::move(left_lut), {}, {}},
+      right_{ArcStarDetector(rig.right.size(), config.arc_star.filter_us), std::move(right_lut), {}, {}} {
+  ESVO_CHECK(left_.lut.raw_size() == rig.left.size()) << "left rectification table does not fit the sensor";
+  ESVO_CHECK(right_.lut.raw_size() == rig.right.size()) << "right rectification table does not fit the sensor";
+  ESVO_CHECK(left_.lut.rect_size() == right_.lut.rect_size()) << "left/right rectified sizes differ";
+  ESVO_CHECK(config.features.max_buffered_corners > 0) << "max_buffered_corners";
+  left_.surface = RectifiedTimeSurface(left_.lut, rig.left.size(), config.time_surface);
+  right_.surface = RectifiedTimeSurface(right_.lut, rig.right.size(), config.time_surface);
+  selector_ = FeatureSelector(left_.lut.rect_size(), config.features);
+  disparity_ = disparity_range(rect_cam_, config.stereo);
+  const auto cap = static_cast<std::size_t>(config.features.max_buffered_corners);
+  left_.corners.reserve(cap);
+  right_.corners.reserve(cap);
+}
+
+void StereoFrontend::process(CameraId camera, const EventChunk& chunk, std::size_t begin, std::size_t end) {
+  ESVO_CHECK(begin <= end && end <= chunk.size()) << begin << ".." << end << " of " << chunk.size();
+  Camera& c = cam(camera);
+  const auto cap = static_cast<std::size_t>(config_.features.max_buffered_corners);
+  c.maps.process_range(chunk, begin, end, [&](std::size_t i) {
+    if (c.corners.size() >= cap) {
+      // Drop the oldest half at once (amortised O(1), deterministic).
+      const std::size_t drop = (c.corners.size() + 1) / 2;
+      c.corners.erase(c.corners.begin(), c.corners.begin() + static_cast<std::ptrdiff_t>(drop));
+      dropped_corners_ += drop;
+    }
+    c.corners.push_back({chunk.t_us[i], chunk.x[i], chunk.y[i]});
+  });
+}
+
+std::uint32_t StereoFrontend::select_features(Camera& c, std::int64_t lo, std::int64_t t_us, bool bucketing,
+                                              std::vector<FeaturePoint>* out) {
+  out->clear();
+  selector_.clear();
+  const SensorSize& rs = c.surface.rect_size();
+  const int m = c.surface.margin();
+  std::uint32_t in_window = 0;
+  // Newest first = the buffer (time order) backwards.
+  for (std::size_t k = c.corners.size(); k-- > 0;) {
+    const Corner& corner = c.corners[k];
+    if (corner.t_us >= t_us) continue;
+    if (corner.t_us < lo) break;
+    ++in_window;
+    const float u = c.lut.raw_to_rect_x(corner.x, corner.y);
+    const float v = c.lut.raw_to_rect_y(corner.x, corner.y);
+    if (!std::isfinite(u) || !std::isfinite(v)) continue;
+    FeaturePoint f;
+    f.pos = Vec2(u, v);
+    f.uc = static_cast<int>(std::lround(u));
+    f.vc = static_cast<int>(std::lround(v));
+    if (f.uc < m || f.vc < m || f.uc >= rs.width_px - m || f.vc >= rs.height_px - m) continue;
+    if (!selector_.admits(f.pos, bucketing)) continue;
+    if (!c.surface.descriptor(c.maps, t_us, f.uc, f.vc, &f.desc)) continue;
+    selector_.accept(f.pos);
+    out->push_back(f);
+  }
+  return in_window;
+}
+
+FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T_cur_prev) {
+  FrameResult result;
+  const std::int64_t window = config_.features.corner_window_us;
+  std::int64_t lo = std::numeric_limits<std::int64_t>::min();
+  if (window > 0) {
+    lo = t_us - window;
+  } else if (have_frame_) {
+    lo = last_frame_us_;
+  }
+  result.stats.corners_left = select_features(left_, lo, t_us, /*bucketing=*/true, &left_features_);
+  result.stats.features_left = static_cast<std::uint32_t>(left_features_.size());
+  if (config_.stereo.mode == StereoMode::Corners) {
+    result.stats.corners_right = select_features(right_, lo, t_us, /*bucketing=*/false, &right_features_);
+  } else {
+    right_features_.clear();
+    for (std::size_t k = right_.corners.size(); k-- > 0;) {
+      const std::int64_t t = right_.corners[k].t_us;
+      if (t >= t_us) continue;
+      if (t < lo) break;
+      ++result.stats.corners_right;
+    }
+  }
+
+  cur_.clear();
+  for (std::size_t i = 0; i < left_features_.size(); ++i) {
+    const auto idx = static_cast<std::uint32_t>(i);
+    std::optional<StereoFeature> m =
+        config_.stereo.mode == StereoMode::DenseRow
+            ? match_dense_row(left_features_[i], idx, right_.surface, right_.maps, t_us, disparity_, config_.stereo,
+                              &scratch_)
+            : match_corner_row(left_features_[i], idx, right_features_, disparity_, config_.stereo);
+    if (m) cur_.push_back(*m);
+  }
+  result.stats.stereo_matches = static_cast<std::uint32_t>(cur_.size());
+
+  if (have_prev_) {
+    const std::vector<PredictedFeature> predicted = predict_features(prev_, rect_cam_, predicted_T_cur_prev);
+    CircularResult circ = circular_match(prev_, predicted, left_features_, cur_, config_.temporal, config_.circular);
+    result.stats.temporal_matches = circ.temporal_matches;
+    result.quads = std::move(circ.quads);
+  }
+  result.stats.circular_matches = static_cast<std::uint32_t>(result.quads.size());
+
+  std::swap(prev_, cur_);
+  have_prev_ = true;
+  have_frame_ = true;
+  last_frame_us_ = t_us;
+  // Forget the corners no later frame can select.
+  const std::int64_t keep_from = window > 0 ? t_us - window : t_us;
+  for (Camera* c : {&left_, &right_}) {
+    std::size_t n = 0;
+    while (n < c->corners.size() && c->corners[n].t_us < keep_from) ++n;
+    c->corners.erase(c->corners.begin(), c->corners.begin() + static_cast<std::ptrdiff_t>(n));
+  }
+  return result;
+}
+
+}  // namespace esvo::frontend

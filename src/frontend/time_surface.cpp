@@ -1,0 +1,134 @@
+#include "esvo/frontend/time_surface.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "esvo/common/check.hpp"
+
+namespace esvo::frontend {
+namespace {
+
+// Patches whose standard deviation is below this are flat: no reliable match (tau lies in [0, 1]).
+constexpr double kFlatNorm = 1e-4;
+
+}  // namespace
+
+double zncc(const float* a, const float* b, int n) noexcept {
+  if (n <= 0) return 0.0;
+  double ma = 0.0, mb = 0.0;
+  for (int i = 0; i < n; ++i) {
+    ma += a[i];
+    mb += b[i];
+  }
+  ma /= n;
+  mb /= n;
+  double sab = 0.0, saa = 0.0, sbb = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double da = a[i] - ma;
+    const double db = b[i] - mb;
+    sab += da * db;
+    saa += da * da;
+    sbb += db * db;
+  }
+  const double flat = kFlatNorm * kFlatNorm * n;
+  if (saa <= flat || sbb <= flat) return 0.0;
+  return std::clamp(sab / std::sqrt(saa * sbb), -1.0, 1.0);
+}
+
+bool normalize_patch(const float* in, int n, float* out) noexcept {
+  if (n <= 0) return false;
+  double mean = 0.0;
+  for (int i = 0; i < n; ++i) mean += in[i];
+  mean /= n;
+  double ss = 0.0;
+  for (int i = 0; i < n; ++i) ss += (in[i] - mean) * (in[i] - mean);
+  if (ss <= kFlatNorm * kFlatNorm * n) return false;
+  const double inv = 1.0 / std::sqrt(ss);
+  for (int i = 0; i < n; ++i) out[i] = static_cast<float>((in[i] - mean) * inv);
+  return true;
+}
+
+void box3(const float* in, int cols, int rows, float* out) noexcept {
+  const int oc = cols - 2;
+  for (int r = 0; r + 2 < rows; ++r) {
+    const float* a = in + static_cast<std::ptrdiff_t>(r) * cols;
+    const float* b = a + cols;
+    const float* c = b + cols;
+    for (int q = 0; q < oc; ++q) {
+      const float s = a[q] + a[q + 1] + a[q + 2] + b[q] + b[q + 1] + b[q + 2] + c[q] + c[q + 1] + c[q + 2];
+      out[static_cast<std::ptrdiff_t>(r) * oc + q] = s * (1.0F / 9.0F);
+    }
+  }
+}
+
+RectifiedTimeSurface::RectifiedTimeSurface(const RectificationLut& lut, SensorSize raw_size,
+                                           const TimeSurfaceConfig& config)
+    : rect_size_(lut.rect_size()),
+      inv_decay_(1.0 / static_cast<double>(config.decay_us)),
+      smooth_(config.smoothing == DescriptorSmoothing::Box3) {
+  ESVO_CHECK(lut.raw_size() == raw_size) << "rectification table for " << lut.raw_size().width_px << "x"
+                                         << lut.raw_size().height_px << ", maps " << raw_size.width_px << "x"
+                                         << raw_size.height_px;
+  ESVO_CHECK(config.decay_us > 0) << "decay " << config.decay_us;
+  const int w = rect_size_.width_px, h = rect_size_.height_px;
+  raw_index_.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), -1);
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const float rx = lut.rect_to_raw_x(u, v);
+      const float ry = lut.rect_to_raw_y(u, v);
+      if (!std::isfinite(rx) || !std::isfinite(ry)) continue;
+      const long x = std::lround(rx);
+      const long y = std::lround(ry);
+      if (x < 0 || y < 0 || x >= raw_size.width_px || y >= raw_size.height_px) continue;
+      raw_index_[static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u)] =
+          static_cast<std::int32_t>(y * raw_size.width_px + x);
+    }
+  }
+}
+
+void RectifiedTimeSurface::sample(const ArcStarDetector& maps, std::int64_t t_us, int u0, int v0, int cols,
+                                  int rows, float* out) const noexcept {
+  for (int r = 0; r < rows; ++r) {
+    const std::int32_t* idx = raw_index_.data() + static_cast<std::ptrdiff_t>(v0 + r) * rect_size_.width_px + u0;
+    float* o = out + static_cast<std::ptrdiff_t>(r) * cols;
+    for (int q = 0; q < cols; ++q) {
+      const std::int32_t i = idx[q];
+      if (i < 0) {
+        o[q] = 0.0F;
+        continue;
+      }
+      const std::int64_t tl = maps.t_latest(static_cast<std::size_t>(i));
+      const std::int64_t dt = t_us > tl ? t_us - tl : 0;
+      o[q] = static_cast<float>(std::exp(-static_cast<double>(dt) * inv_decay_));
+    }
+  }
+}
+
+void RectifiedTimeSurface::block(const ArcStarDetector& maps, std::int64_t t_us, int u0, int v0, int cols,
+                                 int rows, std::vector<float>* scratch, std::vector<float>* out) const {
+  out->resize(static_cast<std::size_t>(cols) * static_cast<std::size_t>(rows));
+  if (!smooth_) {
+    sample(maps, t_us, u0, v0, cols, rows, out->data());
+    return;
+  }
+  scratch->resize(static_cast<std::size_t>(cols + 2) * static_cast<std::size_t>(rows + 2));
+  sample(maps, t_us, u0 - 1, v0 - 1, cols + 2, rows + 2, scratch->data());
+  box3(scratch->data(), cols + 2, rows + 2, out->data());
+}
+
+bool RectifiedTimeSurface::descriptor(const ArcStarDetector& maps, std::int64_t t_us, int uc, int vc,
+                                      Descriptor* out) const {
+  const int m = margin();
+  if (uc - m < 0 || vc - m < 0 || uc + m >= rect_size_.width_px || vc + m >= rect_size_.height_px) return false;
+  std::array<float, (kPatchSide + 2) * (kPatchSide + 2)> raw{};
+  std::array<float, kPatchSize> patch{};
+  if (smooth_) {
+    sample(maps, t_us, uc - m, vc - m, kPatchSide + 2, kPatchSide + 2, raw.data());
+    box3(raw.data(), kPatchSide + 2, kPatchSide + 2, patch.data());
+  } else {
+    sample(maps, t_us, uc - m, vc - m, kPatchSide, kPatchSide, patch.data());
+  }
+  return normalize_patch(patch.data(), kPatchSize, out->data());
+}
+
+}  // namespace esvo::frontend
