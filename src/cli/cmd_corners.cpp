@@ -10,7 +10,9 @@
 #include "esvo/common/logging.hpp"
 #include "esvo/frontend/arc_star.hpp"
 #include "esvo/frontend/frontend_config.hpp"
+#include "esvo/common/time.hpp"
 #include "esvo/io/atomic_file.hpp"
+#include "esvo/io/sequence.hpp"
 #include "esvo/io/text_events.hpp"
 
 namespace esvo::cli {
@@ -30,6 +32,42 @@ std::optional<SensorSize> parse_sensor(const std::string& text) {
   }
 }
 
+bool is_text_input(const std::filesystem::path& input) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(input, ec)) return false;
+  const auto ext = input.extension().string();
+  return ext != ".h5" && ext != ".hdf5";
+}
+
+// MVSEC / DSEC through the io layer: µs timestamps, printed with 6 decimals.
+std::size_t corners_of_sequence(const std::string& input, CameraId camera, std::optional<SensorSize> sensor,
+                                std::int64_t filter_us, io::AtomicFile& out, std::size_t* events) {
+  io::InputConfig cfg;
+  cfg.path = input;
+  io::OpenedSequence seq = io::open_sequence(cfg);
+  const SensorSize size = sensor ? *sensor : seq.source->info().sensor;
+  frontend::ArcStarDetector detector(size, filter_us);
+  io::ChunkCursor cursor(*seq.source, cfg.read_chunk_us, seq.window);
+  StereoEventChunk chunk;
+  std::size_t corners = 0;
+  std::string line;
+  while (cursor.next(&chunk)) {
+    const EventChunk& ev = chunk.camera(camera);
+    *events += ev.size();
+    detector.process_range(ev, 0, ev.size(), [&](std::size_t i) {
+      ++corners;
+      line = format_us_as_seconds(ev.t_us[i]);
+      line += ' ';
+      line += std::to_string(ev.x[i]);
+      line += ' ';
+      line += std::to_string(ev.y[i]);
+      line += ev.polarity[i] > 0 ? " 1\n" : " 0\n";
+      out.stream() << line;
+    });
+  }
+  return corners;
+}
+
 }  // namespace
 
 Action setup_corners(CLI::App& app, const GlobalOptions& /*global*/) {
@@ -45,7 +83,9 @@ Action setup_corners(CLI::App& app, const GlobalOptions& /*global*/) {
     std::string output;
   };
   auto opt = std::make_shared<Options>();
-  app.add_option("--input,-i", opt->input, "Events: plain text `t x y p` (ECD); MVSEC/DSEC inputs not supported yet")
+  app.add_option("--input,-i", opt->input,
+                 "Events: plain text `t x y p` (ECD, monocular), an MVSEC *_data.hdf5 or sequence directory, or a "
+                 "DSEC sequence directory")
       ->required();
   app.add_option("--camera", opt->camera, "Camera of a stereo input: left or right (text input: left)")
       ->check(CLI::IsMember({"left", "right"}))
@@ -64,17 +104,22 @@ Action setup_corners(CLI::App& app, const GlobalOptions& /*global*/) {
       }
     }
     const std::filesystem::path input(opt->input);
-    if (std::filesystem::is_directory(input) || input.extension() == ".h5" || input.extension() == ".hdf5") {
-      throw ConfigError("command line", {{"--input", "= '" + opt->input +
-                                                        "': only plain-text events (t x y p) are supported yet; "
-                                                        "MVSEC/DSEC inputs are not supported by `corners` yet"}});
+    if (opt->filter_us > (std::int64_t{1} << 40)) {
+      throw ConfigError("command line", {{"--filter-us", "= " + std::to_string(opt->filter_us) + ": too large"}});
+    }
+    if (!is_text_input(input)) {
+      io::AtomicFile out(opt->output);
+      std::size_t events = 0;
+      const CameraId camera = opt->camera == "right" ? CameraId::Right : CameraId::Left;
+      const std::size_t corners = corners_of_sequence(opt->input, camera, sensor, opt->filter_us, out, &events);
+      out.commit();
+      logger().info("corners: {} corners out of {} {} events written to {}", corners, events, opt->camera,
+                    opt->output);
+      return kExitOk;
     }
     if (opt->camera != "left") {
       throw ConfigError("command line", {{"--camera", "= '" + opt->camera +
                                                          "': a plain-text input is monocular, use --camera left"}});
-    }
-    if (opt->filter_us > (std::int64_t{1} << 40)) {
-      throw ConfigError("command line", {{"--filter-us", "= " + std::to_string(opt->filter_us) + ": too large"}});
     }
     const io::TextEvents ev = io::read_text_events(input, sensor);
     if (!sensor) {

@@ -319,7 +319,7 @@ TEST(CornersCommand, UsageAndDataErrors) {
   EXPECT_EQ(r.exit_code, 3);
   EXPECT_NE(r.err.find("ev.txt:2"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(out));
-  EXPECT_EQ(test::run_cli({"corners", "-q", "--input", (dir / "x.h5").string(), "--output", out}).exit_code, 2);
+  EXPECT_EQ(test::run_cli({"corners", "-q", "--input", (dir / "x.h5").string(), "--output", out}).exit_code, 3);
   EXPECT_EQ(test::run_cli({"corners", "-q", "--input", events.string(), "--camera", "right", "--sensor", "400x300",
                            "--output", out}).exit_code, 2);
   EXPECT_EQ(test::run_cli({"corners", "-q", "--input", events.string(), "--sensor", "400x300", "--output", out})

@@ -1,0 +1,159 @@
+// StereoFrontend end to end on synthetic stereo event streams with a known disparity and motion.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <vector>
+
+#include "esvo/common/rng.hpp"
+#include "esvo/frontend/stereo_frontend.hpp"
+
+namespace esvo::frontend {
+namespace {
+
+constexpr int kW = 160, kH = 120;
+constexpr int kDisparity = 8;
+
+StereoRig test_rig() {
+  const PinholeIntrinsics K{200.0, 200.0, kW / 2.0, kH / 2.0};
+  const CameraModel cam({kW, kH}, K, DistortionModel::None, {});
+  // The right camera sits 0.1 m to the right: f b = 20 px m; disparity 8 px = 2.5 m.
+  return make_rectified_rig(cam, cam, SE3(SO3(), Vec3(-0.1, 0.0, 0.0)), K, {kW, kH});
+}
+
+RectificationLut lut_of(const StereoRig& rig, bool left) {
+  return RectificationLut(left ? rig.left : rig.right, left ? rig.R_rect_left : rig.R_rect_right, rig.K_rect,
+                          rig.rect_size);
+}
+
+// Blocks of `block` px fired at random times in [0, span) (plus a small per-pixel jitter).
+struct Pattern {
+  int block = 5;
+  int n = 64;
+  std::vector<std::int64_t> t;
+  Pattern(std::uint64_t seed, std::int64_t span_us) {
+    Rng rng(seed);
+    t.resize(static_cast<std::size_t>(n * n));
+    for (auto& v : t) v = static_cast<std::int64_t>(rng.uniform_index(static_cast<std::uint32_t>(span_us)));
+  }
+  [[nodiscard]] std::int64_t at(int x, int y) const {
+    const int i = (x + 20 * block) / block % n;
+    const int j = (y + 20 * block) / block % n;
+    return t[static_cast<std::size_t>(j * n + i)] + (x * 7 + y * 13) % 23;
+  }
+};
+
+// One camera's events: pixel (x, y) sees the pattern at (x - sx + dx, y - sy), at t0 + pattern time.
+EventChunk stream(const Pattern& p, int sx, int sy, int dx, std::int64_t t0) {
+  struct E { std::int64_t t; int x, y; };
+  std::vector<E> ev;
+  for (int y = 0; y < kH; ++y) {
+    for (int x = 0; x < kW; ++x) ev.push_back({t0 + p.at(x - sx + dx, y - sy), x, y});
+  }
+  std::stable_sort(ev.begin(), ev.end(), [](const E& a, const E& b) { return a.t < b.t; });
+  EventChunk c;
+  for (const E& e : ev) c.push_back({e.t, static_cast<std::uint16_t>(e.x), static_cast<std::uint16_t>(e.y), 1});
+  return c;
+}
+
+struct StreamRun {
+  std::vector<FrameResult> frames;
+  std::vector<StereoFeature> first_stereo;
+};
+
+// Frame k: the pattern shifted by k * (3, 2) px, events in [k * 100 ms, k * 100 ms + 40 ms).
+StreamRun run_frames(int frames, const FrontendConfig& cfg, std::size_t max_chunk = 0) {
+  const StereoRig rig = test_rig();
+  StereoFrontend fe(rig, lut_of(rig, true), lut_of(rig, false), cfg);
+  const Pattern pattern(17, 40'000);
+  StreamRun run;
+  for (int k = 0; k < frames; ++k) {
+    const std::int64_t t0 = k * 100'000;
+    const EventChunk left = stream(pattern, 3 * k, 2 * k, 0, t0);
+    const EventChunk right = stream(pattern, 3 * k, 2 * k, kDisparity, t0);
+    const std::size_t step = max_chunk == 0 ? left.size() : max_chunk;
+    for (std::size_t b = 0; b < left.size(); b += step) {
+      fe.process(CameraId::Left, left, b, std::min(left.size(), b + step));
+      fe.process(CameraId::Right, right, b, std::min(right.size(), b + step));
+    }
+    run.frames.push_back(fe.make_frame(t0 + 40'100, nullptr));
+    if (k == 0) run.first_stereo = fe.previous_features();
+    EXPECT_LE(fe.buffered_corners(CameraId::Left), static_cast<std::size_t>(cfg.features.max_buffered_corners));
+  }
+  return run;
+}
+
+TEST(StereoFrontend, StereoMatchesAtTheKnownDisparity) {
+  for (const StereoMode mode : {StereoMode::DenseRow, StereoMode::Corners}) {
+    FrontendConfig cfg;
+    cfg.stereo.mode = mode;
+    const StreamRun run = run_frames(1, cfg);
+    const FrameStats& s = run.frames[0].stats;
+    EXPECT_GT(s.corners_left, 50u);
+    EXPECT_GT(s.features_left, 30u);
+    EXPECT_LE(s.features_left, s.corners_left);
+    ASSERT_GT(s.stereo_matches, 20u) << "mode " << static_cast<int>(mode);
+    int good = 0;
+    for (const StereoFeature& f : run.first_stereo) {
+      if (std::abs(f.disparity_px() - kDisparity) <= 0.5 && std::abs(f.right.y() - f.left.y()) <= 0.5) ++good;
+    }
+    EXPECT_GE(good, static_cast<int>(run.first_stereo.size()) * 9 / 10) << "mode " << static_cast<int>(mode);
+    EXPECT_EQ(s.temporal_matches, 0u);  // no previous frame yet
+    EXPECT_TRUE(run.frames[0].quads.empty());
+  }
+}
+
+TEST(StereoFrontend, ShiftedPatternIsCircularlyMatched) {
+  FrontendConfig cfg;
+  const StreamRun run = run_frames(3, cfg);
+  for (int k = 1; k < 3; ++k) {
+    const FrameResult& f = run.frames[static_cast<std::size_t>(k)];
+    EXPECT_GT(f.stats.temporal_matches, 10u);
+    ASSERT_GT(f.quads.size(), 10u) << "frame " << k;
+    EXPECT_EQ(f.stats.circular_matches, f.quads.size());
+    int good = 0;
+    for (const QuadMatch& q : f.quads) {
+      const Vec2 motion = q.cur_left - q.prev_left;
+      const bool ok = (motion - Vec2(3.0, 2.0)).norm() <= 0.75 && std::abs(q.cur_left.x() - q.cur_right.x() - kDisparity) <= 0.5 &&
+                      std::abs(q.prev_left.x() - q.prev_right.x() - kDisparity) <= 0.5;
+      good += ok ? 1 : 0;
+    }
+    EXPECT_GE(good, static_cast<int>(f.quads.size()) * 9 / 10) << "frame " << k;
+    for (std::size_t i = 1; i < f.quads.size(); ++i) EXPECT_LT(f.quads[i - 1].id, f.quads[i].id);
+  }
+}
+
+TEST(StereoFrontend, DeterministicAndIndependentOfChunking) {
+  FrontendConfig cfg;
+  const StreamRun a = run_frames(2, cfg);
+  const StreamRun b = run_frames(2, cfg, 997);
+  ASSERT_EQ(a.frames.size(), b.frames.size());
+  for (std::size_t k = 0; k < a.frames.size(); ++k) {
+    ASSERT_EQ(a.frames[k].quads.size(), b.frames[k].quads.size());
+    for (std::size_t i = 0; i < a.frames[k].quads.size(); ++i) {
+      EXPECT_EQ(a.frames[k].quads[i].cur_left, b.frames[k].quads[i].cur_left);
+      EXPECT_EQ(a.frames[k].quads[i].prev_right, b.frames[k].quads[i].prev_right);
+      EXPECT_EQ(a.frames[k].quads[i].id, b.frames[k].quads[i].id);
+    }
+  }
+}
+
+TEST(StereoFrontend, BucketingCapsFeaturesPerBucket) {
+  FrontendConfig cfg;
+  cfg.features.bucket_size_px = 40;
+  cfg.features.max_per_bucket = 2;
+  const StreamRun run = run_frames(1, cfg);
+  // 160 x 120 in 40 px buckets: 4 x 3 buckets, at most 2 each.
+  EXPECT_LE(run.frames[0].stats.features_left, 24u);
+  EXPECT_GT(run.frames[0].stats.features_left, 12u);
+}
+
+TEST(StereoFrontend, CornerBufferIsCapped) {
+  FrontendConfig cfg;
+  cfg.features.max_buffered_corners = 40;
+  const StreamRun run = run_frames(1, cfg);  // run_frames checks the cap after every frame
+  EXPECT_GT(run.frames[0].stats.corners_left, 0u);
+  EXPECT_LE(run.frames[0].stats.corners_left, 40u);
+}
+
+}  // namespace
+}  // namespace esvo::frontend
