@@ -209,6 +209,77 @@ std::optional<StereoFeature> match_corner_row(const FeaturePoint& left, std::uin
 
 // --- temporal + circular -------------------------------------------------------------------------
 
+namespace {
+
+// Uniform grid over a point set (cell side = the search radius): the points within the radius of a
+// query lie in the 3x3 cells around it. Points of a cell are kept in increasing index order.
+class PointGrid {
+ public:
+  template <class GetPos>
+  PointGrid(std::size_t n, double cell_px, GetPos&& pos) : cell_(std::max(cell_px, 1e-3)) {
+    double min_x = 0, min_y = 0, max_x = 0, max_y = 0;
+    bool first = true;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec2 p = pos(i);
+      if (!p.allFinite()) continue;
+      if (first) {
+        min_x = max_x = p.x();
+        min_y = max_y = p.y();
+        first = false;
+      }
+      min_x = std::min(min_x, p.x());
+      min_y = std::min(min_y, p.y());
+      max_x = std::max(max_x, p.x());
+      max_y = std::max(max_y, p.y());
+    }
+    ox_ = min_x;
+    oy_ = min_y;
+    nx_ = static_cast<int>(std::min(4096.0, std::floor((max_x - min_x) / cell_))) + 1;
+    ny_ = static_cast<int>(std::min(4096.0, std::floor((max_y - min_y) / cell_))) + 1;
+    std::vector<int> cell_of(n, -1);
+    start_.assign(static_cast<std::size_t>(nx_) * static_cast<std::size_t>(ny_) + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec2 p = pos(i);
+      if (!p.allFinite()) continue;
+      const int cx = std::min(nx_ - 1, static_cast<int>(std::floor((p.x() - ox_) / cell_)));
+      const int cy = std::min(ny_ - 1, static_cast<int>(std::floor((p.y() - oy_) / cell_)));
+      cell_of[i] = cy * nx_ + cx;
+      ++start_[static_cast<std::size_t>(cell_of[i]) + 1];
+    }
+    for (std::size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
+    items_.resize(static_cast<std::size_t>(start_.back()));
+    std::vector<int> fill(start_.begin(), start_.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (cell_of[i] < 0) continue;
+      items_[static_cast<std::size_t>(fill[static_cast<std::size_t>(cell_of[i])]++)] = static_cast<std::int32_t>(i);
+    }
+  }
+  // Calls f(index) for every point in the 3x3 cells around q (a superset of those within the radius).
+  template <class F>
+  void near(const Vec2& q, F&& f) const {
+    if (!q.allFinite() || items_.empty()) return;
+    const double fx = std::floor((q.x() - ox_) / cell_);
+    const double fy = std::floor((q.y() - oy_) / cell_);
+    if (fx < -1.0 || fy < -1.0 || fx > nx_ || fy > ny_) return;
+    const int cx = static_cast<int>(fx), cy = static_cast<int>(fy);
+    for (int y = std::max(0, cy - 1); y <= std::min(ny_ - 1, cy + 1); ++y) {
+      for (int x = std::max(0, cx - 1); x <= std::min(nx_ - 1, cx + 1); ++x) {
+        const std::size_t c = static_cast<std::size_t>(y * nx_ + x);
+        for (int k = start_[c]; k < start_[c + 1]; ++k) f(items_[static_cast<std::size_t>(k)]);
+      }
+    }
+  }
+
+ private:
+  double cell_;
+  double ox_ = 0.0, oy_ = 0.0;
+  int nx_ = 1, ny_ = 1;
+  std::vector<int> start_;
+  std::vector<std::int32_t> items_;
+};
+
+}  // namespace
+
 std::vector<PredictedFeature> predict_features(const std::vector<StereoFeature>& prev,
                                                const RectifiedStereoCamera& cam, const SE3* T_cur_prev) {
   std::vector<PredictedFeature> out(prev.size());
@@ -237,21 +308,26 @@ CircularResult circular_match(const std::vector<StereoFeature>& prev, const std:
   ESVO_CHECK(predicted.size() == prev.size()) << predicted.size() << " vs " << prev.size();
   CircularResult result;
   const double r2 = temporal.search_radius_px * temporal.search_radius_px;
-  // L(t-dt) -> L(t): the best current left feature for every previous feature.
+  // L(t-dt) -> L(t): the best current left feature for every previous feature (ties: lower index).
+  const PointGrid left_grid(cur_left.size(), temporal.search_radius_px, [&](std::size_t a) { return cur_left[a].pos; });
   std::vector<std::int32_t> forward(prev.size(), -1);
   for (std::size_t j = 0; j < prev.size(); ++j) {
     if (!predicted[j].valid) continue;
     double best = -std::numeric_limits<double>::infinity();
-    for (std::size_t a = 0; a < cur_left.size(); ++a) {
-      if ((cur_left[a].pos - predicted[j].left).squaredNorm() > r2) continue;
-      const double s = descriptor_score(prev[j].desc_left, cur_left[a].desc);
-      if (s > best) {
+    std::int32_t ab = -1;
+    left_grid.near(predicted[j].left, [&](std::int32_t a) {
+      const FeaturePoint& f = cur_left[static_cast<std::size_t>(a)];
+      if ((f.pos - predicted[j].left).squaredNorm() > r2) return;
+      const double s = descriptor_score(prev[j].desc_left, f.desc);
+      if (s > best || (s == best && a < ab)) {
         best = s;
-        forward[j] = static_cast<std::int32_t>(a);
+        ab = a;
       }
+    });
+    if (ab >= 0 && best >= temporal.min_zncc) {
+      forward[j] = ab;
+      ++result.temporal_matches;
     }
-    if (forward[j] >= 0 && !(best >= temporal.min_zncc)) forward[j] = -1;
-    if (forward[j] >= 0) ++result.temporal_matches;
   }
   // R(t) -> R(t-dt), then close the loop.
   struct Loop {
@@ -260,17 +336,21 @@ CircularResult circular_match(const std::vector<StereoFeature>& prev, const std:
   };
   std::vector<Loop> best_loop(prev.size());
   const double max_err2 = circular.max_loop_error_px * circular.max_loop_error_px;
+  const PointGrid right_grid(prev.size(), temporal.search_radius_px, [&](std::size_t j) {
+    return predicted[j].valid ? predicted[j].right : Vec2(std::numeric_limits<double>::quiet_NaN(), 0.0);
+  });
   for (std::size_t c = 0; c < cur.size(); ++c) {
     double best = -std::numeric_limits<double>::infinity();
     std::int32_t jb = -1;
-    for (std::size_t j = 0; j < prev.size(); ++j) {
-      if (!predicted[j].valid || (cur[c].right - predicted[j].right).squaredNorm() > r2) continue;
-      const double s = descriptor_score(cur[c].desc_right, prev[j].desc_right);
-      if (s > best) {
+    right_grid.near(cur[c].right, [&](std::int32_t j) {
+      const auto ju = static_cast<std::size_t>(j);
+      if ((cur[c].right - predicted[ju].right).squaredNorm() > r2) return;
+      const double s = descriptor_score(cur[c].desc_right, prev[ju].desc_right);
+      if (s > best || (s == best && j < jb)) {
         best = s;
-        jb = static_cast<std::int32_t>(j);
+        jb = j;
       }
-    }
+    });
     if (jb < 0 || !(best >= temporal.min_zncc)) continue;
     const std::int32_t a = forward[static_cast<std::size_t>(jb)];
     if (a < 0) continue;
