@@ -1,0 +1,233 @@
+#pragma once
+// Event maps of one camera (the "SAE" of Arc*) and the Arc* corner detector (Alzugaray & Chli 2018),
+// exactly as ../shared/method.md "Arc* exactly" states.
+//
+// Timestamps are unit-agnostic int64 ticks: the filter constant kappa is given in the same unit
+// (µs in the core; the `corners` command on ECD text uses exact ns, so that the results match the
+// reference that compares double seconds). Events must be fed in non-decreasing time order.
+//
+// State: per polarity p, t_last[p] (every event) and t_ref[p] (only events that pass the filter),
+// flat int64 arrays sized from the sensor, initialised to kLongAgo (far in the past, yet t - kLongAgo
+// and kLongAgo + kappa cannot overflow for any |t| < 2^61).
+//
+// Memory layout: t_last is interleaved by polarity ([2 * pixel + p]) so that the filter reads one
+// cache line; t_ref is one array per polarity so that a circle reads only its own polarity.
+// The circles are precomputed as flat-index deltas; the per-event work allocates nothing.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <utility>
+#include <vector>
+
+#include "esvo/common/types.hpp"
+
+namespace esvo::frontend {
+
+inline constexpr std::int64_t kLongAgo = std::numeric_limits<std::int64_t>::min() / 4;
+inline constexpr int kArcStarBorderPx = 4;
+
+// Circle offsets (dx, dy) in the fixed order of the reference.
+inline constexpr int kSmallCircleSize = 16;
+inline constexpr int kLargeCircleSize = 20;
+inline constexpr std::array<std::array<int, 2>, kSmallCircleSize> kSmallCircle{{
+    {0, 3}, {1, 3}, {2, 2}, {3, 1}, {3, 0}, {3, -1}, {2, -2}, {1, -3},
+    {0, -3}, {-1, -3}, {-2, -2}, {-3, -1}, {-3, 0}, {-3, 1}, {-2, 2}, {-1, 3}}};
+inline constexpr std::array<std::array<int, 2>, kLargeCircleSize> kLargeCircle{{
+    {0, 4}, {1, 4}, {2, 3}, {3, 2}, {4, 1}, {4, 0}, {4, -1}, {3, -2}, {2, -3}, {1, -4},
+    {0, -4}, {-1, -4}, {-2, -3}, {-3, -2}, {-4, -1}, {-4, 0}, {-4, 1}, {-3, 2}, {-2, 3}, {-1, 4}}};
+
+// The length of the newest arc on one circle of N values (method.md step 4).
+// `w` holds the circle values in circle order TWICE (w[i] == w[i + N], 2N values), so that both
+// frontiers move without a modulo: right runs k+1, k+2, ... and left k+N-1, k+N-2, ... .
+// `on_step(it, index)` is called for every frontier step it = 1 .. N-1 with the circle index taken
+// (tests observe the traversal order with it; the default does nothing and compiles away).
+struct NoArcTrace {
+  void operator()(int /*it*/, int /*index*/) const noexcept {}
+};
+template <int N, int MinArc, class OnStep = NoArcTrace>
+[[nodiscard]] inline int arc_length_doubled(const std::int64_t* w, OnStep&& on_step = {}) noexcept {
+  static_assert(N > 2 && MinArc >= 1 && MinArc < N);
+  int k = 0;
+  std::int64_t seg_min = w[0];
+  for (int i = 1; i < N; ++i) {  // the first maximum in circle order
+    if (w[i] > seg_min) {
+      seg_min = w[i];
+      k = i;
+    }
+  }
+  int right = k + 1;
+  int left = k + N - 1;
+  std::int64_t right_val = w[right];
+  std::int64_t left_val = w[left];
+  std::int64_t right_min = right_val;
+  std::int64_t left_min = left_val;
+  // Plain branches: measured faster than a select-only (cmov) loop, because with branches the loads
+  // leave the dependency chain (the branch predictor runs ahead).
+  for (int it = 1; it < MinArc; ++it) {  // it < m: unconditional
+    if (right_val > left_val) {          // ties go left
+      on_step(it, right % N);
+      if (right_min < seg_min) seg_min = right_min;
+      right_val = w[++right];
+      if (right_val < right_min) right_min = right_val;
+    } else {
+      on_step(it, left % N);
+      if (left_min < seg_min) seg_min = left_min;
+      left_val = w[--left];
+      if (left_val < left_min) left_min = left_val;
+    }
+  }
+  int size = MinArc;
+  for (int it = MinArc; it < N; ++it) {  // it >= m: only if the side is not older than the segment
+    if (right_val > left_val) {
+      on_step(it, right % N);
+      if (right_val >= seg_min) {
+        size = it + 1;
+        if (right_min < seg_min) seg_min = right_min;
+      }
+      right_val = w[++right];
+      if (right_val < right_min) right_min = right_val;
+    } else {
+      on_step(it, left % N);
+      if (left_val >= seg_min) {
+        size = it + 1;
+        if (left_min < seg_min) seg_min = left_min;
+      }
+      left_val = w[--left];
+      if (left_val < left_min) left_min = left_val;
+    }
+  }
+  return size;
+}
+
+// Same on N values given once (copies them into a doubled buffer).
+template <int N, int MinArc, class OnStep = NoArcTrace>
+[[nodiscard]] inline int arc_length(const std::int64_t* v, OnStep&& on_step = {}) noexcept {
+  std::array<std::int64_t, 2 * N> w;
+  for (int i = 0; i < N; ++i) {
+    w[static_cast<std::size_t>(i)] = v[i];
+    w[static_cast<std::size_t>(i + N)] = v[i];
+  }
+  return arc_length_doubled<N, MinArc>(w.data(), std::forward<OnStep>(on_step));
+}
+
+[[nodiscard]] constexpr bool arc_length_passes(int size, int n, int min_arc, int max_arc) noexcept {
+  return size <= max_arc || (size >= n - max_arc && size <= n - min_arc);
+}
+
+// The arc rule: the circle passes if the newest arc length is <= M or in [N - M, N - m].
+template <int N, int MinArc, int MaxArc>
+[[nodiscard]] inline bool arc_passes(const std::int64_t* v) noexcept {
+  static_assert(MinArc <= MaxArc && MaxArc < N);
+  return arc_length_passes(arc_length<N, MinArc>(v), N, MinArc, MaxArc);
+}
+
+class ArcStarDetector {
+ public:
+  // `filter_ticks` = kappa in the unit of the timestamps fed to process(). Throws ConfigError-free
+  // esvo::Error if the sensor is smaller than 1x1 or kappa is negative (caller contract).
+  ArcStarDetector(SensorSize sensor, std::int64_t filter_ticks);
+
+  // Updates the maps with event (t, x, y, polarity: true = positive) and returns whether Arc* flags
+  // it as a corner. Throws DataError if (x, y) lies outside the sensor (checked before any access).
+  bool process(std::int64_t t, int x, int y, bool positive) {
+    if (static_cast<unsigned>(x) >= static_cast<unsigned>(width_) ||
+        static_cast<unsigned>(y) >= static_cast<unsigned>(height_)) {
+      throw_out_of_range(x, y);
+    }
+    const std::size_t pixel = static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) +
+                              static_cast<std::size_t>(x);
+    const int p = positive ? 1 : 0;
+    std::int64_t* last = &t_last_[2 * pixel];
+    const std::int64_t mine = last[p];
+    const std::int64_t other = last[1 - p];
+    last[p] = t;
+    // Filter: only the first event of a burst (or after a polarity change) reaches t_ref.
+    if (!(t > mine + filter_ticks_ || other > mine)) return false;
+    std::int64_t* ref = t_ref_[p].data() + pixel;
+    *ref = t;
+    if (x < kArcStarBorderPx || x >= width_ - kArcStarBorderPx || y < kArcStarBorderPx ||
+        y >= height_ - kArcStarBorderPx) {
+      return false;
+    }
+    std::array<std::int64_t, 2 * kLargeCircleSize> w;
+    for (std::size_t i = 0; i < kSmallCircleSize; ++i) {
+      const std::int64_t value = ref[small_delta_[i]];
+      w[i] = value;
+      w[i + kSmallCircleSize] = value;
+    }
+    if (!arc_length_passes(arc_length_doubled<kSmallCircleSize, 3>(w.data()), kSmallCircleSize, 3, 6)) return false;
+    for (std::size_t i = 0; i < kLargeCircleSize; ++i) {
+      const std::int64_t value = ref[large_delta_[i]];
+      w[i] = value;
+      w[i + kLargeCircleSize] = value;
+    }
+    return arc_length_passes(arc_length_doubled<kLargeCircleSize, 4>(w.data()), kLargeCircleSize, 4, 8);
+  }
+
+  // Processes events [begin, end) of `chunk` in order and calls on_corner(i) for every corner.
+  // Same result as process() on each event; faster on large sensors because the map lines of the
+  // event `kPrefetchDistance` ahead are prefetched (the maps are much larger than the caches).
+  template <class OnCorner>
+  void process_range(const EventChunk& chunk, std::size_t begin, std::size_t end, OnCorner&& on_corner) {
+    const std::int64_t* t = chunk.t_us.data();
+    const std::uint16_t* xs = chunk.x.data();
+    const std::uint16_t* ys = chunk.y.data();
+    const std::int8_t* ps = chunk.polarity.data();
+    for (std::size_t i = begin; i < end; ++i) {
+      if (i + kPrefetchDistance < end) prefetch(xs[i + kPrefetchDistance], ys[i + kPrefetchDistance], ps[i + kPrefetchDistance] > 0);
+      if (process(t[i], xs[i], ys[i], ps[i] > 0)) on_corner(i);
+    }
+  }
+  static constexpr std::size_t kPrefetchDistance = 8;
+
+  [[nodiscard]] const SensorSize& sensor() const noexcept { return sensor_; }
+  [[nodiscard]] std::int64_t filter_ticks() const noexcept { return filter_ticks_; }
+  // Latest event time of either polarity at flat pixel index y * W + x (kLongAgo if none).
+  [[nodiscard]] std::int64_t t_latest(std::size_t pixel) const noexcept {
+    const std::int64_t a = t_last_[2 * pixel];
+    const std::int64_t b = t_last_[2 * pixel + 1];
+    return a > b ? a : b;
+  }
+  [[nodiscard]] std::int64_t t_last(int x, int y, bool positive) const noexcept {
+    return t_last_[2 * flat(x, y) + (positive ? 1 : 0)];
+  }
+  [[nodiscard]] std::int64_t t_ref(int x, int y, bool positive) const noexcept {
+    return t_ref_[positive ? 1 : 0][flat(x, y)];
+  }
+  // Back to the initial state (every map "long ago").
+  void reset();
+
+ private:
+  [[noreturn]] void throw_out_of_range(int x, int y) const;
+  void prefetch(int x, int y, bool positive) const noexcept {
+    if (x >= width_ || y >= height_) return;  // process() will throw on it
+    const std::size_t pixel = flat(x, y);
+    __builtin_prefetch(&t_last_[2 * pixel], 1, 3);
+    if (x < kArcStarBorderPx || x >= width_ - kArcStarBorderPx || y < kArcStarBorderPx ||
+        y >= height_ - kArcStarBorderPx) {
+      return;
+    }
+    const std::int64_t* ref = t_ref_[positive ? 1 : 0].data() + pixel - kArcStarBorderPx;
+    for (int dy = -kArcStarBorderPx; dy <= kArcStarBorderPx; ++dy) {
+      const std::int64_t* row = ref + static_cast<std::ptrdiff_t>(dy) * width_;
+      __builtin_prefetch(row, 0, 3);
+      __builtin_prefetch(row + 2 * kArcStarBorderPx, 0, 3);
+    }
+  }
+  [[nodiscard]] std::size_t flat(int x, int y) const noexcept {
+    return static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x);
+  }
+
+  SensorSize sensor_;
+  int width_ = 0;
+  int height_ = 0;
+  std::int64_t filter_ticks_ = 0;
+  std::vector<std::int64_t> t_last_;                 // [2 * pixel + polarity]
+  std::array<std::vector<std::int64_t>, 2> t_ref_;   // [polarity][pixel]
+  std::array<std::ptrdiff_t, kSmallCircleSize> small_delta_{};
+  std::array<std::ptrdiff_t, kLargeCircleSize> large_delta_{};
+};
+
+}  // namespace esvo::frontend
