@@ -12,12 +12,14 @@ namespace esvo::cli {
 
 // One setup function per subcommand (cmd_<name>.cpp).
 Action setup_run(CLI::App& app, const GlobalOptions& global);
+Action setup_simulate(CLI::App& app, const GlobalOptions& global);
 Action setup_validate(CLI::App& app, const GlobalOptions& global);
 Action setup_version(CLI::App& app, const GlobalOptions& global);
 
 const std::vector<Command>& command_table() {
   static const std::vector<Command> kCommands = {
       {"run", "Run the stereo odometry on a sequence and evaluate it", &setup_run},
+      {"simulate", "Simulate a stereo event sequence with known motion (MVSEC or DSEC layout)", &setup_simulate},
       {"validate", "Parse and validate a config; print it resolved, or every problem", &setup_validate},
       {"version", "Print the version and git describe", &setup_version},
   };

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <Eigen/LU>
+
 #include "esvo/common/check.hpp"
 
 namespace esvo {
