@@ -92,6 +92,14 @@ EventCamera::EventCamera(const CameraModel& camera, const EventModelOptions& opt
       tile_sin_[t] = std::sin(std::min(beta, 1.5));
     }
   }
+  tile_t_last_.assign(tile_axis_.size(), 0);
+  tile_rate_.assign(tile_axis_.size(), 0.0);
+  tile_flag_.assign(tile_axis_.size(), 1);
+  // Whole field of view: cone around the optical axis through the widest ray.
+  double min_cos = 1.0;
+  for (std::size_t i = 0; i < n; ++i) min_cos = std::min(min_cos, ray_z_[i]);
+  fov_axis_ = Vec3::UnitZ();
+  fov_cos_ = min_cos;
   // Thresholds per pixel and polarity; hot pixels.
   Rng rng = Rng::derive(seed, "sim/events/thresholds", static_cast<std::uint64_t>(camera_index));
   c_pos_.resize(n);
@@ -112,11 +120,13 @@ EventCamera::EventCamera(const CameraModel& camera, const EventModelOptions& opt
   last_event_us_.assign(n, std::numeric_limits<std::int64_t>::min() / 2);
 }
 
-void EventCamera::render(const Scene& scene, const SE3& T_world_cam, const Vec6& twist_cam, std::vector<float>* L_out) {
+void EventCamera::render(const Scene& scene, const SE3& T_world_cam, const Vec6& twist_cam,
+                         const std::vector<char>& render_tile) {
   const SE3 T_cam_world = T_world_cam.inverse();
   const Mat3 R = T_cam_world.rotation_matrix();
   const Vec3 t = T_cam_world.translation();
-  // Quads in the camera frame, culled by side.
+  const double fov_angle = std::acos(std::clamp(fov_cos_, -1.0, 1.0));
+  // Quads in the camera frame, culled by side and by the field of view.
   std::vector<QuadCam> qc;
   qc.reserve(scene.quads().size());
   std::vector<int> qc_index;
@@ -129,6 +139,14 @@ void EventCamera::render(const Scene& scene, const SE3& T_world_cam, const Vec6&
     if (!(c.h < -1e-9)) continue;
     c.u = R * q.u;
     c.v = R * q.v;
+    // Bounding sphere against the field-of-view cone.
+    const Vec3 centre = o + 0.5 * q.size_u * c.u + 0.5 * q.size_v * c.v;
+    const double radius = 0.5 * std::hypot(q.size_u, q.size_v);
+    const double dist = centre.norm();
+    if (dist > radius) {
+      const double ang = std::acos(std::clamp(centre.z() / dist, -1.0, 1.0));
+      if (ang - std::asin(std::min(1.0, radius / dist)) > fov_angle + 1e-3) continue;
+    }
     c.ou = o.dot(c.u);
     c.ov = o.dot(c.v);
     c.size_u = q.size_u;
@@ -148,37 +166,31 @@ void EventCamera::render(const Scene& scene, const SE3& T_world_cam, const Vec6&
     qc.push_back(c);
     qc_index.push_back(static_cast<int>(k));
   }
-  // Candidates per tile.
-  const std::size_t num_tiles = tile_axis_.size();
-  tile_offsets_.assign(num_tiles + 1, 0);
-  candidates_.clear();
-  for (std::size_t ti = 0; ti < num_tiles; ++ti) {
-    tile_offsets_[ti] = static_cast<int>(candidates_.size());
-    const Vec3& a = tile_axis_[ti];
-    const double sb = tile_sin_[ti];
-    for (std::size_t k = 0; k < qc.size(); ++k) {
-      bool outside = false;
-      for (const Vec3& ne : qc[k].edge) {
-        if (a.dot(ne) < -sb) {
-          outside = true;
-          break;
-        }
-      }
-      if (!outside) candidates_.push_back(static_cast<int>(k));
-    }
-  }
-  tile_offsets_[num_tiles] = static_cast<int>(candidates_.size());
-
   const Vec3 v_lin = twist_cam.head<3>();
   const Vec3 omega = twist_cam.tail<3>();
   const double v2 = v_lin.squaredNorm();
-  const double sky_log = std::log(scene.sky_intensity());
-  double max_rate = 0.0;
+  const auto sky_log = static_cast<float>(std::log(scene.sky_intensity()));
   const auto& quads = scene.quads();
+  std::vector<int> cand;
   for (int ty = 0; ty < tiles_y_; ++ty) {
     for (int tx = 0; tx < tiles_x_; ++tx) {
       const std::size_t ti = static_cast<std::size_t>(ty * tiles_x_ + tx);
-      const int c0 = tile_offsets_[ti], c1 = tile_offsets_[ti + 1];
+      if (render_tile[ti] == 0) continue;
+      // Candidates of this tile.
+      cand.clear();
+      const Vec3& a = tile_axis_[ti];
+      const double sb = tile_sin_[ti];
+      for (std::size_t k = 0; k < qc.size(); ++k) {
+        bool outside = false;
+        for (const Vec3& ne : qc[k].edge) {
+          if (a.dot(ne) < -sb) {
+            outside = true;
+            break;
+          }
+        }
+        if (!outside) cand.push_back(static_cast<int>(k));
+      }
+      double max_rate = 0.0;
       const int x1 = std::min(width_, (tx + 1) * kTile), y1 = std::min(height_, (ty + 1) * kTile);
       for (int y = ty * kTile; y < y1; ++y) {
         for (int x = tx * kTile; x < x1; ++x) {
@@ -187,20 +199,20 @@ void EventCamera::render(const Scene& scene, const SE3& T_world_cam, const Vec6&
           double best = std::numeric_limits<double>::infinity();
           int bq = -1;
           double ba = 0.0, bb = 0.0, bcos = 1.0;
-          for (int ci = c0; ci < c1; ++ci) {
-            const QuadCam& q = qc[static_cast<std::size_t>(candidates_[static_cast<std::size_t>(ci)])];
+          for (const int ci : cand) {
+            const QuadCam& q = qc[static_cast<std::size_t>(ci)];
             const double denom = q.n.x() * dx + q.n.y() * dy + q.n.z() * dz;
             if (denom >= -1e-12) continue;
             const double lambda = q.h / denom;
             if (lambda >= best) continue;
-            const double a = lambda * (q.u.x() * dx + q.u.y() * dy + q.u.z() * dz) - q.ou;
-            if (a < 0.0 || a > q.size_u) continue;
-            const double b = lambda * (q.v.x() * dx + q.v.y() * dy + q.v.z() * dz) - q.ov;
-            if (b < 0.0 || b > q.size_v) continue;
+            const double au = lambda * (q.u.x() * dx + q.u.y() * dy + q.u.z() * dz) - q.ou;
+            if (au < 0.0 || au > q.size_u) continue;
+            const double bv = lambda * (q.v.x() * dx + q.v.y() * dy + q.v.z() * dz) - q.ov;
+            if (bv < 0.0 || bv > q.size_v) continue;
             best = lambda;
-            bq = candidates_[static_cast<std::size_t>(ci)];
-            ba = a;
-            bb = b;
+            bq = ci;
+            ba = au;
+            bb = bv;
             bcos = -denom;
           }
           const double alpha = alpha_[i];
@@ -210,11 +222,11 @@ void EventCamera::render(const Scene& scene, const SE3& T_world_cam, const Vec6&
           const double cz = omega.x() * dy - omega.y() * dx;
           double rate = std::sqrt(cx * cx + cy * cy + cz * cz);
           if (bq < 0) {
-            (*L_out)[i] = static_cast<float>(sky_log);
+            L_new_[i] = sky_log;
           } else {
             const Quad& quad = quads[static_cast<std::size_t>(qc_index[static_cast<std::size_t>(bq)])];
             const double w = 0.5 * alpha * best / std::max(bcos, 0.2);
-            (*L_out)[i] = static_cast<float>(std::log(Scene::intensity(quad, ba, bb, w)));
+            L_new_[i] = std::log(static_cast<float>(Scene::intensity(quad, ba, bb, w)));
             const double vd = v_lin.x() * dx + v_lin.y() * dy + v_lin.z() * dz;
             rate += std::sqrt(std::max(0.0, v2 - vd * vd)) / best;
           }
@@ -222,43 +234,55 @@ void EventCamera::render(const Scene& scene, const SE3& T_world_cam, const Vec6&
           if (rate > max_rate) max_rate = rate;
         }
       }
+      tile_rate_[ti] = max_rate;
+      pixel_renders_ += static_cast<std::uint64_t>((x1 - tx * kTile) * (y1 - ty * kTile));
     }
   }
-  max_rate_ = max_rate;
+}
+
+double EventCamera::max_motion_px_per_s() const noexcept {
+  double m = 0.0;
+  for (double r : tile_rate_) m = std::max(m, r);
+  return m;
 }
 
 void EventCamera::reset(const Scene& scene, const SE3& T_world_cam, const Vec6& twist_cam, std::int64_t t_us) {
-  render(scene, T_world_cam, twist_cam, &L_prev_);
+  std::fill(tile_flag_.begin(), tile_flag_.end(), 1);
+  render(scene, T_world_cam, twist_cam, tile_flag_);
+  L_prev_ = L_new_;
   Rng rng = Rng::derive(seed_, "sim/events/initial_level", static_cast<std::uint64_t>(camera_index_));
   for (std::size_t i = 0; i < L_prev_.size(); ++i) {
     // Reference somewhere within (L - C-, L + C+): the first crossing happens at a random change.
     const double u = rng.uniform01();
     L_ref_[i] = static_cast<float>(L_prev_[i] + (u * (c_pos_[i] + c_neg_[i]) - c_neg_[i]) * 0.999);
   }
+  std::fill(tile_t_last_.begin(), tile_t_last_.end(), t_us);
   t_prev_us_ = t_us;
+  pending_.clear();
 }
 
-void EventCamera::step(const Scene& scene, const SE3& T_world_cam, const Vec6& twist_cam, std::int64_t t1_us,
-                       std::uint64_t step_index, EventChunk* out) {
-  render(scene, T_world_cam, twist_cam, &L_new_);
-  const std::int64_t t0 = t_prev_us_;
-  const double span = static_cast<double>(t1_us - t0);
+void EventCamera::emit_crossings(int tile, std::int64_t t0, std::int64_t t1) {
+  const int tx = tile % tiles_x_, ty = tile / tiles_x_;
+  const int x1 = std::min(width_, (tx + 1) * kTile), y1 = std::min(height_, (ty + 1) * kTile);
+  const double span = static_cast<double>(t1 - t0);
   const std::int64_t refractory = options_.refractory_us;
-  events_.clear();
-  const std::size_t n = L_new_.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    const float L0 = L_prev_[i];
-    const float L1 = L_new_[i];
-    float ref = L_ref_[i];
-    const float cp = c_pos_[i];
-    const float cn = c_neg_[i];
-    if (L1 - ref >= cp || ref - L1 >= cn) {
-      const double dL = static_cast<double>(L1) - static_cast<double>(L0);
+  for (int y = ty * kTile; y < y1; ++y) {
+    for (int x = tx * kTile; x < x1; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x);
+      const float L0 = L_prev_[i];
+      const float L1 = L_new_[i];
+      L_prev_[i] = L1;
+      const float ref = L_ref_[i];
+      const float cp = c_pos_[i];
+      const float cn = c_neg_[i];
       const bool up = L1 - ref >= cp;
-      const float c = up ? cp : cn;
+      if (!up && !(ref - L1 >= cn)) continue;
+      const double dL = static_cast<double>(L1) - static_cast<double>(L0);
+      const double c = up ? cp : cn;
+      const double sign = up ? 1.0 : -1.0;
       const int count = static_cast<int>(std::floor((up ? (L1 - ref) : (ref - L1)) / c));
       for (int k = 1; k <= count; ++k) {
-        const double level = static_cast<double>(ref) + (up ? 1.0 : -1.0) * k * static_cast<double>(c);
+        const double level = static_cast<double>(ref) + sign * k * c;
         double frac = std::abs(dL) > 1e-12 ? (level - static_cast<double>(L0)) / dL : 1.0;
         frac = std::clamp(frac, 0.0, 1.0);
         const std::int64_t t = t0 + static_cast<std::int64_t>(std::llround(frac * span));
@@ -267,13 +291,36 @@ void EventCamera::step(const Scene& scene, const SE3& T_world_cam, const Vec6& t
           last_event_us_[i] = t;
         }
       }
-      ref = static_cast<float>(static_cast<double>(ref) + (up ? 1.0 : -1.0) * count * static_cast<double>(c));
-      L_ref_[i] = ref;
+      L_ref_[i] = static_cast<float>(static_cast<double>(ref) + sign * count * c);
     }
   }
-  // Background noise and hot pixels, from a per-step substream.
+}
+
+void EventCamera::step(const Scene& scene, const SE3& T_world_cam, const Vec6& twist_cam, std::int64_t t1_us,
+                       std::int64_t next_dt_us, bool last, std::uint64_t step_index, EventChunk* out) {
+  const std::int64_t t0 = t_prev_us_;
+  const std::size_t num_tiles = tile_axis_.size();
+  for (std::size_t ti = 0; ti < num_tiles; ++ti) {
+    if (last) {
+      tile_flag_[ti] = 1;
+      continue;
+    }
+    const double rate = tile_rate_[ti] * 1.25;
+    double allowed = rate > 1e-9 ? options_.max_motion_px / rate * 1e6 : static_cast<double>(options_.max_step_us);
+    allowed = std::clamp(allowed, static_cast<double>(options_.min_step_us), static_cast<double>(options_.max_step_us));
+    tile_flag_[ti] = static_cast<double>(t1_us + next_dt_us - tile_t_last_[ti]) > allowed ? 1 : 0;
+  }
+  render(scene, T_world_cam, twist_cam, tile_flag_);
+  events_.clear();
+  for (std::size_t ti = 0; ti < num_tiles; ++ti) {
+    if (tile_flag_[ti] == 0) continue;
+    emit_crossings(static_cast<int>(ti), tile_t_last_[ti], t1_us);
+    tile_t_last_[ti] = t1_us;
+  }
+  // Background noise and hot pixels in (t0, t1], from a per-step substream.
   Rng rng = Rng::derive(seed_, "sim/events/noise", (static_cast<std::uint64_t>(camera_index_) << 40U) + step_index);
-  const double dt_s = span * 1e-6;
+  const double dt_s = static_cast<double>(t1_us - t0) * 1e-6;
+  const std::size_t n = L_new_.size();
   const auto span_u = static_cast<std::uint32_t>(std::max<std::int64_t>(1, t1_us - t0));
   const std::uint64_t num_noise = poisson(rng, options_.noise_rate_hz * static_cast<double>(n) * dt_s);
   for (std::uint64_t k = 0; k < num_noise; ++k) {
@@ -288,19 +335,34 @@ void EventCamera::step(const Scene& scene, const SE3& T_world_cam, const Vec6& t
       events_.push_back({std::min(t, t1_us), idx, static_cast<std::int8_t>(rng.uniform01() < 0.7 ? 1 : -1)});
     }
   }
-  std::sort(events_.begin(), events_.end(), [](const RawEvent& a, const RawEvent& b) {
+  const auto less = [](const RawEvent& a, const RawEvent& b) {
     if (a.t_us != b.t_us) return a.t_us < b.t_us;
     if (a.idx != b.idx) return a.idx < b.idx;
     return a.polarity < b.polarity;
-  });
+  };
+  std::sort(events_.begin(), events_.end(), less);
+  merged_.clear();
+  merged_.reserve(pending_.size() + events_.size());
+  std::merge(pending_.begin(), pending_.end(), events_.begin(), events_.end(), std::back_inserter(merged_), less);
+  // Release what no tile can precede any more: t < min over tiles of their last render.
+  std::int64_t watermark = t1_us;
+  for (std::int64_t tl : tile_t_last_) watermark = std::min(watermark, tl);
+  std::size_t release = merged_.size();
+  if (!last) {
+    release = static_cast<std::size_t>(
+        std::lower_bound(merged_.begin(), merged_.end(), watermark,
+                         [](const RawEvent& e, std::int64_t w) { return e.t_us < w; }) -
+        merged_.begin());
+  }
   const auto w = static_cast<std::uint32_t>(width_);
-  for (const RawEvent& e : events_) {
+  for (std::size_t k = 0; k < release; ++k) {
+    const RawEvent& e = merged_[k];
     out->t_us.push_back(e.t_us);
     out->x.push_back(static_cast<std::uint16_t>(e.idx % w));
     out->y.push_back(static_cast<std::uint16_t>(e.idx / w));
     out->polarity.push_back(e.polarity);
   }
-  std::swap(L_prev_, L_new_);
+  pending_.assign(merged_.begin() + static_cast<std::ptrdiff_t>(release), merged_.end());
   t_prev_us_ = t1_us;
 }
 

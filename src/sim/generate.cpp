@@ -64,7 +64,9 @@ GenerateSummary generate_sequence(const GenerateRequest& req, ProgressSink* prog
   const double dur_s = static_cast<double>(sim.duration_us()) * 1e-6;
   j["event_rate_hz"] = {{"left", static_cast<double>(summary.stats.events_left) / dur_s},
                         {"right", static_cast<double>(summary.stats.events_right) / dur_s}};
-  j["render"] = {{"steps", summary.stats.render_steps}, {"max_step_us", summary.stats.max_step_us}};
+  j["render"] = {{"steps", summary.stats.render_steps},
+                 {"max_step_us", summary.stats.max_step_us},
+                 {"pixel_renders", summary.stats.pixel_renders}};
   j["ground_truth"] = {{"file", "groundtruth.tum"},
                        {"poses", summary.gt_poses},
                        {"rate_hz", req.options.gt_rate_hz},

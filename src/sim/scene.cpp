@@ -29,15 +29,21 @@ inline double smoother(double x) noexcept {
   return x * x * x * (x * (6.0 * x - 15.0) + 10.0);
 }
 
+// floor() without a libm call (the x86-64 baseline has no SSE4.1 round instruction).
+inline std::int64_t ifloor(double x) noexcept {
+  const auto i = static_cast<std::int64_t>(x);
+  return static_cast<double>(i) > x ? i - 1 : i;
+}
+
 // Contribution of one texture level: at most one rectangle per cell, integrated over the box
 // [a - w, a + w] x [b - w, b + w] (w <= cell / 2, so at most 2 x 2 cells).
 inline double level_sum(std::uint64_t level_seed, double cell, double fill, double contrast, double a, double b,
                         double w) noexcept {
   const double inv = 1.0 / cell;
-  const auto i0 = static_cast<std::int64_t>(std::floor((a - w) * inv));
-  const auto i1 = static_cast<std::int64_t>(std::floor((a + w) * inv));
-  const auto j0 = static_cast<std::int64_t>(std::floor((b - w) * inv));
-  const auto j1 = static_cast<std::int64_t>(std::floor((b + w) * inv));
+  const std::int64_t i0 = ifloor((a - w) * inv);
+  const std::int64_t i1 = ifloor((a + w) * inv);
+  const std::int64_t j0 = ifloor((b - w) * inv);
+  const std::int64_t j1 = ifloor((b + w) * inv);
   double sum = 0.0;
   for (std::int64_t j = j0; j <= j1; ++j) {
     const std::uint64_t hj = mix64(level_seed ^ (static_cast<std::uint64_t>(j) * 0xd1342543de82ef95ULL));
@@ -139,9 +145,8 @@ double Scene::intensity(const Quad& q, double a, double b, double w) noexcept {
       break;
     }
     case QuadTexture::Pattern::Random: {
-      const double c = std::cos(t.angle_rad), s = std::sin(t.angle_rad);
-      const double ta = c * a - s * b + t.offset_s;
-      const double tb = s * a + c * b + t.offset_t;
+      const double ta = t.cos_angle * a - t.sin_angle * b + t.offset_s;
+      const double tb = t.sin_angle * a + t.cos_angle * b + t.offset_t;
       double cell = t.cell_m;
       for (int level = 0; level < t.levels; ++level) {
         if (w > 0.5 * cell) break;  // finer levels average to ~0 over the footprint
@@ -211,6 +216,8 @@ void Scene::add_quad(const Vec3& origin, const Vec3& u_dir, double size_u, const
   q.size_v = size_v;
   q.shade = shade;
   q.texture = tex;
+  q.texture.cos_angle = std::cos(tex.angle_rad);
+  q.texture.sin_angle = std::sin(tex.angle_rad);
   quads_.push_back(q);
 }
 
@@ -307,7 +314,8 @@ void Scene::build_street(Rng& rng) {
   const double m = 150.0;
   const Vec3 ex = Vec3::UnitX(), ey = Vec3::UnitY(), ez = Vec3::UnitZ();
   QuadTexture ground = random_texture(rng, options_, 0.5, 0.25, 0.35);
-  ground.fill = 0.5 * options_.texture_fill;
+  ground.fill = 0.3 * options_.texture_fill;
+  ground.contrast = 0.6 * options_.texture_contrast;
   ground.angle_rad = 0.0;
   add_quad({xmin - m, ymin - m, 0.0}, ex, xmax - xmin + 2 * m, ey, ymax - ymin + 2 * m, ground, 1.0);
   // Dashed centre-line markings and occasional crossings.

@@ -56,8 +56,9 @@ SimStats Simulator::run(EventSink& sink, ProgressSink* progress) {
     out_left.clear();
     out_right.clear();
     const Vec6 xi = trajectory_->twist(t1);
-    left.step(*scene_, trajectory_->pose(t1), xi, t1, step, &out_left);
-    right.step(*scene_, right_pose(t1), twist_right(xi), t1, step, &out_right);
+    const bool last = t1 >= duration_us_;
+    left.step(*scene_, trajectory_->pose(t1), xi, t1, t1 - t, last, step, &out_left);
+    right.step(*scene_, right_pose(t1), twist_right(xi), t1, t1 - t, last, step, &out_right);
     sink.write(out_left, out_right);
     stats.events_left += out_left.size();
     stats.events_right += out_right.size();
@@ -69,6 +70,7 @@ SimStats Simulator::run(EventSink& sink, ProgressSink* progress) {
     }
   }
   stats.render_steps = step;
+  stats.pixel_renders = left.pixel_renders() + right.pixel_renders();
   return stats;
 }
 

@@ -27,6 +27,8 @@ struct QuadTexture {
   double fill = 0.7;          // probability of a rectangle per cell
   double contrast = 0.35;     // max |intensity step|
   double angle_rad = 0.0;     // texture frame rotation in the quad plane
+  double cos_angle = 1.0;     // cached by Scene (cos / sin of angle_rad)
+  double sin_angle = 0.0;
   double offset_s = 0.0;      // texture frame offset
   double offset_t = 0.0;
   int levels = 3;             // 0: uniform (base only)
