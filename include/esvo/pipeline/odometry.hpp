@@ -1,0 +1,127 @@
+#pragma once
+// VisualOdometry: the deterministic core. Events in, poses out, driven by event timestamps only
+// (no threads, no wall clock: stage timing, when wanted, goes through an injected StageClock).
+//
+// Per estimate (method.md): the frontend turns the events since the previous estimate into stereo +
+// temporal + circular feature quads; 3-point RANSAC + Gauss-Newton gives T_cur_prev in the rectified
+// left frame; the pose integrates as T_world_cam(t) = T_world_cam(t - dt) · T_prev_cur.
+//
+// Trigger (adaptive rate): an estimate after every N left events (`events_per_estimate`); also at
+// t_last + max_interval_us when at least `min_events` new left events arrived; with fewer (a quiet
+// scene, hover) the pose is held and the step is reported as `held`. A failed estimate is reported
+// as `failed:<reason>`, the pose following `failure_policy`. There is no initialisation and no reset:
+// the first trigger anchors the world frame (rectified left camera at that time, status `held`).
+//
+// Chunk independence: each camera's event maps are independent and a trigger at time t processes
+// exactly the events with timestamp < t of both cameras, so the results do not depend on how the
+// reader cut the stream into chunks.
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "esvo/common/rng.hpp"
+#include "esvo/common/types.hpp"
+#include "esvo/estimation/estimation_config.hpp"
+#include "esvo/frontend/frontend_config.hpp"
+#include "esvo/geometry/se3.hpp"
+#include "esvo/geometry/stereo_rig.hpp"
+#include "esvo/pipeline/pipeline_config.hpp"
+
+namespace esvo::frontend {
+class StereoFrontend;
+}
+
+namespace esvo::pipeline {
+
+enum class Stage { EventMapsArcStar = 0, Matching = 1, Pose = 2 };
+inline constexpr std::size_t kNumStages = 3;
+
+// Optional monotonic clock for per-stage timing, supplied by the run layer; never affects results.
+class StageClock {
+ public:
+  virtual ~StageClock() = default;
+  [[nodiscard]] virtual std::int64_t now_ns() = 0;
+};
+
+enum class EstimateKind { Ok, Held, Failed };
+
+struct EstimateRecord {
+  std::int64_t t_us = 0;
+  EstimateKind kind = EstimateKind::Held;
+  std::string status;                  // "ok", "held", "failed:<reason>"
+  std::uint32_t left_events = 0;       // left events since the previous estimate
+  std::uint32_t corners_left = 0;
+  std::uint32_t corners_right = 0;
+  std::uint32_t stereo_matches = 0;
+  std::uint32_t temporal_matches = 0;
+  std::uint32_t circular_matches = 0;
+  std::uint32_t ransac_hypotheses = 0;
+  std::uint32_t inliers = 0;
+  std::vector<std::array<std::uint32_t, 3>> samples;  // RANSAC samples of the chosen hypothesis
+  double rmse_px = 0.0;
+  std::uint32_t gn_iterations = 0;
+  SE3 T_world_rect;                    // pose of the RECTIFIED left camera
+};
+
+class VisualOdometry {
+ public:
+  // `left_lut` / `right_lut`: raw <-> rectified tables of the two cameras.
+  VisualOdometry(const StereoRig& rig, RectificationLut left_lut, RectificationLut right_lut,
+                 const frontend::FrontendConfig& frontend_config, const estimation::EstimationConfig& estimation_config,
+                 const PipelineConfig& pipeline_config, std::uint64_t seed, StageClock* clock = nullptr);
+  ~VisualOdometry();
+  VisualOdometry(const VisualOdometry&) = delete;
+  VisualOdometry& operator=(const VisualOdometry&) = delete;
+
+  // Consumes one chunk (chunks must be consecutive); appends every estimate made to `out`.
+  void process(const StereoEventChunk& chunk, std::vector<EstimateRecord>* out);
+  // Ends the stream at `end_us`: a last estimate if enough left events arrived since the previous.
+  void finish(std::int64_t end_us, std::vector<EstimateRecord>* out);
+
+  // Accumulated wall time per stage (0 without a clock) and events processed per camera.
+  [[nodiscard]] const std::array<std::int64_t, kNumStages>& stage_ns() const noexcept { return stage_ns_; }
+  [[nodiscard]] std::uint64_t events_processed() const noexcept { return events_left_ + events_right_; }
+  [[nodiscard]] std::uint64_t events_left() const noexcept { return events_left_; }
+  [[nodiscard]] std::uint64_t events_right() const noexcept { return events_right_; }
+
+ private:
+  enum class Trigger { Count, Interval, End };
+  void feed(const StereoEventChunk& chunk, std::int64_t until_us);
+  void trigger(std::int64_t t_us, Trigger why, std::vector<EstimateRecord>* out);
+  [[nodiscard]] std::int64_t clock_now() const;
+
+  StereoRig rig_;
+  estimation::EstimationConfig estimation_config_;
+  PipelineConfig config_;
+  std::uint64_t seed_;
+  StageClock* clock_;
+  std::unique_ptr<frontend::StereoFrontend> frontend_;
+
+  // Stream position inside the current chunk.
+  std::size_t left_pos_ = 0;
+  std::size_t right_pos_ = 0;
+  std::uint64_t left_since_estimate_ = 0;
+  std::uint64_t estimate_index_ = 0;
+  bool anchored_ = false;
+  std::int64_t last_estimate_us_ = 0;
+  std::int64_t stream_begin_us_ = 0;
+  bool stream_started_ = false;
+
+  SE3 T_world_rect_;
+  // Constant-velocity prior: the last successful motion and its duration.
+  SE3 last_T_cur_prev_;
+  std::int64_t last_motion_dt_us_ = 0;
+  bool has_motion_ = false;
+
+  std::array<std::int64_t, kNumStages> stage_ns_{};
+  std::uint64_t events_left_ = 0;
+  std::uint64_t events_right_ = 0;
+};
+
+// Motion `T` over `dt_from_us`, rescaled to `dt_to_us` on the SE3 geodesic (constant velocity).
+[[nodiscard]] SE3 scale_motion(const SE3& T, std::int64_t dt_from_us, std::int64_t dt_to_us) noexcept;
+
+}  // namespace esvo::pipeline

@@ -1,0 +1,154 @@
+#include "esvo/pipeline/odometry.hpp"
+
+#include <algorithm>
+#include <limits>
+
+#include "esvo/common/check.hpp"
+#include "esvo/estimation/motion_estimator.hpp"
+#include "esvo/frontend/stereo_frontend.hpp"
+#include "esvo/geometry/stereo_features.hpp"
+
+namespace esvo::pipeline {
+
+SE3 scale_motion(const SE3& T, std::int64_t dt_from_us, std::int64_t dt_to_us) noexcept {
+  if (dt_from_us <= 0) return SE3();
+  const double s = static_cast<double>(dt_to_us) / static_cast<double>(dt_from_us);
+  return SE3::exp(s * T.log());
+}
+
+VisualOdometry::VisualOdometry(const StereoRig& rig, RectificationLut left_lut, RectificationLut right_lut,
+                               const frontend::FrontendConfig& frontend_config,
+                               const estimation::EstimationConfig& estimation_config,
+                               const PipelineConfig& pipeline_config, std::uint64_t seed, StageClock* clock)
+    : rig_(rig),
+      estimation_config_(estimation_config),
+      config_(pipeline_config),
+      seed_(seed),
+      clock_(clock),
+      frontend_(std::make_unique<frontend::StereoFrontend>(rig, std::move(left_lut), std::move(right_lut),
+                                                           frontend_config)) {
+  ESVO_CHECK(config_.trigger.events_per_estimate >= 1) << "events_per_estimate must be >= 1";
+  ESVO_CHECK(config_.trigger.max_interval_us > 0) << "max_interval_us must be > 0";
+}
+
+VisualOdometry::~VisualOdometry() = default;
+
+std::int64_t VisualOdometry::clock_now() const { return clock_ != nullptr ? clock_->now_ns() : 0; }
+
+void VisualOdometry::feed(const StereoEventChunk& chunk, std::int64_t until_us) {
+  const std::int64_t t0 = clock_now();
+  const auto end_of = [until_us](const EventChunk& c, std::size_t from) {
+    const auto it = std::lower_bound(c.t_us.begin() + static_cast<std::ptrdiff_t>(from), c.t_us.end(), until_us);
+    return static_cast<std::size_t>(it - c.t_us.begin());
+  };
+  const std::size_t left_end = end_of(chunk.left, left_pos_);
+  const std::size_t right_end = end_of(chunk.right, right_pos_);
+  if (left_end > left_pos_) frontend_->process(CameraId::Left, chunk.left, left_pos_, left_end);
+  if (right_end > right_pos_) frontend_->process(CameraId::Right, chunk.right, right_pos_, right_end);
+  left_since_estimate_ += left_end - left_pos_;
+  events_left_ += left_end - left_pos_;
+  events_right_ += right_end - right_pos_;
+  left_pos_ = left_end;
+  right_pos_ = right_end;
+  stage_ns_[static_cast<std::size_t>(Stage::EventMapsArcStar)] += clock_now() - t0;
+}
+
+void VisualOdometry::process(const StereoEventChunk& chunk, std::vector<EstimateRecord>* out) {
+  left_pos_ = 0;
+  right_pos_ = 0;
+  if (!stream_started_) {
+    stream_started_ = true;
+    stream_begin_us_ = chunk.window.begin_us;
+    last_estimate_us_ = chunk.window.begin_us;
+  }
+  const auto n_per_estimate = static_cast<std::uint64_t>(config_.trigger.events_per_estimate);
+  const EventChunk& left = chunk.left;
+  for (;;) {
+    std::int64_t t_count = std::numeric_limits<std::int64_t>::max();
+    const std::uint64_t need = n_per_estimate > left_since_estimate_ ? n_per_estimate - left_since_estimate_ : 1;
+    if (left_pos_ + need - 1 < left.size()) t_count = left.t_us[left_pos_ + need - 1] + 1;
+    const std::int64_t t_deadline = last_estimate_us_ + config_.trigger.max_interval_us;
+    if (t_deadline < t_count && t_deadline <= chunk.window.end_us) {
+      feed(chunk, t_deadline);
+      trigger(t_deadline, Trigger::Interval, out);
+    } else if (t_count != std::numeric_limits<std::int64_t>::max()) {
+      feed(chunk, t_count);
+      trigger(t_count, Trigger::Count, out);
+    } else {
+      feed(chunk, chunk.window.end_us);
+      break;
+    }
+  }
+}
+
+void VisualOdometry::finish(std::int64_t end_us, std::vector<EstimateRecord>* out) {
+  if (anchored_ && end_us > last_estimate_us_ &&
+      left_since_estimate_ >= static_cast<std::uint64_t>(std::max(1, config_.trigger.min_events))) {
+    trigger(end_us, Trigger::End, out);
+  }
+}
+
+void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<EstimateRecord>* out) {
+  const std::uint64_t n_events = left_since_estimate_;
+  const bool quiet = why == Trigger::Interval && n_events < static_cast<std::uint64_t>(config_.trigger.min_events);
+  if (quiet && !anchored_) {
+    // Nothing to anchor the world on yet: wait for more events.
+    last_estimate_us_ = t_us;
+    return;
+  }
+  left_since_estimate_ = 0;
+  const std::int64_t dt_us = t_us - last_estimate_us_;
+  last_estimate_us_ = t_us;
+
+  EstimateRecord rec;
+  rec.t_us = t_us;
+  rec.left_events = static_cast<std::uint32_t>(std::min<std::uint64_t>(n_events, 0xffffffffU));
+
+  const SE3 prior = has_motion_ ? scale_motion(last_T_cur_prev_, last_motion_dt_us_, dt_us) : SE3();
+  const std::int64_t t_match = clock_now();
+  const frontend::FrameResult frame = frontend_->make_frame(t_us, &prior);
+  const std::int64_t t_pose = clock_now();
+  stage_ns_[static_cast<std::size_t>(Stage::Matching)] += t_pose - t_match;
+  rec.corners_left = frame.stats.corners_left;
+  rec.corners_right = frame.stats.corners_right;
+  rec.stereo_matches = frame.stats.stereo_matches;
+  rec.temporal_matches = frame.stats.temporal_matches;
+  rec.circular_matches = frame.stats.circular_matches;
+
+  if (!anchored_ || quiet) {
+    // The first frame anchors the world; a quiet interval holds the pose. Neither attempts a motion.
+    anchored_ = true;
+    has_motion_ = false;
+    rec.kind = EstimateKind::Held;
+    rec.status = "held";
+  } else {
+    Rng rng = Rng::derive(seed_, "ransac", estimate_index_);
+    const estimation::MotionEstimate me = estimation::estimate_motion(
+        frame.quads, RectifiedStereoCamera::from_rig(rig_), estimation_config_, rng, prior);
+    rec.ransac_hypotheses = me.ransac.hypotheses;
+    rec.inliers = static_cast<std::uint32_t>(me.inlier_indices.size());
+    rec.samples = me.ransac.chosen_samples;
+    rec.rmse_px = me.rmse_px;
+    rec.gn_iterations = me.gn_iterations;
+    if (me.status == estimation::EstimateStatus::Ok) {
+      T_world_rect_ = T_world_rect_ * me.T_cur_prev.inverse();
+      last_T_cur_prev_ = me.T_cur_prev;
+      last_motion_dt_us_ = dt_us;
+      has_motion_ = true;
+      rec.kind = EstimateKind::Ok;
+      rec.status = "ok";
+    } else {
+      rec.kind = EstimateKind::Failed;
+      rec.status = "failed:" + std::string(estimation::status_name(me.status));
+      if (config_.failure_policy == FailurePolicy::ConstantVelocity && has_motion_) {
+        T_world_rect_ = T_world_rect_ * prior.inverse();
+      }
+    }
+  }
+  stage_ns_[static_cast<std::size_t>(Stage::Pose)] += clock_now() - t_pose;
+  ++estimate_index_;
+  rec.T_world_rect = T_world_rect_;
+  out->push_back(std::move(rec));
+}
+
+}  // namespace esvo::pipeline
