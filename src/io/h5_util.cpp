@@ -120,15 +120,15 @@ hsize_t chunk_rows(hid_t dataset) {
   return rank > 0 ? dims[0] : 0;
 }
 
-void read_hyperslab(hid_t dataset, hid_t mem_type, const std::vector<hsize_t>& offset,
-                    const std::vector<hsize_t>& count, void* out, const fs::path& path, const std::string& name) {
+void read_hyperslab(hid_t dataset, hid_t mem_type, std::initializer_list<hsize_t> offset,
+                    std::initializer_list<hsize_t> count, void* out, const fs::path& path, const std::string& name) {
   Hid fspace(H5Dget_space(dataset));
-  Hid mspace(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr));
-  if (H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, offset.data(), nullptr, count.data(), nullptr) < 0 ||
+  Hid mspace(H5Screate_simple(static_cast<int>(count.size()), count.begin(), nullptr));
+  if (H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, offset.begin(), nullptr, count.begin(), nullptr) < 0 ||
       H5Dread(dataset, mem_type, mspace.get(), fspace.get(), H5P_DEFAULT, out) < 0) {
     throw IoError(fmt::format("{}: reading dataset {} at row {} failed (truncated or corrupt file, or a missing "
                               "filter plugin)",
-                              path.string(), name, offset.empty() ? 0 : offset[0]));
+                              path.string(), name, offset.size() == 0 ? 0 : *offset.begin()));
   }
 }
 

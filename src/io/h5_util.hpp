@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -70,8 +71,9 @@ void require_filters(hid_t dataset, const std::filesystem::path& path, const std
 
 // Reads a hyperslab [offset, offset + count) of a dataset into `out` (memory type `mem_type`, as many
 // elements as the product of count). IoError on failure.
-void read_hyperslab(hid_t dataset, hid_t mem_type, const std::vector<hsize_t>& offset,
-                    const std::vector<hsize_t>& count, void* out, const std::filesystem::path& path,
+// (initializer lists, not vectors: no allocation per block read.)
+void read_hyperslab(hid_t dataset, hid_t mem_type, std::initializer_list<hsize_t> offset,
+                    std::initializer_list<hsize_t> count, void* out, const std::filesystem::path& path,
                     const std::string& name);
 
 // Reads a whole dataset converted to double / float / int64.
