@@ -11,16 +11,24 @@
 namespace esvo::cli {
 
 // One setup function per subcommand (cmd_<name>.cpp).
+Action setup_corners(CLI::App& app, const GlobalOptions& global);
 Action setup_info(CLI::App& app, const GlobalOptions& global);
 Action setup_run(CLI::App& app, const GlobalOptions& global);
+Action setup_simulate(CLI::App& app, const GlobalOptions& global);
 Action setup_validate(CLI::App& app, const GlobalOptions& global);
+Action setup_eval(CLI::App& app, const GlobalOptions& global);
+Action setup_check_thresholds(CLI::App& app, const GlobalOptions& global);
 Action setup_version(CLI::App& app, const GlobalOptions& global);
 
 const std::vector<Command>& command_table() {
   static const std::vector<Command> kCommands = {
+      {"corners", "Run the Arc* corner detector on the events of one camera and write the corners", &setup_corners},
       {"info", "Describe sequences: sensor, events, span, rates, calibration, reference", &setup_info},
       {"run", "Run the stereo odometry on a sequence and evaluate it", &setup_run},
+      {"simulate", "Simulate a stereo event sequence with known motion (MVSEC or DSEC layout)", &setup_simulate},
       {"validate", "Parse and validate a config; print it resolved, or every problem", &setup_validate},
+      {"eval", "Evaluate a trajectory against a reference (rpg ATE/relative errors, TUM RPE)", &setup_eval},
+      {"check-thresholds", "Compare metrics.json values with CI thresholds; table metric/value/threshold/pass", &setup_check_thresholds},
       {"version", "Print the version and git describe", &setup_version},
   };
   return kCommands;
