@@ -170,6 +170,9 @@ void EventCamera::render(const Scene& scene, const SE3& T_world_cam, const Vec6&
   const Vec3 omega = twist_cam.tail<3>();
   const double v2 = v_lin.squaredNorm();
   const auto sky_log = static_cast<float>(std::log(scene.sky_intensity()));
+  const bool has_hood = scene.options().hood_angle_rad > 0.0;
+  const double tan_hood = std::tan(scene.options().hood_angle_rad);
+  const auto hood_log = static_cast<float>(std::log(0.12));
   const auto& quads = scene.quads();
   std::vector<int> cand;
   for (int ty = 0; ty < tiles_y_; ++ty) {
@@ -196,6 +199,10 @@ void EventCamera::render(const Scene& scene, const SE3& T_world_cam, const Vec6&
         for (int x = tx * kTile; x < x1; ++x) {
           const std::size_t i = static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x);
           const double dx = ray_x_[i], dy = ray_y_[i], dz = ray_z_[i];
+          if (has_hood && dz > 0.0 && dy > (tan_hood + 0.15 * (dx / dz) * (dx / dz)) * dz) {
+            L_new_[i] = hood_log;  // the vehicle's hood moves with the camera: constant, no motion
+            continue;
+          }
           double best = std::numeric_limits<double>::infinity();
           int bq = -1;
           double ba = 0.0, bb = 0.0, bcos = 1.0;

@@ -21,16 +21,24 @@ SimOptions preset_options(const std::string& name, double duration_s) {
     o.trajectory.kind = TrajectoryKind::Drone;
     o.trajectory.num_hovers = std::max(1, static_cast<int>(std::floor(duration_s / 15.0)));
     o.rig.kind = RigKind::Mvsec;
+    // Calibrated to a few hundred thousand events/s per camera (MVSEC indoor_flying-like).
+    o.scene.texture_fill = 0.5;
+    o.scene.texture_contrast = 0.3;
+    o.events.threshold_pos = 0.3;
+    o.events.threshold_neg = 0.3;
   } else if (name == "dsec_driving") {
     o.scene.kind = SceneKind::Street;
     o.scene.texture_cell_m = 1.0;
+    o.scene.texture_fill = 0.5;
+    o.scene.texture_contrast = 0.3;
+    o.scene.hood_angle_rad = 0.3;
     o.trajectory.kind = TrajectoryKind::Car;
     o.trajectory.speed_mps = 10.0;
     o.trajectory.speed_variation = 0.5;
     o.trajectory.tilt_rad = 0.01;
     o.rig.kind = RigKind::Dsec;
-    o.events.threshold_pos = 0.2;
-    o.events.threshold_neg = 0.2;
+    o.events.threshold_pos = 0.3;
+    o.events.threshold_neg = 0.3;
     o.events.num_hot_pixels = 8;
     o.events.max_step_us = 2'000;
   } else if (name == "tiny_mvsec") {
@@ -51,6 +59,7 @@ SimOptions preset_options(const std::string& name, double duration_s) {
     o.scene.texture_cell_m = 2.0;
     o.scene.texture_fill = 0.6;
     o.scene.street_length_m = 300.0;
+    o.scene.hood_angle_rad = 0.3;
     o.trajectory.kind = TrajectoryKind::Car;
     o.trajectory.speed_mps = 4.0;
     o.trajectory.speed_variation = 0.3;

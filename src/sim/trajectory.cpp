@@ -151,7 +151,7 @@ SE3 Trajectory::car_pose(double t) const {
   const Vec2 c = street_->position(s);
   const Vec2 n(-std::sin(h), std::cos(h));
   const Vec2 xy = c + sum_sines(sway_, t) * n;
-  const double pitch = sum_sines(bump_, t) + 0.02;  // slightly down
+  const double pitch = sum_sines(bump_, t);
   const double roll = sum_sines(roll_, t);
   const Mat3 R = rz(h) * ry(pitch) * rx(roll) * camera_in_body();
   return SE3(SO3::from_matrix(R, 1e-9),

@@ -42,6 +42,7 @@ struct SceneOptions {
   double setback_spread_m = 8.0;         // extra setback, uniform in [0, spread]
   double gap_probability = 0.3;          // probability of a gap instead of a building
   double street_length_m = 1200.0;       // length of the path that is lined with buildings
+  double hood_angle_rad = 0.0;           // street: rays this far below the optical axis see the car's hood (0: none)
   double turn_angle_rad = 1.2;           // typical turn angle of the street
   double turn_spacing_m = 120.0;         // mean distance between turns
   // textures: random rectangles at three scales per surface (cell sizes texture_cell_m * {1, 1/3, 1/9})
@@ -70,6 +71,9 @@ void visit_fields(V& v, SceneOptions& s) {
   v.field("gap_probability", s.gap_probability, "probability of a gap between buildings",
           config::in_range(0.0, 0.95));
   v.field("street_length_m", s.street_length_m, "length of the built-up path [m]", config::greater_than(10.0));
+  v.field("hood_angle_rad", s.hood_angle_rad,
+          "rays more than this below the optical axis see the vehicle's hood (rigid with the camera, no events); 0 = none",
+          config::in_range(0.0, 1.4));
   v.field("turn_angle_rad", s.turn_angle_rad, "street: typical turn angle [rad]", config::in_range(0.0, 3.0));
   v.field("turn_spacing_m", s.turn_spacing_m, "street: mean distance between turns [m]", config::greater_than(5.0));
   v.field("texture_cell_m", s.texture_cell_m, "largest texture cell size [m]", config::greater_than(0.005));
