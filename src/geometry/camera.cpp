@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include <Eigen/LU>
+#include <Eigen/LU>  // Matrix2d::inverse / determinant in undistort
 
 #include "esvo/common/check.hpp"
 
