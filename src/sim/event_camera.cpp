@@ -15,6 +15,7 @@ struct QuadCam {
   Vec3 u, v;    // edge directions
   double ou, ov;  // origin · u, origin · v
   double size_u, size_v;
+  double dmin;    // lower bound of the distance to any point of the quad
   Vec3 edge[4];   // inward edge-plane normals (unit) of the quad's cone of view
 };
 
@@ -51,6 +52,13 @@ EventCamera::EventCamera(const CameraModel& camera, const EventModelOptions& opt
     if (!r) return Vec3(0.0, 0.0, 1.0);  // cannot happen for the sensor's own pixels with sane models
     return r->normalized();
   };
+  // Rays through the pixel corners (one unprojection per corner, shared by four pixels) give the
+  // angular pixel size: sqrt of the product of the mean side angles.
+  const auto wc = static_cast<std::size_t>(width_ + 1);
+  std::vector<Vec3> corner(wc * static_cast<std::size_t>(height_ + 1));
+  for (int y = 0; y <= height_; ++y) {
+    for (int x = 0; x <= width_; ++x) corner[static_cast<std::size_t>(y) * wc + static_cast<std::size_t>(x)] = ray_at(x - 0.5, y - 0.5);
+  }
   for (int y = 0; y < height_; ++y) {
     for (int x = 0; x < width_; ++x) {
       const std::size_t i = static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x);
@@ -58,9 +66,10 @@ EventCamera::EventCamera(const CameraModel& camera, const EventModelOptions& opt
       ray_x_[i] = d.x();
       ray_y_[i] = d.y();
       ray_z_[i] = d.z();
-      const Vec3 dx = ray_at(x + 0.5, y) - ray_at(x - 0.5, y);
-      const Vec3 dy = ray_at(x, y + 0.5) - ray_at(x, y - 0.5);
-      alpha_[i] = static_cast<float>(std::sqrt(dx.norm() * dy.norm()));
+      const std::size_t c00 = static_cast<std::size_t>(y) * wc + static_cast<std::size_t>(x);
+      const double sx = 0.5 * ((corner[c00 + 1] - corner[c00]).norm() + (corner[c00 + wc + 1] - corner[c00 + wc]).norm());
+      const double sy = 0.5 * ((corner[c00 + wc] - corner[c00]).norm() + (corner[c00 + wc + 1] - corner[c00 + 1]).norm());
+      alpha_[i] = static_cast<float>(std::sqrt(sx * sy));
     }
   }
   // Tiles: axis = normalised mean ray, half-angle = max angle to a ray of the tile (+ margin).
@@ -143,6 +152,7 @@ void EventCamera::render(const Scene& scene, const SE3& T_world_cam, const Vec6&
     const Vec3 centre = o + 0.5 * q.size_u * c.u + 0.5 * q.size_v * c.v;
     const double radius = 0.5 * std::hypot(q.size_u, q.size_v);
     const double dist = centre.norm();
+    c.dmin = std::max(0.0, dist - radius);
     if (dist > radius) {
       const double ang = std::acos(std::clamp(centre.z() / dist, -1.0, 1.0));
       if (ang - std::asin(std::min(1.0, radius / dist)) > fov_angle + 1e-3) continue;
@@ -193,6 +203,11 @@ void EventCamera::render(const Scene& scene, const SE3& T_world_cam, const Vec6&
         }
         if (!outside) cand.push_back(static_cast<int>(k));
       }
+      // Nearest first: once a hit is closer than a quad's distance bound, no later quad can win.
+      std::sort(cand.begin(), cand.end(), [&qc](int a1, int a2) {
+        const double d1 = qc[static_cast<std::size_t>(a1)].dmin, d2 = qc[static_cast<std::size_t>(a2)].dmin;
+        return d1 != d2 ? d1 < d2 : a1 < a2;
+      });
       double max_rate = 0.0;
       const int x1 = std::min(width_, (tx + 1) * kTile), y1 = std::min(height_, (ty + 1) * kTile);
       for (int y = ty * kTile; y < y1; ++y) {
@@ -208,6 +223,7 @@ void EventCamera::render(const Scene& scene, const SE3& T_world_cam, const Vec6&
           double ba = 0.0, bb = 0.0, bcos = 1.0;
           for (const int ci : cand) {
             const QuadCam& q = qc[static_cast<std::size_t>(ci)];
+            if (q.dmin >= best) break;
             const double denom = q.n.x() * dx + q.n.y() * dy + q.n.z() * dz;
             if (denom >= -1e-12) continue;
             const double lambda = q.h / denom;

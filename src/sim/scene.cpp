@@ -38,7 +38,7 @@ inline std::int64_t ifloor(double x) noexcept {
 // Contribution of one texture level: at most one rectangle per cell, integrated over the box
 // [a - w, a + w] x [b - w, b + w] (w <= cell / 2, so at most 2 x 2 cells).
 inline double level_sum(std::uint64_t level_seed, double cell, double fill, double contrast, double a, double b,
-                        double w) noexcept {
+                        double w, double inv_area) noexcept {
   const double inv = 1.0 / cell;
   const std::int64_t i0 = ifloor((a - w) * inv);
   const std::int64_t i1 = ifloor((a + w) * inv);
@@ -63,7 +63,7 @@ inline double level_sum(std::uint64_t level_seed, double cell, double fill, doub
       sum += amp * cov;
     }
   }
-  return sum / (4.0 * w * w);
+  return sum * inv_area;
 }
 
 }  // namespace
@@ -148,10 +148,11 @@ double Scene::intensity(const Quad& q, double a, double b, double w) noexcept {
       const double ta = t.cos_angle * a - t.sin_angle * b + t.offset_s;
       const double tb = t.sin_angle * a + t.cos_angle * b + t.offset_t;
       double cell = t.cell_m;
+      const double inv_area = 1.0 / (4.0 * w * w);
       for (int level = 0; level < t.levels; ++level) {
         if (w > 0.5 * cell) break;  // finer levels average to ~0 over the footprint
-        value += level_sum(mix64(t.seed + static_cast<std::uint64_t>(level) * 0x632be59bd9b4e019ULL), cell, t.fill,
-                           t.contrast, ta, tb, w);
+        value += level_sum(t.seed + static_cast<std::uint64_t>(level) * 0x632be59bd9b4e019ULL, cell, t.fill,
+                           t.contrast, ta, tb, w, inv_area);
         cell *= (1.0 / 3.0);
       }
       break;

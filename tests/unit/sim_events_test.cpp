@@ -163,6 +163,16 @@ TEST(SimTrajectory, TestMotionsAreExact) {
   EXPECT_NEAR(b.trajectory().pose(1'000'000).so3().angle(), std::sqrt(0.75), 1e-9);
 }
 
+TEST(SimTrajectory, SeedChangesSceneAndTrajectoryDeterministically) {
+  const SimOptions o = preset_options("mvsec_indoor_flying", 10.0);
+  Simulator a(o, 1), b(o, 1), c(o, 2);
+  EXPECT_EQ(a.trajectory().pose(3'000'000).matrix(), b.trajectory().pose(3'000'000).matrix());
+  EXPECT_GT((a.trajectory().pose(3'000'000).translation() - c.trajectory().pose(3'000'000).translation()).norm(), 1e-3);
+  ASSERT_EQ(a.scene().quads().size(), b.scene().quads().size());
+  EXPECT_EQ(a.scene().quads().back().origin, b.scene().quads().back().origin);
+  EXPECT_NE(a.scene().quads().back().origin, c.scene().quads().back().origin);
+}
+
 TEST(SimTrajectory, DroneFliesAtIndoorSpeedsAndHovers) {
   const SimOptions o = preset_options("mvsec_indoor_flying", 20.0);
   Simulator sim(o, 4);

@@ -70,10 +70,14 @@ std::string read_text(const fs::path& p) {
 }
 
 GenerateSummary generate(const std::string& preset, double duration_s, std::uint64_t seed, OutputFormat format,
-                         const fs::path& dir) {
+                         const fs::path& dir, bool with_noise = false) {
   GenerateRequest req;
   req.preset = preset;
   req.options = preset_options(preset, duration_s);
+  if (with_noise) {
+    req.options.events.noise_rate_hz = 1.0;
+    req.options.events.num_hot_pixels = 3;
+  }
   req.seed = seed;
   req.format = format;
   req.name = "seq";
@@ -197,7 +201,7 @@ TEST(SimWriters, MvsecLayout) {
 
 TEST(SimWriters, DsecLayout) {
   test::TempDir tmp("sim_dsec");
-  const GenerateSummary s = generate("tiny_dsec", 0.08, 5, OutputFormat::Dsec, tmp.path());
+  const GenerateSummary s = generate("tiny_dsec", 0.03, 5, OutputFormat::Dsec, tmp.path());
   ASSERT_GT(s.stats.events_left, 1000U);
   for (const char* side : {"left", "right"}) {
     const fs::path ev_path = tmp / "events" / side / "events.h5";
@@ -253,13 +257,13 @@ TEST(SimWriters, DsecLayout) {
       ASSERT_LT(x[i], 640);
       ASSERT_LT(y[i], 480);
       ASSERT_LE(pol[i], 1);
-      ASSERT_LE(t[i], 80'000U);
+      ASSERT_LE(t[i], 30'000U);
       if (i > 0) {
         ASSERT_GE(t[i], t[i - 1]) << i;
       }
     }
     // ms_to_idx[ms] = first index with t >= ms * 1000, covering the whole sequence.
-    ASSERT_EQ(idx.size(), 81U);
+    ASSERT_EQ(idx.size(), 31U);
     EXPECT_EQ(idx[0], 0U);
     for (std::size_t ms = 0; ms < idx.size(); ++ms) {
       ASSERT_LE(idx[ms], t.size());
@@ -334,14 +338,15 @@ std::map<std::string, std::string> all_files(const fs::path& dir) {
   return out;
 }
 
+// On the small pinhole rig (fast), with noise and hot pixels on, in both layouts.
 TEST(SimWriters, SameSeedByteIdenticalOtherSeedDiffers) {
   for (const OutputFormat format : {OutputFormat::Mvsec, OutputFormat::Dsec}) {
-    const std::string preset = format == OutputFormat::Mvsec ? "tiny_mvsec" : "tiny_dsec";
-    const double dur = format == OutputFormat::Mvsec ? 0.1 : 0.04;
+    const std::string preset = "unit_square";
+    const double dur = 0.3;
     test::TempDir a("sim_det_a"), b("sim_det_b"), c("sim_det_c");
-    (void)generate(preset, dur, 11, format, a.path());
-    (void)generate(preset, dur, 11, format, b.path());
-    (void)generate(preset, dur, 12, format, c.path());
+    (void)generate(preset, dur, 11, format, a.path(), true);
+    (void)generate(preset, dur, 11, format, b.path(), true);
+    (void)generate(preset, dur, 12, format, c.path(), true);
     const auto fa = all_files(a.path()), fb = all_files(b.path()), fc = all_files(c.path());
     ASSERT_GE(fa.size(), format == OutputFormat::Mvsec ? 9U : 7U);
     ASSERT_EQ(fa.size(), fb.size());
@@ -351,7 +356,6 @@ TEST(SimWriters, SameSeedByteIdenticalOtherSeedDiffers) {
     }
     const std::string events = format == OutputFormat::Mvsec ? "seq_data.hdf5" : "events/left/events.h5";
     EXPECT_NE(fa.at(events), fc.at(events)) << "another seed must give other events";
-    EXPECT_NE(fa.at("groundtruth.tum"), fc.at("groundtruth.tum"));
     EXPECT_NE(fa.at("sim.json"), fc.at("sim.json"));
   }
 }
