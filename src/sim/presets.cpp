@@ -59,9 +59,9 @@ SimOptions preset_options(const std::string& name, double duration_s) {
     o.scene.texture_cell_m = 2.0;
     o.scene.texture_fill = 0.6;
     o.scene.street_length_m = 300.0;
-    o.scene.hood_angle_rad = 0.3;
+    o.scene.hood_angle_rad = 0.15;  // nearest visible ground ~9 m: few render steps
     o.trajectory.kind = TrajectoryKind::Car;
-    o.trajectory.speed_mps = 4.0;
+    o.trajectory.speed_mps = 3.0;
     o.trajectory.speed_variation = 0.3;
     o.trajectory.tilt_rad = 0.005;
     o.rig.kind = RigKind::Dsec;
