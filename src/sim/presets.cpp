@@ -40,7 +40,6 @@ SimOptions preset_options(const std::string& name, double duration_s) {
     o.events.threshold_pos = 0.3;
     o.events.threshold_neg = 0.3;
     o.events.num_hot_pixels = 8;
-    o.events.max_step_us = 2'000;
   } else if (name == "tiny_mvsec") {
     o.scene.kind = SceneKind::Room;
     o.scene.num_boxes = 5;
@@ -68,7 +67,6 @@ SimOptions preset_options(const std::string& name, double duration_s) {
     o.events.threshold_pos = 0.25;
     o.events.threshold_neg = 0.25;
     o.events.max_motion_px = 0.8;
-    o.events.max_step_us = 2'000;
   } else if (name == "unit_edge") {
     o.scene.kind = SceneKind::Edge;
     o.scene.plane_depth_m = 2.0;
