@@ -1,0 +1,151 @@
+// End to end through the CLI on simulated sequences in the exact MVSEC and DSEC layouts: the output
+// files, determinism (two runs, reader chunk sizes, re-run from config.resolved.json), the seed
+// reaching RANSAC, exit codes 3 and 4.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <set>
+
+#include <nlohmann/json.hpp>
+
+#include "support/cli_runner.hpp"
+#include "support/sim_sequences.hpp"
+#include "support/temp_dir.hpp"
+
+namespace esvo {
+namespace {
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using Json = nlohmann::json;
+
+const std::string kMvsecConfig = std::string(ESVO_SOURCE_DIR) + "/configs/mvsec_indoor_flying.json";
+const std::string kDsecConfig = std::string(ESVO_SOURCE_DIR) + "/configs/dsec_zurich_city.json";
+
+fs::path mvsec_sequence() { return test::ensure_sim_sequence("tiny_mvsec", 2.0, 7, "mvsec"); }
+
+test::CliResult run(const fs::path& input, const fs::path& out, const std::vector<std::string>& extra = {},
+                    const std::string& config = kMvsecConfig) {
+  std::vector<std::string> args{"run", "--config", config, "--input", input.string(), "--output", out.string(),
+                                "--quiet"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return test::run_cli(args);
+}
+
+// metrics.json without its wall-clock sections and the config hash (outputs.md "Determinism").
+Json deterministic_metrics(const fs::path& dir) {
+  Json m = Json::parse(test::slurp(dir / "metrics.json"));
+  for (const char* k : {"throughput", "timing", "provenance", "config_hash"}) m.erase(k);
+  return m;
+}
+
+void expect_same_outputs(const fs::path& a, const fs::path& b) {
+  EXPECT_EQ(test::slurp(a / "trajectory.tum"), test::slurp(b / "trajectory.tum"));
+  EXPECT_EQ(test::slurp(a / "estimates.jsonl"), test::slurp(b / "estimates.jsonl"));
+  EXPECT_EQ(deterministic_metrics(a), deterministic_metrics(b));
+}
+
+TEST(RunPipeline, MvsecWritesExactlyTheDocumentedFiles) {
+  test::TempDir tmp;
+  const auto r = run(mvsec_sequence(), tmp / "out");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::set<std::string> files;
+  for (const auto& e : fs::directory_iterator(tmp / "out")) files.insert(e.path().filename().string());
+  EXPECT_EQ(files, (std::set<std::string>{"trajectory.tum", "estimates.jsonl", "metrics.json", "config.resolved.json"}));
+  const std::string traj = test::slurp(tmp / "out/trajectory.tum");
+  EXPECT_THAT(traj, HasSubstr("# pose: T_world_cam of the raw (unrectified) left event camera"));
+  const Json m = Json::parse(test::slurp(tmp / "out/metrics.json"));
+  EXPECT_EQ(m["input"]["kind"], "mvsec");
+  EXPECT_GT(m["counts"]["ok"].get<int>(), 0);
+  EXPECT_EQ(m["counts"]["estimates"].get<int>(),
+            m["counts"]["ok"].get<int>() + m["counts"]["held"].get<int>() + m["counts"]["failed"].get<int>());
+  // The simulator's groundtruth.tum is discovered and evaluated against, se3-aligned.
+  ASSERT_TRUE(m["evaluation"].contains("paper")) << m["evaluation"].dump();
+  EXPECT_EQ(m["evaluation"]["alignment"], "se3");
+  EXPECT_GT(m["evaluation"]["matched_poses"].get<int>(), 10);
+  for (const char* k : {"throughput", "timing", "provenance"}) EXPECT_TRUE(m.contains(k)) << k;
+  // One estimates.jsonl line per estimate, each a JSON object with the documented keys.
+  std::istringstream lines(test::slurp(tmp / "out/estimates.jsonl"));
+  std::string line;
+  int n = 0;
+  while (std::getline(lines, line)) {
+    const Json e = Json::parse(line);
+    for (const char* k : {"t_us", "status", "corners_left", "corners_right", "stereo_matches", "temporal_matches",
+                          "circular_matches", "ransac_hypotheses", "inliers", "samples", "rmse_px", "gn_iterations"}) {
+      ASSERT_TRUE(e.contains(k)) << k;
+    }
+    ++n;
+  }
+  EXPECT_EQ(n, m["counts"]["estimates"].get<int>());
+}
+
+TEST(RunPipeline, TwoRunsAreByteIdentical) {
+  test::TempDir tmp;
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "a").exit_code, 0);
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "b").exit_code, 0);
+  expect_same_outputs(tmp / "a", tmp / "b");
+}
+
+TEST(RunPipeline, ReaderChunkSizeDoesNotChangeResults) {
+  test::TempDir tmp;
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "c1", {"--set", "/input/read_chunk_us=1000"}).exit_code, 0);
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "c50", {"--set", "/input/read_chunk_us=50000"}).exit_code, 0);
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "c7", {"--set", "/input/read_chunk_us=7000"}).exit_code, 0);
+  expect_same_outputs(tmp / "c1", tmp / "c50");
+  expect_same_outputs(tmp / "c7", tmp / "c50");
+}
+
+TEST(RunPipeline, RerunFromResolvedConfigReproduces) {
+  test::TempDir tmp;
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "a", {"--seed", "3"}).exit_code, 0);
+  const auto r = test::run_cli({"run", "--config", (tmp / "a/config.resolved.json").string(), "--output",
+                                (tmp / "b").string(), "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  expect_same_outputs(tmp / "a", tmp / "b");
+  EXPECT_EQ(test::slurp(tmp / "a/config.resolved.json"), test::slurp(tmp / "b/config.resolved.json"));
+}
+
+TEST(RunPipeline, SeedChangesRansacSamples) {
+  test::TempDir tmp;
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "s0", {"--seed", "0"}).exit_code, 0);
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "s1", {"--seed", "1"}).exit_code, 0);
+  EXPECT_NE(test::slurp(tmp / "s0/estimates.jsonl"), test::slurp(tmp / "s1/estimates.jsonl"));
+  EXPECT_EQ(Json::parse(test::slurp(tmp / "s1/metrics.json"))["seed"], 1);
+}
+
+TEST(RunPipeline, DsecLayoutRuns) {
+  test::TempDir tmp;
+  const fs::path seq = test::ensure_sim_sequence("tiny_dsec", 1.0, 7, "dsec");
+  const auto r = run(seq, tmp / "out", {}, kDsecConfig);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json m = Json::parse(test::slurp(tmp / "out/metrics.json"));
+  EXPECT_EQ(m["input"]["kind"], "dsec");
+  EXPECT_GT(m["counts"]["ok"].get<int>(), 0);
+}
+
+TEST(RunPipeline, NoEvalSkipsTheEvaluation) {
+  test::TempDir tmp;
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "out", {"--no-eval"}).exit_code, 0);
+  const Json m = Json::parse(test::slurp(tmp / "out/metrics.json"));
+  EXPECT_TRUE(m["evaluation"].contains("skipped"));
+}
+
+TEST(RunPipeline, MissingInputIsExitCode3) {
+  test::TempDir tmp;
+  const auto r = run(tmp / "does_not_exist", tmp / "out");
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_THAT(r.err, HasSubstr("does_not_exist"));
+}
+
+TEST(RunPipeline, NoValidPoseIsExitCode4) {
+  test::TempDir tmp;
+  // One estimate per 10^9 events: only the world anchor, never a motion.
+  const auto r = run(mvsec_sequence(), tmp / "out",
+                     {"--set", "/pipeline/trigger/events_per_estimate=1000000000", "--set",
+                      "/pipeline/trigger/max_interval_us=100000000"});
+  EXPECT_EQ(r.exit_code, 4) << r.err;
+  EXPECT_TRUE(fs::exists(tmp / "out/metrics.json"));
+}
+
+}  // namespace
+}  // namespace esvo
