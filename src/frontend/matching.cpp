@@ -181,6 +181,55 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
   return f;
 }
 
+std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& center, int radius_px,
+                                       const RectifiedTimeSurface& surface, const ArcStarDetector& maps,
+                                       std::int64_t t_us, double min_zncc, bool subpixel, DenseRowScratch* scratch,
+                                       Descriptor* out_desc) {
+  if (!center.allFinite()) return std::nullopt;
+  const SensorSize& rs = surface.rect_size();
+  const int m = surface.margin();
+  const double cu_d = std::round(center.x()), cv_d = std::round(center.y());
+  if (cu_d < -1e6 || cu_d > 1e6 || cv_d < -1e6 || cv_d > 1e6) return std::nullopt;
+  const int cu = static_cast<int>(cu_d), cv = static_cast<int>(cv_d);
+  const int u_lo = std::max(cu - radius_px, m), u_hi = std::min(cu + radius_px, rs.width_px - 1 - m);
+  const int v_lo = std::max(cv - radius_px, m), v_hi = std::min(cv + radius_px, rs.height_px - 1 - m);
+  if (u_lo > u_hi || v_lo > v_hi) return std::nullopt;
+  const int u0 = u_lo - kPatchRadius, v0 = v_lo - kPatchRadius;
+  const int cols = (u_hi - u_lo) + kPatchSide, rows = (v_hi - v_lo) + kPatchSide;
+  surface.block(maps, t_us, u0, v0, cols, rows, &scratch->raw, &scratch->block);
+  const int nu = u_hi - u_lo + 1, nv = v_hi - v_lo + 1;
+  scratch->scores.assign(static_cast<std::size_t>(nu) * static_cast<std::size_t>(nv), 0.0);
+  double best = -std::numeric_limits<double>::infinity();
+  int bu = 0, bv = 0;
+  for (int v = v_lo; v <= v_hi; ++v) {
+    for (int u = u_lo; u <= u_hi; ++u) {
+      const double s = window_score(desc, scratch->block.data(), cols, u - kPatchRadius - u0, v - kPatchRadius - v0);
+      scratch->scores[static_cast<std::size_t>((v - v_lo) * nu + (u - u_lo))] = s;
+      if (s > best) {
+        best = s;
+        bu = u;
+        bv = v;
+      }
+    }
+  }
+  if (!(best >= min_zncc)) return std::nullopt;
+  auto at = [&](int u, int v) { return scratch->scores[static_cast<std::size_t>((v - v_lo) * nu + (u - u_lo))]; };
+  auto refine = [](double sm, double s0, double sp) {
+    const double denom = sm - 2.0 * s0 + sp;
+    return denom < 0.0 ? std::clamp(0.5 * (sm - sp) / denom, -0.5, 0.5) : 0.0;
+  };
+  Vec2 pos(bu, bv);
+  if (subpixel) {
+    if (bu > u_lo && bu < u_hi) pos.x() += refine(at(bu - 1, bv), best, at(bu + 1, bv));
+    if (bv > v_lo && bv < v_hi) pos.y() += refine(at(bu, bv - 1), best, at(bu, bv + 1));
+  }
+  if (out_desc != nullptr &&
+      !window_descriptor(scratch->block.data(), cols, bu - kPatchRadius - u0, bv - kPatchRadius - v0, out_desc)) {
+    return std::nullopt;
+  }
+  return pos;
+}
+
 std::optional<StereoFeature> match_corner_row(const FeaturePoint& left, std::uint32_t left_index,
                                               const std::vector<FeaturePoint>& right, const DisparityRange& range,
                                               const StereoMatchConfig& config) {

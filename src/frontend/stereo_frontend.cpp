@@ -108,9 +108,13 @@ FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T
 
   if (have_prev_) {
     const std::vector<PredictedFeature> predicted = predict_features(prev_, rect_cam_, predicted_T_cur_prev);
-    CircularResult circ = circular_match(prev_, predicted, left_features_, cur_, config_.temporal, config_.circular);
-    result.stats.temporal_matches = circ.temporal_matches;
-    result.quads = std::move(circ.quads);
+    if (config_.temporal.mode == TemporalMode::Corners) {
+      CircularResult circ = circular_match(prev_, predicted, left_features_, cur_, config_.temporal, config_.circular);
+      result.stats.temporal_matches = circ.temporal_matches;
+      result.quads = std::move(circ.quads);
+    } else {
+      track_dense(predicted, t_us, &result);
+    }
   }
   result.stats.circular_matches = static_cast<std::uint32_t>(result.quads.size());
 
@@ -126,6 +130,44 @@ FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T
     c->corners.erase(c->corners.begin(), c->corners.begin() + static_cast<std::ptrdiff_t>(n));
   }
   return result;
+}
+
+void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted, std::int64_t t_us,
+                                 FrameResult* result) {
+  // Loop per previous stereo feature j: L(t-dt) -> L(t) and R(t-dt) -> R(t) by dense search of the
+  // current time surfaces around the predictions; L(t) -> R(t) by the stereo matcher from the tracked
+  // left position; kept if that stereo partner lands within max_loop_error_px of the tracked R(t).
+  const int radius = static_cast<int>(std::ceil(config_.temporal.search_radius_px));
+  const double max_err2 = config_.circular.max_loop_error_px * config_.circular.max_loop_error_px;
+  selector_.clear();  // dedup of the tracked positions (1 px): the first (lowest j) wins
+  for (std::size_t j = 0; j < prev_.size(); ++j) {
+    if (!predicted[j].valid) continue;
+    FeaturePoint f;
+    const auto left = match_dense_window(prev_[j].desc_left, predicted[j].left, radius, left_.surface, left_.maps, t_us,
+                                         config_.temporal.min_zncc, config_.stereo.subpixel, &scratch_, &f.desc);
+    if (!left) continue;
+    ++result->stats.temporal_matches;
+    const auto right = match_dense_window(prev_[j].desc_right, predicted[j].right, radius, right_.surface, right_.maps,
+                                          t_us, config_.temporal.min_zncc, config_.stereo.subpixel, &scratch_);
+    if (!right) continue;
+    f.pos = *left;
+    f.uc = static_cast<int>(std::lround(left->x()));
+    f.vc = static_cast<int>(std::lround(left->y()));
+    const std::optional<StereoFeature> stereo =
+        config_.stereo.mode == StereoMode::DenseRow
+            ? match_dense_row(f, 0, right_.surface, right_.maps, t_us, disparity_, config_.stereo, &scratch_)
+            : match_corner_row(f, 0, right_features_, disparity_, config_.stereo);
+    if (!stereo || (stereo->right - *right).squaredNorm() > max_err2) continue;
+    if (!selector_.admits(f.pos, /*bucketing=*/false)) continue;
+    selector_.accept(f.pos);
+    QuadMatch q;
+    q.prev_left = prev_[j].left;
+    q.prev_right = prev_[j].right;
+    q.cur_left = f.pos;
+    q.cur_right = stereo->right;
+    q.id = static_cast<std::uint32_t>(j);
+    result->quads.push_back(q);
+  }
 }
 
 }  // namespace esvo::frontend

@@ -177,6 +177,36 @@ TEST_P(DenseStereo, FindsTheKnownDisparity) {
 INSTANTIATE_TEST_SUITE_P(Smoothing, DenseStereo,
                          ::testing::Values(DescriptorSmoothing::None, DescriptorSmoothing::Box3));
 
+TEST(DenseWindow, FindsAShiftedPatch) {
+  const SensorSize s{100, 80};
+  const TimeImage img(s.width_px, s.height_px, 3, 40'000, 8);
+  ArcStarDetector before(s, 50'000), after(s, 50'000);
+  paint(before, img, 0, 0, 0);
+  paint(after, img, -4, 3, 0);  // pixel (x, y) now sees pattern (x - 4, y + 3): content moved by (+4, -3)
+  TimeSurfaceConfig tcfg;
+  const RectificationLut lut = identity_lut(s);
+  RectifiedTimeSurface ts(lut, s, tcfg);
+  DenseRowScratch scratch;
+  int found = 0;
+  for (int v = 20; v < 60; v += 9) {
+    for (int u = 20; u < 80; u += 11) {
+      Descriptor d{};
+      ASSERT_TRUE(ts.descriptor(before, 40'100, u, v, &d));
+      const auto p = match_dense_window(d, Vec2(u + 1.0, v - 1.0), 6, ts, after, 40'100, 0.8, true, &scratch);
+      if (!p) continue;
+      ++found;
+      EXPECT_NEAR(p->x(), u + 4.0, 0.5);
+      EXPECT_NEAR(p->y(), v - 3.0, 0.5);
+      // Outside the search window: not found at the true offset.
+      const auto q = match_dense_window(d, Vec2(u - 6.0, v + 6.0), 3, ts, after, 40'100, 0.8, true, &scratch);
+      if (q) {
+        EXPECT_GT((*q - Vec2(u + 4.0, v - 3.0)).norm(), 2.0);
+      }
+    }
+  }
+  EXPECT_GE(found, 25);
+}
+
 TEST(CornerStereo, RowAndDisparityGates) {
   Rng rng(9);
   auto random_desc = [&] {

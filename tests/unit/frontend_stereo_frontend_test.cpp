@@ -102,8 +102,11 @@ TEST(StereoFrontend, StereoMatchesAtTheKnownDisparity) {
   }
 }
 
-TEST(StereoFrontend, ShiftedPatternIsCircularlyMatched) {
+class TemporalModes : public ::testing::TestWithParam<TemporalMode> {};
+
+TEST_P(TemporalModes, ShiftedPatternIsCircularlyMatched) {
   FrontendConfig cfg;
+  cfg.temporal.mode = GetParam();
   const StreamRun run = run_frames(3, cfg);
   for (int k = 1; k < 3; ++k) {
     const FrameResult& f = run.frames[static_cast<std::size_t>(k)];
@@ -121,6 +124,8 @@ TEST(StereoFrontend, ShiftedPatternIsCircularlyMatched) {
     for (std::size_t i = 1; i < f.quads.size(); ++i) EXPECT_LT(f.quads[i - 1].id, f.quads[i].id);
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(StereoFrontend, TemporalModes, ::testing::Values(TemporalMode::Dense, TemporalMode::Corners));
 
 TEST(StereoFrontend, DeterministicAndIndependentOfChunking) {
   FrontendConfig cfg;

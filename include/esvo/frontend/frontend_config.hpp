@@ -46,7 +46,12 @@ struct StereoMatchConfig {
   bool operator==(const StereoMatchConfig&) const = default;
 };
 
+enum class TemporalMode { Dense, Corners };
+inline constexpr config::EnumNames<TemporalMode, 2> kTemporalModeNames{{
+    {"dense", TemporalMode::Dense}, {"corners", TemporalMode::Corners}}};
+
 struct TemporalMatchConfig {
+  TemporalMode mode = TemporalMode::Dense;
   double search_radius_px = 12.0;
   double min_zncc = 0.8;
   bool operator==(const TemporalMatchConfig&) const = default;
@@ -97,6 +102,8 @@ void visit_fields(V& v, StereoMatchConfig& c) {
 }
 template <class V>
 void visit_fields(V& v, TemporalMatchConfig& c) {
+  v.enumeration("mode", c.mode, kTemporalModeNames,
+                "dense: search the current time surfaces around the prediction; corners: current corners only");
   v.field("search_radius_px", c.search_radius_px, "radius around the predicted position [px]", config::greater_than(0.0));
   v.field("min_zncc", c.min_zncc, "minimum normalised ZNCC", config::in_range(-1.0, 1.0));
 }

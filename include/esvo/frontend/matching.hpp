@@ -93,6 +93,14 @@ struct DenseRowScratch {
                                                             const DisparityRange& range,
                                                             const StereoMatchConfig& config);
 
+// Dense 2D search: the position in the square window of half-side `radius_px` around `center` whose
+// time-surface patch has the best ZNCC with `desc` (>= min_zncc), sub-pixel by parabola fits in x and y
+// when `subpixel`. `out_desc` (optional) receives the descriptor at the best integer position.
+[[nodiscard]] std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& center, int radius_px,
+                                                     const RectifiedTimeSurface& surface, const ArcStarDetector& maps,
+                                                     std::int64_t t_us, double min_zncc, bool subpixel,
+                                                     DenseRowScratch* scratch, Descriptor* out_desc = nullptr);
+
 // The previous frame's stereo features with their predicted positions in the current frame.
 struct PredictedFeature {
   Vec2 left = Vec2::Zero();

@@ -68,6 +68,7 @@ class StereoFrontend {
   [[nodiscard]] Camera& cam(CameraId id) noexcept { return id == CameraId::Left ? left_ : right_; }
   [[nodiscard]] const Camera& cam(CameraId id) const noexcept { return id == CameraId::Left ? left_ : right_; }
   // Features of one camera from its corners in [lo, t_us), newest first.
+  void track_dense(const std::vector<PredictedFeature>& predicted, std::int64_t t_us, FrameResult* result);
   std::uint32_t select_features(Camera& c, std::int64_t lo, std::int64_t t_us, bool bucketing,
                                 std::vector<FeaturePoint>* out);
 
