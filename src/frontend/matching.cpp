@@ -108,12 +108,26 @@ double window_score(const Descriptor& d, const float* block, int cols, int q0, i
   return std::clamp(dot / std::sqrt(ss), -1.0, 1.0);
 }
 
-bool window_descriptor(const float* block, int cols, int q0, int r0, Descriptor* out) noexcept {
+bool window_descriptor(const float* block, int cols, int q0, int r0, Descriptor* out, RawPatch* raw = nullptr) noexcept {
   float w[kPatchSize];
   for (int r = 0; r < kPatchSide; ++r) {
     for (int q = 0; q < kPatchSide; ++q) w[r * kPatchSide + q] = block[static_cast<std::ptrdiff_t>(r0 + r) * cols + q0 + q];
   }
+  if (raw != nullptr) std::copy(w, w + kPatchSize, raw->begin());
   return normalize_patch(w, kPatchSize, out->data());
+}
+
+// Minus the sum of squared differences between `raw` and the 5x5 window at (q0, r0) (greater = better).
+double window_neg_ssd(const RawPatch& raw, const float* block, int cols, int q0, int r0) noexcept {
+  double ssd = 0.0;
+  for (int r = 0; r < kPatchSide; ++r) {
+    const float* row = block + static_cast<std::ptrdiff_t>(r0 + r) * cols + q0;
+    for (int q = 0; q < kPatchSide; ++q) {
+      const double d = static_cast<double>(row[q]) - raw[static_cast<std::size_t>(r * kPatchSide + q)];
+      ssd += d * d;
+    }
+  }
+  return -ssd;
 }
 
 }  // namespace
@@ -174,8 +188,9 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
   f.desc_left = left.desc;
   f.left_index = left_index;
   f.score = best;
+  f.raw_left = left.raw;
   if (!window_descriptor(scratch->block.data(), cols, (uc - best_d - kPatchRadius) - u0, (best_v - kPatchRadius) - v0,
-                         &f.desc_right)) {
+                         &f.desc_right, &f.raw_right)) {
     return std::nullopt;
   }
   return f;
@@ -184,7 +199,7 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
 std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& center, int radius_px,
                                        const RectifiedTimeSurface& surface, const ArcStarDetector& maps,
                                        std::int64_t t_us, double min_zncc, bool subpixel, DenseRowScratch* scratch,
-                                       Descriptor* out_desc) {
+                                       Descriptor* out_desc, const RawPatch* ssd_raw, RawPatch* out_raw) {
   if (!center.allFinite()) return std::nullopt;
   const SensorSize& rs = surface.rect_size();
   const int m = surface.margin();
@@ -203,7 +218,9 @@ std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& cente
   int bu = 0, bv = 0;
   for (int v = v_lo; v <= v_hi; ++v) {
     for (int u = u_lo; u <= u_hi; ++u) {
-      const double s = window_score(desc, scratch->block.data(), cols, u - kPatchRadius - u0, v - kPatchRadius - v0);
+      const int q0 = u - kPatchRadius - u0, r0 = v - kPatchRadius - v0;
+      const double s = ssd_raw != nullptr ? window_neg_ssd(*ssd_raw, scratch->block.data(), cols, q0, r0)
+                                          : window_score(desc, scratch->block.data(), cols, q0, r0);
       scratch->scores[static_cast<std::size_t>((v - v_lo) * nu + (u - u_lo))] = s;
       if (s > best) {
         best = s;
@@ -212,7 +229,13 @@ std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& cente
       }
     }
   }
-  if (!(best >= min_zncc)) return std::nullopt;
+  if (ssd_raw != nullptr) {
+    if (!(window_score(desc, scratch->block.data(), cols, bu - kPatchRadius - u0, bv - kPatchRadius - v0) >= min_zncc)) {
+      return std::nullopt;
+    }
+  } else if (!(best >= min_zncc)) {
+    return std::nullopt;
+  }
   auto at = [&](int u, int v) { return scratch->scores[static_cast<std::size_t>((v - v_lo) * nu + (u - u_lo))]; };
   auto refine = [](double sm, double s0, double sp) {
     const double denom = sm - 2.0 * s0 + sp;
@@ -224,7 +247,7 @@ std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& cente
     if (bv > v_lo && bv < v_hi) pos.y() += refine(at(bu, bv - 1), best, at(bu, bv + 1));
   }
   if (out_desc != nullptr &&
-      !window_descriptor(scratch->block.data(), cols, bu - kPatchRadius - u0, bv - kPatchRadius - v0, out_desc)) {
+      !window_descriptor(scratch->block.data(), cols, bu - kPatchRadius - u0, bv - kPatchRadius - v0, out_desc, out_raw)) {
     return std::nullopt;
   }
   return pos;
@@ -251,6 +274,8 @@ std::optional<StereoFeature> match_corner_row(const FeaturePoint& left, std::uin
   f.right = best_r->pos;
   f.desc_left = left.desc;
   f.desc_right = best_r->desc;
+  f.raw_left = left.raw;
+  f.raw_right = best_r->raw;
   f.left_index = left_index;
   f.score = best;
   return f;

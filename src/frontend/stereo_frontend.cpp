@@ -64,7 +64,7 @@ std::uint32_t StereoFrontend::select_features(Camera& c, std::int64_t lo, std::i
     f.vc = static_cast<int>(std::lround(v));
     if (f.uc < m || f.vc < m || f.uc >= rs.width_px - m || f.vc >= rs.height_px - m) continue;
     if (!selector_.admits(f.pos, bucketing)) continue;
-    if (!c.surface.descriptor(c.maps, t_us, f.uc, f.vc, &f.desc)) continue;
+    if (!c.surface.descriptor(c.maps, t_us, f.uc, f.vc, &f.desc, &f.raw)) continue;
     selector_.accept(f.pos);
     out->push_back(f);
   }
@@ -143,12 +143,15 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
   for (std::size_t j = 0; j < prev_.size(); ++j) {
     if (!predicted[j].valid) continue;
     FeaturePoint f;
+    const bool ssd = config_.temporal.score == TemporalScore::Ssd;
     const auto left = match_dense_window(prev_[j].desc_left, predicted[j].left, radius, left_.surface, left_.maps, t_us,
-                                         config_.temporal.min_zncc, config_.stereo.subpixel, &scratch_, &f.desc);
+                                         config_.temporal.min_zncc, config_.stereo.subpixel, &scratch_, &f.desc,
+                                         ssd ? &prev_[j].raw_left : nullptr, &f.raw);
     if (!left) continue;
     ++result->stats.temporal_matches;
     const auto right = match_dense_window(prev_[j].desc_right, predicted[j].right, radius, right_.surface, right_.maps,
-                                          t_us, config_.temporal.min_zncc, config_.stereo.subpixel, &scratch_);
+                                          t_us, config_.temporal.min_zncc, config_.stereo.subpixel, &scratch_, nullptr,
+                                          ssd ? &prev_[j].raw_right : nullptr);
     if (!right) continue;
     f.pos = *left;
     f.uc = static_cast<int>(std::lround(left->x()));

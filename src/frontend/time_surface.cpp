@@ -117,7 +117,7 @@ void RectifiedTimeSurface::block(const ArcStarDetector& maps, std::int64_t t_us,
 }
 
 bool RectifiedTimeSurface::descriptor(const ArcStarDetector& maps, std::int64_t t_us, int uc, int vc,
-                                      Descriptor* out) const {
+                                      Descriptor* out, RawPatch* raw_out) const {
   const int m = margin();
   if (uc - m < 0 || vc - m < 0 || uc + m >= rect_size_.width_px || vc + m >= rect_size_.height_px) return false;
   std::array<float, (kPatchSide + 2) * (kPatchSide + 2)> raw{};
@@ -128,6 +128,7 @@ bool RectifiedTimeSurface::descriptor(const ArcStarDetector& maps, std::int64_t 
   } else {
     sample(maps, t_us, uc - m, vc - m, kPatchSide, kPatchSide, patch.data());
   }
+  if (raw_out != nullptr) *raw_out = patch;
   return normalize_patch(patch.data(), kPatchSize, out->data());
 }
 

@@ -191,12 +191,18 @@ TEST(DenseWindow, FindsAShiftedPatch) {
   for (int v = 20; v < 60; v += 9) {
     for (int u = 20; u < 80; u += 11) {
       Descriptor d{};
-      ASSERT_TRUE(ts.descriptor(before, 40'100, u, v, &d));
+      RawPatch raw{};
+      ASSERT_TRUE(ts.descriptor(before, 40'100, u, v, &d, &raw));
       const auto p = match_dense_window(d, Vec2(u + 1.0, v - 1.0), 6, ts, after, 40'100, 0.8, true, &scratch);
       if (!p) continue;
       ++found;
       EXPECT_NEAR(p->x(), u + 4.0, 0.5);
       EXPECT_NEAR(p->y(), v - 3.0, 0.5);
+      const auto by_ssd = match_dense_window(d, Vec2(u + 1.0, v - 1.0), 6, ts, after, 40'100, 0.8, true, &scratch,
+                                             nullptr, &raw);
+      ASSERT_TRUE(by_ssd.has_value());
+      EXPECT_NEAR(by_ssd->x(), u + 4.0, 0.5);
+      EXPECT_NEAR(by_ssd->y(), v - 3.0, 0.5);
       // Outside the search window: not found at the true offset.
       const auto q = match_dense_window(d, Vec2(u - 6.0, v + 6.0), 3, ts, after, 40'100, 0.8, true, &scratch);
       if (q) {

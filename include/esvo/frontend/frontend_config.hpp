@@ -50,8 +50,13 @@ enum class TemporalMode { Dense, Corners };
 inline constexpr config::EnumNames<TemporalMode, 2> kTemporalModeNames{{
     {"dense", TemporalMode::Dense}, {"corners", TemporalMode::Corners}}};
 
+enum class TemporalScore { Zncc, Ssd };
+inline constexpr config::EnumNames<TemporalScore, 2> kTemporalScoreNames{{
+    {"zncc", TemporalScore::Zncc}, {"ssd", TemporalScore::Ssd}}};
+
 struct TemporalMatchConfig {
   TemporalMode mode = TemporalMode::Dense;
+  TemporalScore score = TemporalScore::Zncc;  // dense mode: what picks the best position
   double search_radius_px = 12.0;
   double min_zncc = 0.8;
   bool operator==(const TemporalMatchConfig&) const = default;
@@ -104,6 +109,8 @@ template <class V>
 void visit_fields(V& v, TemporalMatchConfig& c) {
   v.enumeration("mode", c.mode, kTemporalModeNames,
                 "dense: search the current time surfaces around the prediction; corners: current corners only");
+  v.enumeration("score", c.score, kTemporalScoreNames,
+                "dense mode: best position by zncc, or by ssd of the raw patches (zncc must still pass min_zncc)");
   v.field("search_radius_px", c.search_radius_px, "radius around the predicted position [px]", config::greater_than(0.0));
   v.field("min_zncc", c.min_zncc, "minimum normalised ZNCC", config::in_range(-1.0, 1.0));
 }

@@ -20,6 +20,7 @@ struct FeaturePoint {
   int uc = 0;
   int vc = 0;
   Descriptor desc{};
+  RawPatch raw{};
 };
 
 // A stereo match L(t) <-> R(t). `left_index` indexes the frame's left features.
@@ -28,6 +29,8 @@ struct StereoFeature {
   Vec2 right = Vec2::Zero();
   Descriptor desc_left{};
   Descriptor desc_right{};
+  RawPatch raw_left{};
+  RawPatch raw_right{};
   std::uint32_t left_index = 0;
   double score = 0.0;
   [[nodiscard]] double disparity_px() const noexcept { return left.x() - right.x(); }
@@ -95,11 +98,15 @@ struct DenseRowScratch {
 
 // Dense 2D search: the position in the square window of half-side `radius_px` around `center` whose
 // time-surface patch has the best ZNCC with `desc` (>= min_zncc), sub-pixel by parabola fits in x and y
-// when `subpixel`. `out_desc` (optional) receives the descriptor at the best integer position.
+// when `subpixel`. `out_desc` / `out_raw` (optional) receive the patch at the best integer position.
+// With `ssd_raw` given, the best position is the one of least SSD to that raw patch instead (ZNCC's
+// affine invariance makes the static, merely decayed part of a patch match at zero motion; SSD does
+// not), and the ZNCC there must still reach min_zncc.
 [[nodiscard]] std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& center, int radius_px,
                                                      const RectifiedTimeSurface& surface, const ArcStarDetector& maps,
                                                      std::int64_t t_us, double min_zncc, bool subpixel,
-                                                     DenseRowScratch* scratch, Descriptor* out_desc = nullptr);
+                                                     DenseRowScratch* scratch, Descriptor* out_desc = nullptr,
+                                                     const RawPatch* ssd_raw = nullptr, RawPatch* out_raw = nullptr);
 
 // The previous frame's stereo features with their predicted positions in the current frame.
 struct PredictedFeature {

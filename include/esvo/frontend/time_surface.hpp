@@ -24,6 +24,8 @@ inline constexpr int kPatchSize = kPatchSide * kPatchSide;
 
 // Zero-mean, unit-norm 5x5 patch (row-major): ZNCC of two descriptors = their dot product.
 using Descriptor = std::array<float, kPatchSize>;
+// The same 5x5 patch before normalisation (time-surface values in [0, 1]).
+using RawPatch = std::array<float, kPatchSize>;
 
 // ZNCC of two raw patches of n values in [-1, 1]; 0 if either is constant (no NaN).
 [[nodiscard]] double zncc(const float* a, const float* b, int n) noexcept;
@@ -63,7 +65,9 @@ class RectifiedTimeSurface {
              std::vector<float>* scratch, std::vector<float>* out) const;
   // The normalised descriptor centred at rect pixel (uc, vc); false if the window leaves the
   // rectified image or the patch is flat (e.g. no events).
-  [[nodiscard]] bool descriptor(const ArcStarDetector& maps, std::int64_t t_us, int uc, int vc, Descriptor* out) const;
+  // `raw` (optional) receives the patch before normalisation.
+  [[nodiscard]] bool descriptor(const ArcStarDetector& maps, std::int64_t t_us, int uc, int vc, Descriptor* out,
+                                RawPatch* raw = nullptr) const;
 
  private:
   SensorSize rect_size_;
