@@ -117,6 +117,76 @@ bool window_descriptor(const float* block, int cols, int q0, int r0, Descriptor*
   return normalize_patch(w, kPatchSize, out->data());
 }
 
+// ZNCC of a normalised descriptor with every 5x5 window of a block, fast: the window sums and sums of
+// squares come from separable box sums computed once per block; per window only the dot product
+// remains (the descriptor has zero mean, so dot(d, w - mean) = dot(d, w) - mean * sum(d)).
+class BlockScorer {
+ public:
+  explicit BlockScorer(DenseRowScratch* scratch)
+      : hsum_(scratch->hsum), hsq_(scratch->hsq), sum_(scratch->win_sum), sq_(scratch->win_sq) {}
+  void reset(const float* block, int cols, int rows) {
+    block_ = block;
+    cols_ = cols;
+    wc_ = cols - kPatchSide + 1;
+    const int wr = rows - kPatchSide + 1;
+    hsum_.resize(static_cast<std::size_t>(wc_) * static_cast<std::size_t>(rows));
+    hsq_.resize(hsum_.size());
+    for (int r = 0; r < rows; ++r) {
+      const float* row = block + static_cast<std::ptrdiff_t>(r) * cols;
+      for (int q = 0; q < wc_; ++q) {
+        double a = 0.0, b = 0.0;
+        for (int k = 0; k < kPatchSide; ++k) {
+          a += row[q + k];
+          b += static_cast<double>(row[q + k]) * row[q + k];
+        }
+        hsum_[static_cast<std::size_t>(r * wc_ + q)] = a;
+        hsq_[static_cast<std::size_t>(r * wc_ + q)] = b;
+      }
+    }
+    sum_.resize(static_cast<std::size_t>(wc_) * static_cast<std::size_t>(std::max(wr, 0)));
+    sq_.resize(sum_.size());
+    for (int r = 0; r < wr; ++r) {
+      for (int q = 0; q < wc_; ++q) {
+        double a = 0.0, b = 0.0;
+        for (int k = 0; k < kPatchSide; ++k) {
+          a += hsum_[static_cast<std::size_t>((r + k) * wc_ + q)];
+          b += hsq_[static_cast<std::size_t>((r + k) * wc_ + q)];
+        }
+        sum_[static_cast<std::size_t>(r * wc_ + q)] = a;
+        sq_[static_cast<std::size_t>(r * wc_ + q)] = b;
+      }
+    }
+  }
+  void set_descriptor(const Descriptor& d) noexcept {
+    d_ = &d;
+    dsum_ = 0.0;
+    for (const float v : d) dsum_ += v;
+  }
+  [[nodiscard]] double score(int q0, int r0) const noexcept {
+    const std::size_t i = static_cast<std::size_t>(r0 * wc_ + q0);
+    const double mean = sum_[i] / kPatchSize;
+    const double ss = sq_[i] - sum_[i] * mean;
+    if (ss <= kFlatSs) return 0.0;
+    float dot = 0.0F;
+    for (int r = 0; r < kPatchSide; ++r) {
+      const float* row = block_ + static_cast<std::ptrdiff_t>(r0 + r) * cols_ + q0;
+      const float* dr = d_->data() + r * kPatchSide;
+      for (int q = 0; q < kPatchSide; ++q) dot += dr[q] * row[q];
+    }
+    return std::clamp((static_cast<double>(dot) - mean * dsum_) / std::sqrt(ss), -1.0, 1.0);
+  }
+
+ private:
+  const float* block_ = nullptr;
+  int cols_ = 0, wc_ = 0;
+  const Descriptor* d_ = nullptr;
+  double dsum_ = 0.0;
+  std::vector<double>& hsum_;
+  std::vector<double>& hsq_;
+  std::vector<double>& sum_;
+  std::vector<double>& sq_;
+};
+
 // Minus the sum of squared differences between `raw` and the 5x5 window at (q0, r0) (greater = better).
 double window_neg_ssd(const RawPatch& raw, const float* block, int cols, int q0, int r0) noexcept {
   double ssd = 0.0;
@@ -161,11 +231,14 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
   scratch->scores.assign(static_cast<std::size_t>(nd) * static_cast<std::size_t>(nv), 0.0);
   double best = -std::numeric_limits<double>::infinity();
   int best_d = 0, best_v = 0;
+  BlockScorer scorer(scratch);
+  scorer.reset(scratch->block.data(), cols, rows);
+  scorer.set_descriptor(left.desc);
   for (int v = v_lo; v <= v_hi; ++v) {
     for (int d = d_lo; d <= d_hi; ++d) {
       const int q0 = (uc - d - kPatchRadius) - u0;
       const int r0 = (v - kPatchRadius) - v0;
-      const double s = window_score(left.desc, scratch->block.data(), cols, q0, r0);
+      const double s = scorer.score(q0, r0);
       scratch->scores[static_cast<std::size_t>((v - v_lo) * nd + (d - d_lo))] = s;
       if (s > best) {
         best = s;
@@ -216,11 +289,16 @@ std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& cente
   scratch->scores.assign(static_cast<std::size_t>(nu) * static_cast<std::size_t>(nv), 0.0);
   double best = -std::numeric_limits<double>::infinity();
   int bu = 0, bv = 0;
+  BlockScorer scorer(scratch);
+  if (ssd_raw == nullptr) {
+    scorer.reset(scratch->block.data(), cols, rows);
+    scorer.set_descriptor(desc);
+  }
   for (int v = v_lo; v <= v_hi; ++v) {
     for (int u = u_lo; u <= u_hi; ++u) {
       const int q0 = u - kPatchRadius - u0, r0 = v - kPatchRadius - v0;
       const double s = ssd_raw != nullptr ? window_neg_ssd(*ssd_raw, scratch->block.data(), cols, q0, r0)
-                                          : window_score(desc, scratch->block.data(), cols, q0, r0);
+                                          : scorer.score(q0, r0);
       scratch->scores[static_cast<std::size_t>((v - v_lo) * nu + (u - u_lo))] = s;
       if (s > best) {
         best = s;

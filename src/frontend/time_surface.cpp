@@ -70,6 +70,10 @@ RectifiedTimeSurface::RectifiedTimeSurface(const RectificationLut& lut, SensorSi
                                          << lut.raw_size().height_px << ", maps " << raw_size.width_px << "x"
                                          << raw_size.height_px;
   ESVO_CHECK(config.decay_us > 0) << "decay " << config.decay_us;
+  exp_table_.resize(static_cast<std::size_t>(kExpRange * kExpSteps) + 2);
+  for (std::size_t k = 0; k < exp_table_.size(); ++k) {
+    exp_table_[k] = static_cast<float>(std::exp(-static_cast<double>(k) / kExpSteps));
+  }
   const int w = rect_size_.width_px, h = rect_size_.height_px;
   raw_index_.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), -1);
   for (int v = 0; v < h; ++v) {
@@ -99,7 +103,15 @@ void RectifiedTimeSurface::sample(const ArcStarDetector& maps, std::int64_t t_us
       }
       const std::int64_t tl = maps.t_latest(static_cast<std::size_t>(i));
       const std::int64_t dt = t_us > tl ? t_us - tl : 0;
-      o[q] = static_cast<float>(std::exp(-static_cast<double>(dt) * inv_decay_));
+      // exp(-x) from the table with linear interpolation (|error| < 2e-6); 0 beyond kExpRange.
+      const double x = static_cast<double>(dt) * inv_decay_ * kExpSteps;
+      if (x >= kExpRange * kExpSteps) {
+        o[q] = 0.0F;
+        continue;
+      }
+      const auto k = static_cast<std::size_t>(x);
+      const float frac = static_cast<float>(x - static_cast<double>(k));
+      o[q] = exp_table_[k] + frac * (exp_table_[k + 1] - exp_table_[k]);
     }
   }
 }

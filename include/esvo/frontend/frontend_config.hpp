@@ -57,7 +57,7 @@ inline constexpr config::EnumNames<TemporalScore, 2> kTemporalScoreNames{{
 struct TemporalMatchConfig {
   TemporalMode mode = TemporalMode::Dense;
   TemporalScore score = TemporalScore::Zncc;  // dense mode: what picks the best position
-  double search_radius_px = 12.0;
+  double search_radius_px = 6.0;  // around the constant-velocity prediction
   double min_zncc = 0.8;
   bool operator==(const TemporalMatchConfig&) const = default;
 };

@@ -1,7 +1,8 @@
 #pragma once
 // Time-surface patches on the stereo-rectified grid, computed only where they are needed, and ZNCC.
 //
-// tau(x, t) = exp(-(t - t_last(x)) / decay), t_last of either polarity (0 where no event ever came).
+// tau(x, t) = exp(-(t - t_last(x)) / decay), t_last of either polarity (0 where no event ever came);
+// exp comes from a table with linear interpolation (absolute error < 2e-6, 0 beyond 20 decays).
 // A rectified pixel (u, v) samples the raw maps at the NEAREST raw pixel of rect_to_raw(u, v)
 // (choice: nearest, not bilinear — interpolating timestamps across an edge mixes two fronts, and the
 // optional box filter below already smooths; a rectified pixel without a raw pixel reads 0).
@@ -71,7 +72,10 @@ class RectifiedTimeSurface {
 
  private:
   SensorSize rect_size_;
+  static constexpr int kExpRange = 20;    // tau = 0 beyond 20 decay constants (e^-20 = 2e-9)
+  static constexpr int kExpSteps = 256;   // table entries per decay constant
   std::vector<std::int32_t> raw_index_;
+  std::vector<float> exp_table_;          // exp(-k / kExpSteps)
   double inv_decay_ = 0.0;
   bool smooth_ = true;
 };
