@@ -27,6 +27,7 @@ ArcStarDetector::ArcStarDetector(SensorSize sensor, std::int64_t filter_ticks)
 }
 
 void ArcStarDetector::reset() {
+  ++generation_;
   std::fill(t_last_.begin(), t_last_.end(), kLongAgo);
   std::fill(t_ref_[0].begin(), t_ref_[0].end(), kLongAgo);
   std::fill(t_ref_[1].begin(), t_ref_[1].end(), kLongAgo);

@@ -75,6 +75,8 @@ RectifiedTimeSurface::RectifiedTimeSurface(const RectificationLut& lut, SensorSi
     exp_table_[k] = static_cast<float>(std::exp(-static_cast<double>(k) / kExpSteps));
   }
   const int w = rect_size_.width_px, h = rect_size_.height_px;
+  cache_.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0.0F);
+  stamp_.assign(cache_.size(), 0U);
   raw_index_.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), -1);
   for (int v = 0; v < h; ++v) {
     for (int u = 0; u < w; ++u) {
@@ -92,26 +94,41 @@ RectifiedTimeSurface::RectifiedTimeSurface(const RectificationLut& lut, SensorSi
 
 void RectifiedTimeSurface::sample(const ArcStarDetector& maps, std::int64_t t_us, int u0, int v0, int cols,
                                   int rows, float* out) const noexcept {
+  if (cache_maps_ != &maps || cache_generation_ != maps.generation() || cache_t_ != t_us || stamp_now_ == 0) {
+    cache_maps_ = &maps;
+    cache_generation_ = maps.generation();
+    cache_t_ = t_us;
+    if (++stamp_now_ == 0) {  // wrapped: forget every stamp
+      std::fill(stamp_.begin(), stamp_.end(), 0U);
+      stamp_now_ = 1;
+    }
+  }
+  const int w = rect_size_.width_px;
   for (int r = 0; r < rows; ++r) {
-    const std::int32_t* idx = raw_index_.data() + static_cast<std::ptrdiff_t>(v0 + r) * rect_size_.width_px + u0;
+    const std::size_t base = static_cast<std::size_t>(v0 + r) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u0);
     float* o = out + static_cast<std::ptrdiff_t>(r) * cols;
     for (int q = 0; q < cols; ++q) {
-      const std::int32_t i = idx[q];
-      if (i < 0) {
-        o[q] = 0.0F;
+      const std::size_t j = base + static_cast<std::size_t>(q);
+      if (stamp_[j] == stamp_now_) {
+        o[q] = cache_[j];
         continue;
       }
-      const std::int64_t tl = maps.t_latest(static_cast<std::size_t>(i));
-      const std::int64_t dt = t_us > tl ? t_us - tl : 0;
-      // exp(-x) from the table with linear interpolation (|error| < 2e-6); 0 beyond kExpRange.
-      const double x = static_cast<double>(dt) * inv_decay_ * kExpSteps;
-      if (x >= kExpRange * kExpSteps) {
-        o[q] = 0.0F;
-        continue;
+      const std::int32_t i = raw_index_[j];
+      float value = 0.0F;
+      if (i >= 0) {
+        const std::int64_t tl = maps.t_latest(static_cast<std::size_t>(i));
+        const std::int64_t dt = t_us > tl ? t_us - tl : 0;
+        // exp(-x) from the table with linear interpolation (|error| < 2e-6); 0 beyond kExpRange.
+        const double x = static_cast<double>(dt) * inv_decay_ * kExpSteps;
+        if (x < kExpRange * kExpSteps) {
+          const auto k = static_cast<std::size_t>(x);
+          const float frac = static_cast<float>(x - static_cast<double>(k));
+          value = exp_table_[k] + frac * (exp_table_[k + 1] - exp_table_[k]);
+        }
       }
-      const auto k = static_cast<std::size_t>(x);
-      const float frac = static_cast<float>(x - static_cast<double>(k));
-      o[q] = exp_table_[k] + frac * (exp_table_[k + 1] - exp_table_[k]);
+      cache_[j] = value;
+      stamp_[j] = stamp_now_;
+      o[q] = value;
     }
   }
 }

@@ -139,6 +139,7 @@ class ArcStarDetector {
     const std::size_t pixel = static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) +
                               static_cast<std::size_t>(x);
     const int p = positive ? 1 : 0;
+    ++generation_;
     std::int64_t* last = &t_last_[2 * pixel];
     const std::int64_t mine = last[p];
     const std::int64_t other = last[1 - p];
@@ -196,6 +197,8 @@ class ArcStarDetector {
   [[nodiscard]] std::int64_t t_ref(int x, int y, bool positive) const noexcept {
     return t_ref_[positive ? 1 : 0][flat(x, y)];
   }
+  // Changes whenever the maps change (every processed event, reset): caches key on it.
+  [[nodiscard]] std::uint64_t generation() const noexcept { return generation_; }
   // Back to the initial state (every map "long ago").
   void reset();
 
@@ -224,6 +227,7 @@ class ArcStarDetector {
   int width_ = 0;
   int height_ = 0;
   std::int64_t filter_ticks_ = 0;
+  std::uint64_t generation_ = 0;
   std::vector<std::int64_t> t_last_;                 // [2 * pixel + polarity]
   std::array<std::vector<std::int64_t>, 2> t_ref_;   // [polarity][pixel]
   std::array<std::ptrdiff_t, kSmallCircleSize> small_delta_{};

@@ -76,6 +76,14 @@ class RectifiedTimeSurface {
   static constexpr int kExpSteps = 256;   // table entries per decay constant
   std::vector<std::int32_t> raw_index_;
   std::vector<float> exp_table_;          // exp(-k / kExpSteps)
+  // Memo of tau per rectified pixel for one (maps, maps generation, t) — overlapping searches of one
+  // frame sample each pixel once. stamp_[pixel] == stamp_now_ marks a valid entry.
+  mutable std::vector<float> cache_;
+  mutable std::vector<std::uint32_t> stamp_;
+  mutable std::uint32_t stamp_now_ = 0;
+  mutable const ArcStarDetector* cache_maps_ = nullptr;
+  mutable std::uint64_t cache_generation_ = 0;
+  mutable std::int64_t cache_t_ = 0;
   double inv_decay_ = 0.0;
   bool smooth_ = true;
 };
