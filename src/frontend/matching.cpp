@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Cholesky>
+
 #include "esvo/common/check.hpp"
 
 namespace esvo::frontend {
@@ -132,6 +134,66 @@ double window_neg_ssd(const RawPatch& raw, const float* block, int cols, int q0,
 
 }  // namespace
 
+bool refine_lk(const Descriptor& desc, const float* block, int cols, int rows, int q0, int r0, bool two_d,
+               Vec2* shift) noexcept {
+  if (q0 - 2 < 0 || q0 + kPatchSide + 2 > cols) return false;
+  if (two_d && (r0 - 2 < 0 || r0 + kPatchSide + 2 > rows)) return false;
+  if (!two_d && (r0 < 0 || r0 + kPatchSide > rows)) return false;
+  auto at = [&](int q, int r) { return static_cast<double>(block[static_cast<std::ptrdiff_t>(r) * cols + q]); };
+  double px = 0.0, py = 0.0;
+  const int np = two_d ? 4 : 3;  // (dx, [dy,] a, b)
+  for (int it = 0; it < 6; ++it) {
+    const int ix = static_cast<int>(std::floor(px)), iy = static_cast<int>(std::floor(py));
+    const double fx = px - ix, fy = py - iy;
+    // Samples and gradients on the 5x5 grid shifted by (px, py): bilinear value, analytic
+    // derivative of the bilinear interpolant.
+    double I[kPatchSize], gx[kPatchSize], gy[kPatchSize];
+    double mean_i = 0.0;
+    for (int r = 0; r < kPatchSide; ++r) {
+      for (int q = 0; q < kPatchSide; ++q) {
+        const int qq = q0 + q + ix, rr = r0 + r + iy;
+        const double v00 = at(qq, rr), v10 = at(qq + 1, rr);
+        const double v01 = two_d || fy > 0.0 ? at(qq, rr + 1) : v00, v11 = two_d || fy > 0.0 ? at(qq + 1, rr + 1) : v10;
+        const int k = r * kPatchSide + q;
+        I[k] = (1 - fy) * ((1 - fx) * v00 + fx * v10) + fy * ((1 - fx) * v01 + fx * v11);
+        gx[k] = (1 - fy) * (v10 - v00) + fy * (v11 - v01);
+        gy[k] = (1 - fx) * (v01 - v00) + fx * (v11 - v10);
+        mean_i += I[k];
+      }
+    }
+    mean_i /= kPatchSize;
+    // Gain a and offset b in closed form for the current shift (desc has zero mean).
+    double sii = 0.0, sid = 0.0;
+    for (int k = 0; k < kPatchSize; ++k) {
+      const double c = I[k] - mean_i;
+      sii += c * c;
+      sid += c * static_cast<double>(desc[static_cast<std::size_t>(k)]);
+    }
+    if (sii <= 1e-12 || sid <= 0.0) return false;
+    const double a = sid / sii;
+    Eigen::Matrix4d H = Eigen::Matrix4d::Zero();
+    Eigen::Vector4d g = Eigen::Vector4d::Zero();
+    for (int k = 0; k < kPatchSize; ++k) {
+      const double res = a * (I[k] - mean_i) - static_cast<double>(desc[static_cast<std::size_t>(k)]);
+      Eigen::Vector4d J;
+      J << a * gx[k], a * gy[k], I[k] - mean_i, 1.0;
+      if (!two_d) J(1) = 0.0;
+      H += J * J.transpose();
+      g += J * res;
+    }
+    if (!two_d) H(1, 1) = 1.0;
+    (void)np;
+    const Eigen::Vector4d delta = H.ldlt().solve(-g);
+    if (!delta.allFinite()) return false;
+    px += delta(0);
+    py += two_d ? delta(1) : 0.0;
+    if (std::abs(px) > 1.0 || std::abs(py) > 1.0) return false;
+    if (std::abs(delta(0)) + std::abs(delta(1)) < 1e-3) break;
+  }
+  *shift = Vec2(px, py);
+  return true;
+}
+
 std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint32_t left_index,
                                              const RectifiedTimeSurface& right_surface,
                                              const ArcStarDetector& right_maps, std::int64_t t_us,
@@ -176,7 +238,12 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
   }
   if (!(best >= config.min_zncc)) return std::nullopt;
   double d_sub = best_d;
-  if (config.subpixel && best_d > d_lo && best_d < d_hi) {
+  Vec2 shift;
+  if (config.subpixel && config.subpixel_method == SubpixelMethod::Lk &&
+      refine_lk(left.desc, scratch->block.data(), cols, rows, (uc - best_d - kPatchRadius) - u0,
+                (best_v - kPatchRadius) - v0, /*two_d=*/false, &shift)) {
+    d_sub = best_d - shift.x();  // the right window moved by +dx: disparity shrinks
+  } else if (config.subpixel && best_d > d_lo && best_d < d_hi) {
     const double* row = scratch->scores.data() + static_cast<std::ptrdiff_t>(best_v - v_lo) * nd;
     const double sm = row[best_d - 1 - d_lo], s0 = row[best_d - d_lo], sp = row[best_d + 1 - d_lo];
     const double denom = sm - 2.0 * s0 + sp;
@@ -199,7 +266,8 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
 std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& center, int radius_px,
                                        const RectifiedTimeSurface& surface, const ArcStarDetector& maps,
                                        std::int64_t t_us, double min_zncc, bool subpixel, DenseRowScratch* scratch,
-                                       Descriptor* out_desc, const RawPatch* ssd_raw, RawPatch* out_raw) {
+                                       Descriptor* out_desc, const RawPatch* ssd_raw, RawPatch* out_raw,
+                                       SubpixelMethod method) {
   if (!center.allFinite()) return std::nullopt;
   const SensorSize& rs = surface.rect_size();
   const int m = surface.margin();
@@ -242,12 +310,20 @@ std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& cente
     return denom < 0.0 ? std::clamp(0.5 * (sm - sp) / denom, -0.5, 0.5) : 0.0;
   };
   Vec2 pos(bu, bv);
-  if (subpixel) {
+  Vec2 shift;
+  if (subpixel && method == SubpixelMethod::Lk &&
+      refine_lk(desc, scratch->block.data(), cols, rows, bu - kPatchRadius - u0, bv - kPatchRadius - v0,
+                /*two_d=*/true, &shift)) {
+    pos += shift;
+  } else if (subpixel) {
     if (bu > u_lo && bu < u_hi) pos.x() += refine(at(bu - 1, bv), best, at(bu + 1, bv));
     if (bv > v_lo && bv < v_hi) pos.y() += refine(at(bu, bv - 1), best, at(bu, bv + 1));
   }
+  // The descriptor at the rounded refined position (the centre a caller derives from it).
+  const int du = std::clamp(static_cast<int>(std::lround(pos.x())), u_lo, u_hi);
+  const int dv = std::clamp(static_cast<int>(std::lround(pos.y())), v_lo, v_hi);
   if (out_desc != nullptr &&
-      !window_descriptor(scratch->block.data(), cols, bu - kPatchRadius - u0, bv - kPatchRadius - v0, out_desc, out_raw)) {
+      !window_descriptor(scratch->block.data(), cols, du - kPatchRadius - u0, dv - kPatchRadius - v0, out_desc, out_raw)) {
     return std::nullopt;
   }
   return pos;

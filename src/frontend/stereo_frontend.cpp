@@ -63,6 +63,7 @@ std::uint32_t StereoFrontend::select_features(Camera& c, std::int64_t lo, std::i
     f.uc = static_cast<int>(std::lround(u));
     f.vc = static_cast<int>(std::lround(v));
     if (f.uc < m || f.vc < m || f.uc >= rs.width_px - m || f.vc >= rs.height_px - m) continue;
+    if (config_.features.snap_to_descriptor) f.pos = Vec2(f.uc, f.vc);
     if (!selector_.admits(f.pos, bucketing)) continue;
     if (!c.surface.descriptor(c.maps, t_us, f.uc, f.vc, &f.desc, &f.raw)) continue;
     selector_.accept(f.pos);
@@ -118,6 +119,7 @@ FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T
   }
   result.stats.circular_matches = static_cast<std::uint32_t>(result.quads.size());
 
+  can_retain_ = have_prev_;
   std::swap(prev_, cur_);
   have_prev_ = true;
   have_frame_ = true;
@@ -130,6 +132,13 @@ FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T
     c->corners.erase(c->corners.begin(), c->corners.begin() + static_cast<std::ptrdiff_t>(n));
   }
   return result;
+}
+
+bool StereoFrontend::retain_reference() noexcept {
+  if (!can_retain_) return false;
+  std::swap(prev_, cur_);
+  can_retain_ = false;
+  return true;
 }
 
 void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted, std::int64_t t_us,
@@ -146,12 +155,13 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
     const bool ssd = config_.temporal.score == TemporalScore::Ssd;
     const auto left = match_dense_window(prev_[j].desc_left, predicted[j].left, radius, left_.surface, left_.maps, t_us,
                                          config_.temporal.min_zncc, config_.stereo.subpixel, &scratch_, &f.desc,
-                                         ssd ? &prev_[j].raw_left : nullptr, &f.raw);
+                                         ssd ? &prev_[j].raw_left : nullptr, &f.raw, config_.stereo.subpixel_method);
     if (!left) continue;
     ++result->stats.temporal_matches;
     const auto right = match_dense_window(prev_[j].desc_right, predicted[j].right, radius, right_.surface, right_.maps,
                                           t_us, config_.temporal.min_zncc, config_.stereo.subpixel, &scratch_, nullptr,
-                                          ssd ? &prev_[j].raw_right : nullptr);
+                                          ssd ? &prev_[j].raw_right : nullptr, nullptr,
+                                          config_.stereo.subpixel_method);
     if (!right) continue;
     f.pos = *left;
     f.uc = static_cast<int>(std::lround(left->x()));

@@ -104,7 +104,9 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
   rec.t_us = t_us;
   rec.left_events = static_cast<std::uint32_t>(std::min<std::uint64_t>(n_events, 0xffffffffU));
 
-  const SE3 prior = has_motion_ ? scale_motion(last_T_cur_prev_, last_motion_dt_us_, dt_us) : SE3();
+  // Constant-velocity prediction of this frame relative to the reference frame.
+  const SE3 step_prior = has_motion_ ? scale_motion(last_T_cur_prev_, last_motion_dt_us_, dt_us) : SE3();
+  const SE3 prior = step_prior * T_last_ref_;
   const std::int64_t t_match = clock_now();
   const frontend::FrameResult frame = frontend_->make_frame(t_us, &prior);
   const std::int64_t t_pose = clock_now();
@@ -115,6 +117,7 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
   rec.temporal_matches = frame.stats.temporal_matches;
   rec.circular_matches = frame.stats.circular_matches;
 
+  bool promote = true;  // this frame becomes the next reference
   if (!anchored_ || quiet) {
     // The first frame anchors the world; a quiet interval holds the pose. Neither attempts a motion.
     anchored_ = true;
@@ -131,19 +134,47 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
     rec.rmse_px = me.rmse_px;
     rec.gn_iterations = me.gn_iterations;
     if (me.status == estimation::EstimateStatus::Ok) {
-      T_world_rect_ = T_world_rect_ * me.T_cur_prev.inverse();
-      last_T_cur_prev_ = me.T_cur_prev;
+      const SE3& T_cur_ref = me.T_cur_prev;
+      T_world_rect_ = T_world_ref_ * T_cur_ref.inverse();
+      last_T_cur_prev_ = T_cur_ref * T_last_ref_.inverse();
       last_motion_dt_us_ = dt_us;
       has_motion_ = true;
       rec.kind = EstimateKind::Ok;
       rec.status = "ok";
+      const KeyframeConfig& kf = config_.keyframe;
+      if (kf.min_flow_px > 0.0 && frames_since_ref_ + 1 < kf.max_frames &&
+          me.inlier_indices.size() >= static_cast<std::size_t>(kf.min_inliers)) {
+        std::vector<double> flow;
+        flow.reserve(me.inlier_indices.size());
+        for (const std::uint32_t i : me.inlier_indices) {
+          flow.push_back((frame.quads[i].cur_left - frame.quads[i].prev_left).norm());
+        }
+        const auto mid = flow.begin() + static_cast<std::ptrdiff_t>(flow.size() / 2);
+        std::nth_element(flow.begin(), mid, flow.end());
+        if (*mid < kf.min_flow_px) promote = false;
+      }
+      if (!promote) T_last_ref_ = T_cur_ref;
     } else {
       rec.kind = EstimateKind::Failed;
       rec.status = "failed:" + std::string(estimation::status_name(me.status));
       if (config_.failure_policy == FailurePolicy::ConstantVelocity && has_motion_) {
-        T_world_rect_ = T_world_rect_ * prior.inverse();
+        T_world_rect_ = T_world_rect_ * step_prior.inverse();
+      }
+      // Keyframe tracking: keep the reference, so that the next frame's estimate against it still
+      // covers this interval (a failure then loses no motion); predicted at constant velocity.
+      if (config_.keyframe.retain_on_failure && config_.keyframe.min_flow_px > 0.0 &&
+          frames_since_ref_ + 1 < config_.keyframe.max_frames) {
+        promote = false;
+        T_last_ref_ = prior;
       }
     }
+  }
+  if (!promote && frontend_->retain_reference()) {
+    ++frames_since_ref_;
+  } else {
+    T_world_ref_ = T_world_rect_;
+    T_last_ref_ = SE3();
+    frames_since_ref_ = 0;
   }
   stage_ns_[static_cast<std::size_t>(Stage::Pose)] += clock_now() - t_pose;
   ++estimate_index_;

@@ -29,8 +29,16 @@ struct FeatureConfig {
   int bucket_size_px = 16;
   int max_per_bucket = 4;
   int max_buffered_corners = 50'000;  // per camera; the oldest are dropped beyond it (memory bound)
+  // A feature's position is its descriptor's centre (the rounded rectified corner position), so that
+  // a match of descriptors is a match of positions; false: the unrounded corner position (its
+  // rounding, up to 0.5 px per axis, then adds to every temporal match).
+  bool snap_to_descriptor = true;
   bool operator==(const FeatureConfig&) const = default;
 };
+
+enum class SubpixelMethod { Parabola, Lk };
+inline constexpr config::EnumNames<SubpixelMethod, 2> kSubpixelMethodNames{{
+    {"parabola", SubpixelMethod::Parabola}, {"lk", SubpixelMethod::Lk}}};
 
 enum class StereoMode { DenseRow, Corners };
 inline constexpr config::EnumNames<StereoMode, 2> kStereoModeNames{{
@@ -43,6 +51,10 @@ struct StereoMatchConfig {
   double max_row_diff_px = 1.0;
   double min_zncc = 0.8;
   bool subpixel = true;  // dense_row: parabola fit of the ZNCC over the neighbouring disparities
+  // How the dense searches (stereo rows and temporal windows) refine the best integer position:
+  // a parabola through the neighbouring scores, or Gauss-Newton (Lucas-Kanade with gain and offset)
+  // of the descriptor on the bilinearly interpolated time surface (less biased towards integers).
+  SubpixelMethod subpixel_method = SubpixelMethod::Lk;
   bool operator==(const StereoMatchConfig&) const = default;
 };
 
@@ -95,6 +107,8 @@ void visit_fields(V& v, FeatureConfig& c) {
   v.field("max_per_bucket", c.max_per_bucket, "features kept per bucket (newest first)", config::in_range(1, 65535));
   v.field("max_buffered_corners", c.max_buffered_corners, "corners kept between estimates per camera (oldest dropped)",
           config::at_least(1));
+  v.field("snap_to_descriptor", c.snap_to_descriptor,
+          "feature position = its descriptor's centre pixel (else the unrounded corner position)");
 }
 template <class V>
 void visit_fields(V& v, StereoMatchConfig& c) {
@@ -103,7 +117,9 @@ void visit_fields(V& v, StereoMatchConfig& c) {
   v.field("max_depth_m", c.max_depth_m, "farthest depth searched [m] (sets the min disparity)", config::greater_than(0.0));
   v.field("max_row_diff_px", c.max_row_diff_px, "rectified row tolerance [px]", config::in_range(0.0, 5.0));
   v.field("min_zncc", c.min_zncc, "minimum normalised ZNCC", config::in_range(-1.0, 1.0));
-  v.field("subpixel", c.subpixel, "dense_row: sub-pixel disparity by a parabola fit");
+  v.field("subpixel", c.subpixel, "dense searches: sub-pixel refinement of the best integer position");
+  v.enumeration("subpixel_method", c.subpixel_method, kSubpixelMethodNames,
+                "parabola: fit through the neighbouring scores; lk: Gauss-Newton on the interpolated time surface");
 }
 template <class V>
 void visit_fields(V& v, TemporalMatchConfig& c) {

@@ -106,7 +106,15 @@ struct DenseRowScratch {
                                                      const RectifiedTimeSurface& surface, const ArcStarDetector& maps,
                                                      std::int64_t t_us, double min_zncc, bool subpixel,
                                                      DenseRowScratch* scratch, Descriptor* out_desc = nullptr,
-                                                     const RawPatch* ssd_raw = nullptr, RawPatch* out_raw = nullptr);
+                                                     const RawPatch* ssd_raw = nullptr, RawPatch* out_raw = nullptr,
+                                                     SubpixelMethod method = SubpixelMethod::Parabola);
+
+// Lucas-Kanade refinement: the shift (dx, dy) of the 5x5 window whose top-left sample is (q0, r0) in
+// `block` (cols x rows) minimising sum_i (a * I(x_i + shift) + b - desc_i)^2 with I bilinear, by
+// Gauss-Newton from zero (dy fixed at 0 unless `two_d`). False if it leaves |shift| <= 1 or the
+// window +-2 px leaves the block, or the system is degenerate.
+[[nodiscard]] bool refine_lk(const Descriptor& desc, const float* block, int cols, int rows, int q0, int r0, bool two_d,
+                             Vec2* shift) noexcept;
 
 // The previous frame's stereo features with their predicted positions in the current frame.
 struct PredictedFeature {

@@ -46,6 +46,12 @@ class StereoFrontend {
   // stereo matches as the previous frame for the next call.
   FrameResult make_frame(std::int64_t t_us, const SE3* predicted_T_cur_prev);
 
+  // Keyframe-style tracking: undoes the promotion done by the last make_frame, so that the next
+  // frame is matched against the same reference frame as the last one (the "previous" frame of the
+  // next make_frame stays the older reference; predictions passed to it are then reference-relative).
+  // No effect (returns false) if the last frame had no reference to keep.
+  bool retain_reference() noexcept;
+
   // Introspection (tests, diagnostics).
   [[nodiscard]] const ArcStarDetector& maps(CameraId camera) const noexcept { return cam(camera).maps; }
   [[nodiscard]] const std::vector<StereoFeature>& previous_features() const noexcept { return prev_; }
@@ -84,6 +90,7 @@ class StereoFrontend {
   std::vector<StereoFeature> cur_;
   std::vector<StereoFeature> prev_;
   bool have_prev_ = false;
+  bool can_retain_ = false;  // the last make_frame replaced a reference (which cur_ now holds)
   bool have_frame_ = false;
   std::int64_t last_frame_us_ = 0;
   std::uint64_t dropped_corners_ = 0;

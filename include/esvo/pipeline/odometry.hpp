@@ -111,6 +111,10 @@ class VisualOdometry {
   bool stream_started_ = false;
 
   SE3 T_world_rect_;
+  // Keyframe tracking: pose of the reference frame, the last frame relative to it, frames since it.
+  SE3 T_world_ref_;
+  SE3 T_last_ref_;
+  int frames_since_ref_ = 0;
   // Constant-velocity prior: the last successful motion and its duration.
   SE3 last_T_cur_prev_;
   std::int64_t last_motion_dt_us_ = 0;

@@ -18,8 +18,22 @@ struct TriggerConfig {
   bool operator==(const TriggerConfig&) const = default;
 };
 
+// Keyframe-style tracking: the frame of the previous estimate stays the matching reference while the
+// image motion since it is small (sub-pixel matching noise then dominates a frame-to-frame motion);
+// the current frame becomes the reference once the median image flow of the inliers reaches
+// min_flow_px, or after max_frames frames, or when fewer than min_inliers inliers remain.
+// min_flow_px = 0: every frame is the next reference (plain frame-to-frame).
+struct KeyframeConfig {
+  double min_flow_px = 4.0;
+  int max_frames = 10;
+  int min_inliers = 8;
+  bool retain_on_failure = false;  // a failed estimate keeps the reference (the next one covers the gap)
+  bool operator==(const KeyframeConfig&) const = default;
+};
+
 struct PipelineConfig {
   TriggerConfig trigger;
+  KeyframeConfig keyframe;
   FailurePolicy failure_policy = FailurePolicy::Hold;
   bool operator==(const PipelineConfig&) const = default;
 };
@@ -32,8 +46,18 @@ void visit_fields(V& v, TriggerConfig& c) {
   v.field("min_events", c.min_events, "minimum new left events for a max-interval estimate", config::at_least(0));
 }
 template <class V>
+void visit_fields(V& v, KeyframeConfig& c) {
+  v.field("min_flow_px", c.min_flow_px, "new reference once the median inlier flow reaches this [px]; 0: every frame",
+          config::at_least(0.0));
+  v.field("max_frames", c.max_frames, "new reference after at most this many frames", config::at_least(1));
+  v.field("min_inliers", c.min_inliers, "new reference when fewer inliers remain", config::at_least(0));
+  v.field("retain_on_failure", c.retain_on_failure,
+          "after a failed estimate keep the reference (the next estimate then spans the failed interval)");
+}
+template <class V>
 void visit_fields(V& v, PipelineConfig& c) {
   v.object("trigger", c.trigger, "adaptive estimate trigger");
+  v.object("keyframe", c.keyframe, "keyframe-style tracking against an older reference frame");
   v.enumeration("failure_policy", c.failure_policy, kFailurePolicyNames,
                 "pose after a failed estimate: hold, or constant_velocity");
 }
