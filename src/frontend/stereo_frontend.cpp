@@ -1,5 +1,6 @@
 #include "esvo/frontend/stereo_frontend.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -166,10 +167,19 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
     f.pos = *left;
     f.uc = static_cast<int>(std::lround(left->x()));
     f.vc = static_cast<int>(std::lround(left->y()));
+    // The current stereo match is searched near the disparity of the two tracks (the whole row is
+    // ambiguous along edges parallel to it); the loop check then bounds its distance to R(t).
+    DisparityRange range = disparity_;
+    if (config_.circular.local_disparity_px > 0.0) {
+      const double d_track = f.pos.x() - right->x();
+      range.min_px = std::max(range.min_px, d_track - config_.circular.local_disparity_px);
+      range.max_px = std::min(range.max_px, d_track + config_.circular.local_disparity_px);
+      if (range.min_px > range.max_px) continue;
+    }
     const std::optional<StereoFeature> stereo =
         config_.stereo.mode == StereoMode::DenseRow
-            ? match_dense_row(f, 0, right_.surface, right_.maps, t_us, disparity_, config_.stereo, &scratch_)
-            : match_corner_row(f, 0, right_features_, disparity_, config_.stereo);
+            ? match_dense_row(f, 0, right_.surface, right_.maps, t_us, range, config_.stereo, &scratch_)
+            : match_corner_row(f, 0, right_features_, range, config_.stereo);
     if (!stereo || (stereo->right - *right).squaredNorm() > max_err2) continue;
     if (!selector_.admits(f.pos, /*bucketing=*/false)) continue;
     selector_.accept(f.pos);

@@ -134,16 +134,9 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
     rec.rmse_px = me.rmse_px;
     rec.gn_iterations = me.gn_iterations;
     if (me.status == estimation::EstimateStatus::Ok) {
-      const SE3& T_cur_ref = me.T_cur_prev;
-      T_world_rect_ = T_world_ref_ * T_cur_ref.inverse();
-      last_T_cur_prev_ = T_cur_ref * T_last_ref_.inverse();
-      last_motion_dt_us_ = dt_us;
-      has_motion_ = true;
-      rec.kind = EstimateKind::Ok;
-      rec.status = "ok";
       const KeyframeConfig& kf = config_.keyframe;
-      if (kf.min_flow_px > 0.0 && frames_since_ref_ + 1 < kf.max_frames &&
-          me.inlier_indices.size() >= static_cast<std::size_t>(kf.min_inliers)) {
+      double median_flow = 0.0;
+      if (!me.inlier_indices.empty()) {
         std::vector<double> flow;
         flow.reserve(me.inlier_indices.size());
         for (const std::uint32_t i : me.inlier_indices) {
@@ -151,7 +144,19 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
         }
         const auto mid = flow.begin() + static_cast<std::ptrdiff_t>(flow.size() / 2);
         std::nth_element(flow.begin(), mid, flow.end());
-        if (*mid < kf.min_flow_px) promote = false;
+        median_flow = *mid;
+      }
+      // Standing still (hover): no measurable image motion since the reference -> exactly none.
+      const SE3 T_cur_ref = median_flow < kf.still_flow_px ? SE3() : me.T_cur_prev;
+      T_world_rect_ = T_world_ref_ * T_cur_ref.inverse();
+      last_T_cur_prev_ = T_cur_ref * T_last_ref_.inverse();
+      last_motion_dt_us_ = dt_us;
+      has_motion_ = true;
+      rec.kind = EstimateKind::Ok;
+      rec.status = "ok";
+      if (kf.min_flow_px > 0.0 && frames_since_ref_ + 1 < kf.max_frames &&
+          me.inlier_indices.size() >= static_cast<std::size_t>(kf.min_inliers) && median_flow < kf.min_flow_px) {
+        promote = false;
       }
       if (!promote) T_last_ref_ = T_cur_ref;
     } else {

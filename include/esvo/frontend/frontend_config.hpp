@@ -76,6 +76,9 @@ struct TemporalMatchConfig {
 
 struct CircularMatchConfig {
   double max_loop_error_px = 1.5;
+  // Dense tracking: the current stereo match L(t) -> R(t) is searched within this many pixels of
+  // the disparity of the two temporal tracks (0: along the whole disparity range).
+  double local_disparity_px = 0.0;
   bool operator==(const CircularMatchConfig&) const = default;
 };
 
@@ -133,6 +136,9 @@ void visit_fields(V& v, TemporalMatchConfig& c) {
 template <class V>
 void visit_fields(V& v, CircularMatchConfig& c) {
   v.field("max_loop_error_px", c.max_loop_error_px, "the loop must close within this distance [px]", config::at_least(0.0));
+  v.field("local_disparity_px", c.local_disparity_px,
+          "dense tracking: current stereo search within this of the tracks' disparity [px]; 0 = whole range",
+          config::at_least(0.0));
 }
 template <class V>
 void visit_fields(V& v, FrontendConfig& c) {

@@ -27,7 +27,10 @@ struct KeyframeConfig {
   double min_flow_px = 4.0;
   int max_frames = 10;
   int min_inliers = 8;
-  bool retain_on_failure = false;  // a failed estimate keeps the reference (the next one covers the gap)
+  bool retain_on_failure = false;
+  // Median inlier flow since the reference below this [px]: the camera is taken as standing still
+  // (the estimate is replaced by no motion; hover). 0 disables it.
+  double still_flow_px = 0.3;  // a failed estimate keeps the reference (the next one covers the gap)
   bool operator==(const KeyframeConfig&) const = default;
 };
 
@@ -51,6 +54,8 @@ void visit_fields(V& v, KeyframeConfig& c) {
           config::at_least(0.0));
   v.field("max_frames", c.max_frames, "new reference after at most this many frames", config::at_least(1));
   v.field("min_inliers", c.min_inliers, "new reference when fewer inliers remain", config::at_least(0));
+  v.field("still_flow_px", c.still_flow_px, "median inlier flow below this [px]: no motion (hover); 0 = off",
+          config::at_least(0.0));
   v.field("retain_on_failure", c.retain_on_failure,
           "after a failed estimate keep the reference (the next estimate then spans the failed interval)");
 }
