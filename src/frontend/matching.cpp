@@ -211,7 +211,6 @@ bool refine_lk(const Descriptor& desc, const float* block, int cols, int rows, i
   if (!two_d && (r0 < 0 || r0 + kPatchSide > rows)) return false;
   auto at = [&](int q, int r) { return static_cast<double>(block[static_cast<std::ptrdiff_t>(r) * cols + q]); };
   double px = 0.0, py = 0.0;
-  const int np = two_d ? 4 : 3;  // (dx, [dy,] a, b)
   for (int it = 0; it < 6; ++it) {
     const int ix = static_cast<int>(std::floor(px)), iy = static_cast<int>(std::floor(py));
     const double fx = px - ix, fy = py - iy;
@@ -252,7 +251,6 @@ bool refine_lk(const Descriptor& desc, const float* block, int cols, int rows, i
       g += J * res;
     }
     if (!two_d) H(1, 1) = 1.0;
-    (void)np;
     const Eigen::Vector4d delta = H.ldlt().solve(-g);
     if (!delta.allFinite()) return false;
     px += delta(0);

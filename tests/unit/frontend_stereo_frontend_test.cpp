@@ -160,5 +160,38 @@ TEST(StereoFrontend, CornerBufferIsCapped) {
   EXPECT_LE(run.frames[0].stats.corners_left, 40u);
 }
 
+// Keyframe-style tracking: after retain_reference() the next frame is matched against the older
+// reference, so its quads span two frames of motion.
+TEST(StereoFrontend, RetainedReferenceSpansTwoFrames) {
+  FrontendConfig cfg;
+  cfg.temporal.search_radius_px = 12.0;  // no prediction: the two-frame shift (6, 4) must be in range
+  const StereoRig rig = test_rig();
+  StereoFrontend fe(rig, lut_of(rig, true), lut_of(rig, false), cfg);
+  const Pattern pattern(17, 40'000);
+  std::vector<FrameResult> frames;
+  for (int k = 0; k < 3; ++k) {
+    const std::int64_t t0 = k * 100'000;
+    const EventChunk left = stream(pattern, 3 * k, 2 * k, 0, t0);
+    const EventChunk right = stream(pattern, 3 * k, 2 * k, kDisparity, t0);
+    fe.process(CameraId::Left, left, 0, left.size());
+    fe.process(CameraId::Right, right, 0, right.size());
+    frames.push_back(fe.make_frame(t0 + 40'100, nullptr));
+    if (k == 0) {
+      EXPECT_FALSE(fe.retain_reference());  // nothing to keep yet
+    }
+    if (k == 1) {
+      EXPECT_TRUE(fe.retain_reference());
+    }
+  }
+  const auto& quads = frames[2].quads;
+  ASSERT_GT(quads.size(), 10u);
+  int two_frames = 0;
+  for (const QuadMatch& q : quads) {
+    const Vec2 flow = q.cur_left - q.prev_left;
+    if (std::abs(flow.x() - 6.0) <= 0.75 && std::abs(flow.y() - 4.0) <= 0.75) ++two_frames;
+  }
+  EXPECT_GE(two_frames, static_cast<int>(quads.size()) * 8 / 10);
+}
+
 }  // namespace
 }  // namespace esvo::frontend
