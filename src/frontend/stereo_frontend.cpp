@@ -1,5 +1,6 @@
 #include "esvo/frontend/stereo_frontend.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -63,6 +64,7 @@ std::uint32_t StereoFrontend::select_features(Camera& c, std::int64_t lo, std::i
     f.uc = static_cast<int>(std::lround(u));
     f.vc = static_cast<int>(std::lround(v));
     if (f.uc < m || f.vc < m || f.uc >= rs.width_px - m || f.vc >= rs.height_px - m) continue;
+    if (config_.features.snap_to_descriptor) f.pos = Vec2(f.uc, f.vc);
     if (!selector_.admits(f.pos, bucketing)) continue;
     if (!c.surface.descriptor(c.maps, t_us, f.uc, f.vc, &f.desc, &f.raw)) continue;
     selector_.accept(f.pos);
@@ -118,6 +120,7 @@ FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T
   }
   result.stats.circular_matches = static_cast<std::uint32_t>(result.quads.size());
 
+  can_retain_ = have_prev_;
   std::swap(prev_, cur_);
   have_prev_ = true;
   have_frame_ = true;
@@ -130,6 +133,13 @@ FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T
     c->corners.erase(c->corners.begin(), c->corners.begin() + static_cast<std::ptrdiff_t>(n));
   }
   return result;
+}
+
+bool StereoFrontend::retain_reference() noexcept {
+  if (!can_retain_) return false;
+  std::swap(prev_, cur_);
+  can_retain_ = false;
+  return true;
 }
 
 void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted, std::int64_t t_us,
@@ -146,20 +156,30 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
     const bool ssd = config_.temporal.score == TemporalScore::Ssd;
     const auto left = match_dense_window(prev_[j].desc_left, predicted[j].left, radius, left_.surface, left_.maps, t_us,
                                          config_.temporal.min_zncc, config_.stereo.subpixel, &scratch_, &f.desc,
-                                         ssd ? &prev_[j].raw_left : nullptr, &f.raw);
+                                         ssd ? &prev_[j].raw_left : nullptr, &f.raw, config_.stereo.subpixel_method);
     if (!left) continue;
     ++result->stats.temporal_matches;
     const auto right = match_dense_window(prev_[j].desc_right, predicted[j].right, radius, right_.surface, right_.maps,
                                           t_us, config_.temporal.min_zncc, config_.stereo.subpixel, &scratch_, nullptr,
-                                          ssd ? &prev_[j].raw_right : nullptr);
+                                          ssd ? &prev_[j].raw_right : nullptr, nullptr,
+                                          config_.stereo.subpixel_method);
     if (!right) continue;
     f.pos = *left;
     f.uc = static_cast<int>(std::lround(left->x()));
     f.vc = static_cast<int>(std::lround(left->y()));
+    // The current stereo match is searched near the disparity of the two tracks (the whole row is
+    // ambiguous along edges parallel to it); the loop check then bounds its distance to R(t).
+    DisparityRange range = disparity_;
+    if (config_.circular.local_disparity_px > 0.0) {
+      const double d_track = f.pos.x() - right->x();
+      range.min_px = std::max(range.min_px, d_track - config_.circular.local_disparity_px);
+      range.max_px = std::min(range.max_px, d_track + config_.circular.local_disparity_px);
+      if (range.min_px > range.max_px) continue;
+    }
     const std::optional<StereoFeature> stereo =
         config_.stereo.mode == StereoMode::DenseRow
-            ? match_dense_row(f, 0, right_.surface, right_.maps, t_us, disparity_, config_.stereo, &scratch_)
-            : match_corner_row(f, 0, right_features_, disparity_, config_.stereo);
+            ? match_dense_row(f, 0, right_.surface, right_.maps, t_us, range, config_.stereo, &scratch_)
+            : match_corner_row(f, 0, right_features_, range, config_.stereo);
     if (!stereo || (stereo->right - *right).squaredNorm() > max_err2) continue;
     if (!selector_.admits(f.pos, /*bucketing=*/false)) continue;
     selector_.accept(f.pos);
