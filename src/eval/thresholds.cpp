@@ -90,7 +90,7 @@ std::string format_threshold_table(const std::vector<ThresholdRow>& rows) {
     w_seq = std::max(w_seq, r.sequence.size());
     w_ptr = std::max(w_ptr, r.pointer.size());
   }
-  std::string out = fmt::format("{:<{}}  {:<{}}  {:>14}  {:<26}  {}\n", "sequence", w_seq, "metric", w_ptr, "value", 14,
+  std::string out = fmt::format("{:<{}}  {:<{}}  {:>{}}  {:<{}}  {}\n", "sequence", w_seq, "metric", w_ptr, "value", 14,
                                 "threshold", 26, "pass");
   std::size_t failed = 0;
   for (const auto& r : rows) {
@@ -103,7 +103,7 @@ std::string format_threshold_table(const std::vector<ThresholdRow>& rows) {
       thr = fmt::format(">= {}", num(*r.min));
     }
     if (!r.pass) ++failed;
-    out += fmt::format("{:<{}}  {:<{}}  {:>14}  {:<26}  {}\n", r.sequence, w_seq, r.pointer, w_ptr,
+    out += fmt::format("{:<{}}  {:<{}}  {:>{}}  {:<{}}  {}\n", r.sequence, w_seq, r.pointer, w_ptr,
                        r.value ? num(*r.value) : std::string("missing"), 14, thr, 26, r.pass ? "PASS" : "FAIL");
   }
   out += fmt::format("{} of {} checks passed{}\n", rows.size() - failed, rows.size(), failed ? " — FAILED" : "");
