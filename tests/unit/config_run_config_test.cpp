@@ -66,6 +66,9 @@ struct InvalidCase {
   const char* message;
 };
 
+// Test names show the field, not the struct's bytes.
+void PrintTo(const InvalidCase& c, std::ostream* os) { *os << c.pointer; }
+
 class InvalidConfig : public ::testing::TestWithParam<InvalidCase> {};
 
 TEST_P(InvalidConfig, NamesPointerAndProblem) {
