@@ -18,7 +18,11 @@ function(esvo_test_target name label)
   target_link_libraries(${name} PRIVATE esvo esvo_cli_lib GTest::gtest GTest::gmock GTest::gtest_main
                         HDF5::HDF5 ${OpenCV_LIBS})
   add_dependencies(${name} esvo-cli)
-  gtest_discover_tests(${name} PROPERTIES LABELS "${label}" DISCOVERY_TIMEOUT 60)
+  set(_env "")
+  if(ESVO_SANITIZE)
+    set(_env ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:fast_unwind_on_malloc=0")
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS "${label}" ${_env} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 file(GLOB _support_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
