@@ -18,6 +18,19 @@
 namespace esvo::cli {
 namespace {
 
+// One corner line `t x y p` (outputs.md "corners"): t as given, raw pixel, polarity 0/1. `line` is a
+// reused buffer.
+void write_corner_line(const std::string& t, unsigned x, unsigned y, bool positive, std::string* line,
+                       std::ostream& out) {
+  *line = t;
+  *line += ' ';
+  *line += std::to_string(x);
+  *line += ' ';
+  *line += std::to_string(y);
+  *line += positive ? " 1\n" : " 0\n";
+  out << *line;
+}
+
 std::optional<SensorSize> parse_sensor(const std::string& text) {
   const auto xpos = text.find_first_of("xX");
   if (xpos == std::string::npos) return std::nullopt;
@@ -56,13 +69,7 @@ std::size_t corners_of_sequence(const std::string& input, CameraId camera, std::
     *events += ev.size();
     detector.process_range(ev, 0, ev.size(), [&](std::size_t i) {
       ++corners;
-      line = format_us_as_seconds(ev.t_us[i]);
-      line += ' ';
-      line += std::to_string(ev.x[i]);
-      line += ' ';
-      line += std::to_string(ev.y[i]);
-      line += ev.polarity[i] > 0 ? " 1\n" : " 0\n";
-      out.stream() << line;
+      write_corner_line(format_us_as_seconds(ev.t_us[i]), ev.x[i], ev.y[i], ev.polarity[i] > 0, &line, out.stream());
     });
   }
   return corners;
@@ -135,13 +142,7 @@ Action setup_corners(CLI::App& app, const GlobalOptions& /*global*/) {
     for (std::size_t i = 0; i < ev.size(); ++i) {
       if (!detector.process(ev.t_ns[i], ev.x[i], ev.y[i], ev.polarity[i] > 0)) continue;
       ++corners;
-      line = ev.format_time(i);
-      line += ' ';
-      line += std::to_string(ev.x[i]);
-      line += ' ';
-      line += std::to_string(ev.y[i]);
-      line += ev.polarity[i] > 0 ? " 1\n" : " 0\n";
-      out.stream() << line;
+      write_corner_line(ev.format_time(i), ev.x[i], ev.y[i], ev.polarity[i] > 0, &line, out.stream());
     }
     out.commit();
     logger().info("corners: {} corners out of {} events written to {}", corners, ev.size(), opt->output);
