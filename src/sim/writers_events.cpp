@@ -148,14 +148,18 @@ class DsecEventFile {
     p_ = create("p", H5T_STD_U8LE);
     t_ = create("t", H5T_STD_U32LE);
   }
+  // Closes every HDF5 handle, datasets before the file.
+  void close_handles() {
+    x_.reset();
+    y_.reset();
+    p_.reset();
+    t_.reset();
+    events_.reset();
+    file_.reset();
+  }
   ~DsecEventFile() {
     if (!committed_) {
-      x_.reset();
-      y_.reset();
-      p_.reset();
-      t_.reset();
-      events_.reset();
-      file_.reset();
+      close_handles();
       std::error_code ec;
       fs::remove(temp_, ec);
     }
@@ -195,12 +199,7 @@ class DsecEventFile {
       h5::check(H5Dwrite(ds.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, &t_offset_us_),
                 fmt::format("{}: cannot write t_offset", target_.string()));
     }
-    x_.reset();
-    y_.reset();
-    p_.reset();
-    t_.reset();
-    events_.reset();
-    file_.reset();
+    close_handles();
     h5::commit(temp_, target_);
     committed_ = true;
   }
