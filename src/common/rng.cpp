@@ -11,21 +11,11 @@ constexpr std::uint64_t mix64(std::uint64_t z) noexcept {
   return z ^ (z >> 31U);
 }
 
-// FNV-1a over the stream name: stable across platforms, unlike std::hash.
-constexpr std::uint64_t hash_name(std::string_view name) noexcept {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (const char c : name) {
-    h ^= static_cast<std::uint8_t>(c);
-    h *= 0x100000001b3ULL;
-  }
-  return h;
-}
-
 }  // namespace
 
 Rng Rng::derive(std::uint64_t seed, std::string_view stream, std::uint64_t index) noexcept {
   const std::uint64_t a = mix64(seed + 0x9e3779b97f4a7c15ULL);
-  const std::uint64_t b = mix64(a ^ hash_name(stream));
+  const std::uint64_t b = mix64(a ^ fnv1a64(stream));
   return Rng(mix64(b ^ mix64(index + 0x632be59bd9b4e019ULL)));
 }
 

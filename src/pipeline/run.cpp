@@ -12,6 +12,7 @@
 
 #include "esvo/common/error.hpp"
 #include "esvo/common/logging.hpp"
+#include "esvo/common/rng.hpp"
 #include "esvo/common/time.hpp"
 #include "esvo/common/version.hpp"
 #include "esvo/config/run_config_json.hpp"
@@ -39,14 +40,7 @@ class SteadyClock final : public StageClock {
 };
 
 // FNV-1a of the resolved config text: identifies the configuration in metrics.json.
-std::string config_hash(const std::string& text) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (const char c : text) {
-    h ^= static_cast<std::uint8_t>(c);
-    h *= 0x100000001b3ULL;
-  }
-  return fmt::format("{:016x}", h);
-}
+std::string config_hash(const std::string& text) { return fmt::format("{:016x}", fnv1a64(text)); }
 
 OrderedJson estimate_to_json(const EstimateRecord& r) {
   OrderedJson j;

@@ -15,6 +15,17 @@
 
 namespace esvo {
 
+// FNV-1a 64-bit hash of bytes: stable across platforms and runs, unlike std::hash (stream names,
+// config identifiers).
+[[nodiscard]] constexpr std::uint64_t fnv1a64(std::string_view bytes) noexcept {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (const char c : bytes) {
+    h ^= static_cast<std::uint8_t>(c);
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
 class Rng {
  public:
   explicit Rng(std::uint64_t seed) noexcept : state_(seed) {}
