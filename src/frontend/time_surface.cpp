@@ -66,6 +66,8 @@ RectifiedTimeSurface::RectifiedTimeSurface(const RectificationLut& lut, SensorSi
     : rect_size_(lut.rect_size()),
       inv_decay_(1.0 / static_cast<double>(config.decay_us)),
       smooth_(config.smoothing == DescriptorSmoothing::Box3) {
+  bilinear_ = config.sampling == TimeSurfaceSampling::Bilinear;
+  raw_width_ = raw_size.width_px;
   ESVO_CHECK(lut.raw_size() == raw_size) << "rectification table for " << lut.raw_size().width_px << "x"
                                          << lut.raw_size().height_px << ", maps " << raw_size.width_px << "x"
                                          << raw_size.height_px;
@@ -78,11 +80,25 @@ RectifiedTimeSurface::RectifiedTimeSurface(const RectificationLut& lut, SensorSi
   cache_.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0.0F);
   stamp_.assign(cache_.size(), 0U);
   raw_index_.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), -1);
+  if (bilinear_) {
+    cell_index_.assign(raw_index_.size(), -1);
+    cell_fx_.assign(raw_index_.size(), 0.0F);
+    cell_fy_.assign(raw_index_.size(), 0.0F);
+  }
   for (int v = 0; v < h; ++v) {
     for (int u = 0; u < w; ++u) {
       const float rx = lut.rect_to_raw_x(u, v);
       const float ry = lut.rect_to_raw_y(u, v);
       if (!std::isfinite(rx) || !std::isfinite(ry)) continue;
+      if (bilinear_) {
+        const double fx = std::floor(rx), fy = std::floor(ry);
+        if (fx >= 0 && fy >= 0 && fx + 1 < raw_size.width_px && fy + 1 < raw_size.height_px) {
+          const std::size_t j = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+          cell_index_[j] = static_cast<std::int32_t>(fy * raw_size.width_px + fx);
+          cell_fx_[j] = static_cast<float>(rx - fx);
+          cell_fy_[j] = static_cast<float>(ry - fy);
+        }
+      }
       const long x = std::lround(rx);
       const long y = std::lround(ry);
       if (x < 0 || y < 0 || x >= raw_size.width_px || y >= raw_size.height_px) continue;
@@ -113,18 +129,30 @@ void RectifiedTimeSurface::sample(const ArcStarDetector& maps, std::int64_t t_us
         o[q] = cache_[j];
         continue;
       }
-      const std::int32_t i = raw_index_[j];
-      float value = 0.0F;
-      if (i >= 0) {
-        const std::int64_t tl = maps.t_latest(static_cast<std::size_t>(i));
+      const auto tau_at = [&](std::size_t pixel) {
+        const std::int64_t tl = maps.t_latest(pixel);
         const std::int64_t dt = t_us > tl ? t_us - tl : 0;
         // exp(-x) from the table with linear interpolation (|error| < 2e-6); 0 beyond kExpRange.
         const double x = static_cast<double>(dt) * inv_decay_ * kExpSteps;
-        if (x < kExpRange * kExpSteps) {
-          const auto k = static_cast<std::size_t>(x);
-          const float frac = static_cast<float>(x - static_cast<double>(k));
-          value = exp_table_[k] + frac * (exp_table_[k + 1] - exp_table_[k]);
+        if (x >= kExpRange * kExpSteps) return 0.0F;
+        const auto k = static_cast<std::size_t>(x);
+        const float frac = static_cast<float>(x - static_cast<double>(k));
+        return exp_table_[k] + frac * (exp_table_[k + 1] - exp_table_[k]);
+      };
+      float value = 0.0F;
+      if (bilinear_) {
+        const std::int32_t c = cell_index_[j];
+        if (c >= 0) {
+          const auto p = static_cast<std::size_t>(c);
+          const auto rw = static_cast<std::size_t>(raw_width_);
+          const float fx = cell_fx_[j], fy = cell_fy_[j];
+          const float top = tau_at(p) + fx * (tau_at(p + 1) - tau_at(p));
+          const float bottom = tau_at(p + rw) + fx * (tau_at(p + rw + 1) - tau_at(p + rw));
+          value = top + fy * (bottom - top);
         }
+      } else {
+        const std::int32_t i = raw_index_[j];
+        if (i >= 0) value = tau_at(static_cast<std::size_t>(i));
       }
       cache_[j] = value;
       stamp_[j] = stamp_now_;

@@ -96,6 +96,36 @@ TEST(TimeSurface, ExponentialDecayOfTheLatestEventOfEitherPolarity) {
   EXPECT_FALSE(smooth.descriptor(maps, 14'000, 10, 10, &d));  // flat: no events around
 }
 
+TEST(TimeSurface, BilinearSamplingInterpolatesTauBetweenRawPixels) {
+  // The rectified grid is the raw one shifted by (+0.25, +0.5) px: rectified (u, v) reads raw
+  // (u - 0.25, v - 0.5), i.e. between raw pixels.
+  const SensorSize s{20, 20};
+  const CameraModel raw(s, {200.0, 200.0, 10.0, 10.0}, DistortionModel::None, {});
+  const RectificationLut lut(raw, SO3(), {200.0, 200.0, 10.25, 10.5}, s);
+  ArcStarDetector maps(s, 1000);
+  maps.process(4000, 5, 5, true);  // the only event: raw (5, 5)
+  TimeSurfaceConfig cfg;
+  cfg.decay_us = 10'000;
+  cfg.smoothing = DescriptorSmoothing::None;
+  cfg.sampling = TimeSurfaceSampling::Nearest;
+  const RectifiedTimeSurface nearest(lut, s, cfg);
+  cfg.sampling = TimeSurfaceSampling::Bilinear;
+  const RectifiedTimeSurface bilinear(lut, s, cfg);
+  float n[4], b[4];
+  // Rect (5, 5) -> raw (4.75, 4.5); rect (6, 6) -> raw (5.75, 5.5).
+  nearest.sample(maps, 14'000, 5, 5, 2, 2, n);
+  bilinear.sample(maps, 14'000, 5, 5, 2, 2, b);
+  const double tau = std::exp(-1.0);
+  EXPECT_NEAR(n[0], tau, 1e-6);                      // nearest raw pixel of (4.75, 4.5) is (5, 5)
+  EXPECT_NEAR(b[0], 0.75 * 0.5 * tau, 1e-6);         // weight of (5, 5) in the 2x2 cell at (4, 4)
+  EXPECT_NEAR(b[1], 0.25 * 0.5 * tau, 1e-6);         // rect (6, 5) -> raw (5.75, 4.5)
+  EXPECT_NEAR(b[2], 0.75 * 0.5 * tau, 1e-6);         // rect (5, 6) -> raw (4.75, 5.5)
+  EXPECT_NEAR(b[3], 0.25 * 0.5 * tau, 1e-6);
+  float sum = 0.0F;
+  for (float v : b) sum += v;
+  EXPECT_NEAR(sum, tau, 1e-6);  // the event's weight is split, not lost or duplicated
+}
+
 TEST(FeatureSelector, BucketingCapsAndDedupRadius) {
   FeatureConfig cfg;
   cfg.bucket_size_px = 16;

@@ -17,9 +17,14 @@ enum class DescriptorSmoothing { None, Box3 };
 inline constexpr config::EnumNames<DescriptorSmoothing, 2> kDescriptorSmoothingNames{{
     {"none", DescriptorSmoothing::None}, {"box3", DescriptorSmoothing::Box3}}};
 
+enum class TimeSurfaceSampling { Nearest, Bilinear };
+inline constexpr config::EnumNames<TimeSurfaceSampling, 2> kTimeSurfaceSamplingNames{{
+    {"nearest", TimeSurfaceSampling::Nearest}, {"bilinear", TimeSurfaceSampling::Bilinear}}};
+
 struct TimeSurfaceConfig {
   std::int64_t decay_us = 30'000;  // tau = exp(-(t - t_last) / decay)
   DescriptorSmoothing smoothing = DescriptorSmoothing::Box3;
+  TimeSurfaceSampling sampling = TimeSurfaceSampling::Nearest;
   bool operator==(const TimeSurfaceConfig&) const = default;
 };
 
@@ -100,6 +105,8 @@ template <class V>
 void visit_fields(V& v, TimeSurfaceConfig& c) {
   v.field("decay_us", c.decay_us, "time-surface decay constant [µs]", config::greater_than<std::int64_t>(0));
   v.enumeration("smoothing", c.smoothing, kDescriptorSmoothingNames, "filter under each descriptor sample");
+  v.enumeration("sampling", c.sampling, kTimeSurfaceSamplingNames,
+                "how a rectified pixel reads the raw maps: nearest raw pixel, or bilinear in tau");
 }
 template <class V>
 void visit_fields(V& v, FeatureConfig& c) {

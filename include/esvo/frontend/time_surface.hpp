@@ -75,6 +75,11 @@ class RectifiedTimeSurface {
   static constexpr int kExpRange = 20;    // tau = 0 beyond 20 decay constants (e^-20 = 2e-9)
   static constexpr int kExpSteps = 256;   // table entries per decay constant
   std::vector<std::int32_t> raw_index_;
+  // Bilinear sampling: top-left raw pixel of the 2x2 cell (-1: none) and the weights along x / y.
+  bool bilinear_ = false;
+  std::vector<std::int32_t> cell_index_;
+  std::vector<float> cell_fx_, cell_fy_;
+  int raw_width_ = 0;
   std::vector<float> exp_table_;          // exp(-k / kExpSteps)
   // Memo of tau per rectified pixel for one (maps, maps generation, t) — overlapping searches of one
   // frame sample each pixel once. stamp_[pixel] == stamp_now_ marks a valid entry.
