@@ -262,6 +262,38 @@ bool refine_lk(const Descriptor& desc, const float* block, int cols, int rows, i
   return true;
 }
 
+bool refine_lk_raw(const RawPatch& raw, const float* block, int cols, int rows, int q0, int r0, Vec2* shift) noexcept {
+  if (q0 - 2 < 0 || q0 + kPatchSide + 2 > cols || r0 - 2 < 0 || r0 + kPatchSide + 2 > rows) return false;
+  auto at = [&](int q, int r) { return static_cast<double>(block[static_cast<std::ptrdiff_t>(r) * cols + q]); };
+  double px = 0.0, py = 0.0;
+  for (int it = 0; it < 6; ++it) {
+    const int ix = static_cast<int>(std::floor(px)), iy = static_cast<int>(std::floor(py));
+    const double fx = px - ix, fy = py - iy;
+    Eigen::Matrix2d H = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d g = Eigen::Vector2d::Zero();
+    for (int r = 0; r < kPatchSide; ++r) {
+      for (int q = 0; q < kPatchSide; ++q) {
+        const int qq = q0 + q + ix, rr = r0 + r + iy;
+        const double v00 = at(qq, rr), v10 = at(qq + 1, rr), v01 = at(qq, rr + 1), v11 = at(qq + 1, rr + 1);
+        const double value = (1 - fy) * ((1 - fx) * v00 + fx * v10) + fy * ((1 - fx) * v01 + fx * v11);
+        const Eigen::Vector2d J((1 - fy) * (v10 - v00) + fy * (v11 - v01), (1 - fx) * (v01 - v00) + fx * (v11 - v10));
+        const double res = value - static_cast<double>(raw[static_cast<std::size_t>(r * kPatchSide + q)]);
+        H += J * J.transpose();
+        g += J * res;
+      }
+    }
+    if (!(H.determinant() > 1e-12)) return false;
+    const Eigen::Vector2d delta = H.ldlt().solve(-g);
+    if (!delta.allFinite()) return false;
+    px += delta(0);
+    py += delta(1);
+    if (std::abs(px) > 1.0 || std::abs(py) > 1.0) return false;
+    if (std::abs(delta(0)) + std::abs(delta(1)) < 1e-3) break;
+  }
+  *shift = Vec2(px, py);
+  return true;
+}
+
 std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint32_t left_index,
                                              const RectifiedTimeSurface& right_surface,
                                              const ArcStarDetector& right_maps, std::int64_t t_us,
@@ -308,6 +340,16 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
     }
   }
   if (!(best >= config.min_zncc)) return std::nullopt;
+  if (config.max_second_ratio < 1.0) {
+    double second = -std::numeric_limits<double>::infinity();
+    for (int v = v_lo; v <= v_hi; ++v) {
+      for (int d = d_lo; d <= d_hi; ++d) {
+        if (std::abs(d - best_d) <= 2) continue;
+        second = std::max(second, scratch->scores[static_cast<std::size_t>((v - v_lo) * nd + (d - d_lo))]);
+      }
+    }
+    if (second >= config.max_second_ratio * best) return std::nullopt;
+  }
   double d_sub = best_d;
   Vec2 shift;
   if (config.subpixel && config.subpixel_method == SubpixelMethod::Lk &&
@@ -387,9 +429,10 @@ std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& cente
   };
   Vec2 pos(bu, bv);
   Vec2 shift;
+  const int bq0 = bu - kPatchRadius - u0, br0 = bv - kPatchRadius - v0;
   if (subpixel && method == SubpixelMethod::Lk &&
-      refine_lk(desc, scratch->block.data(), cols, rows, bu - kPatchRadius - u0, bv - kPatchRadius - v0,
-                /*two_d=*/true, &shift)) {
+      (ssd_raw != nullptr ? refine_lk_raw(*ssd_raw, scratch->block.data(), cols, rows, bq0, br0, &shift)
+                          : refine_lk(desc, scratch->block.data(), cols, rows, bq0, br0, /*two_d=*/true, &shift))) {
     pos += shift;
   } else if (subpixel) {
     if (bu > u_lo && bu < u_hi) pos.x() += refine(at(bu - 1, bv), best, at(bu + 1, bv));

@@ -207,6 +207,49 @@ TEST_P(DenseStereo, FindsTheKnownDisparity) {
 INSTANTIATE_TEST_SUITE_P(Smoothing, DenseStereo,
                          ::testing::Values(DescriptorSmoothing::None, DescriptorSmoothing::Box3));
 
+TEST(DenseStereo, UniquenessRejectsRowsThatRepeat) {
+  // A pattern periodic along the rows (period 15 px): disparities 9 and 24 match equally well.
+  const SensorSize s{120, 60};
+  const TimeImage img(s.width_px, s.height_px, 3, 40'000, 5);
+  ArcStarDetector left(s, 50'000), right(s, 50'000);
+  const auto paint_periodic = [&](ArcStarDetector& maps, int dx) {
+    struct E { std::int64_t t; int x, y; };
+    std::vector<E> ev;
+    for (int y = 0; y < s.height_px; ++y) {
+      for (int x = 0; x < s.width_px; ++x) ev.push_back({img.at((x + dx) % 15, y), x, y});
+    }
+    std::stable_sort(ev.begin(), ev.end(), [](const E& a, const E& b) { return a.t < b.t; });
+    for (const E& e : ev) maps.process(e.t, e.x, e.y, true);
+  };
+  paint_periodic(left, 0);
+  paint_periodic(right, 9);
+  TimeSurfaceConfig tcfg;
+  const RectificationLut lut = identity_lut(s);
+  RectifiedTimeSurface ls(lut, s, tcfg), rs(lut, s, tcfg);
+  StereoMatchConfig cfg;
+  const DisparityRange range{2.0, 30.0};
+  DenseRowScratch scratch;
+  const std::int64_t t = 40'100;
+  int tried = 0, unchecked = 0, unique = 0;
+  for (int v = 8; v < 52; v += 7) {
+    for (int u = 40; u < 110; u += 9) {
+      FeaturePoint f;
+      f.pos = Vec2(u, v);
+      f.uc = u;
+      f.vc = v;
+      if (!ls.descriptor(left, t, u, v, &f.desc)) continue;
+      ++tried;
+      cfg.max_second_ratio = 1.0;
+      if (match_dense_row(f, 0, rs, right, t, range, cfg, &scratch)) ++unchecked;
+      cfg.max_second_ratio = 0.95;
+      if (match_dense_row(f, 0, rs, right, t, range, cfg, &scratch)) ++unique;
+    }
+  }
+  EXPECT_GT(tried, 30);
+  EXPECT_GE(unchecked, tried * 9 / 10);  // off: the first of the equal peaks wins
+  EXPECT_EQ(unique, 0);
+}
+
 TEST(DenseWindow, FindsAShiftedPatch) {
   const SensorSize s{100, 80};
   const TimeImage img(s.width_px, s.height_px, 3, 40'000, 8);

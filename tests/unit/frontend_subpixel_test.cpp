@@ -69,6 +69,28 @@ TEST(RefineLk, RefusesWindowsAtTheBlockEdge) {
   EXPECT_FALSE(refine_lk(d, b.v.data(), b.cols, b.rows, b.cols - kPatchSide - 1, b.rows / 2 - 2, true, &shift));
 }
 
+TEST(RefineLkRaw, RecoversShiftsOfAnExponentialTrail) {
+  // A time-surface trail: tau = exp(x / 3) (times a profile across it). A gain absorbs any shift of
+  // it along x; the raw fit (no gain) still recovers the shift.
+  const auto trail = [](double x, double y) { return std::exp(x / 3.0 - 2.0) * (1.0 + 0.3 * std::tanh(y)); };
+  for (const double sx : {-0.6, -0.2, 0.3, 0.55}) {
+    for (const double sy : {-0.4, 0.0, 0.3}) {
+      std::vector<float> block(15 * 15);
+      for (int r = 0; r < 15; ++r) {
+        for (int q = 0; q < 15; ++q) block[static_cast<std::size_t>(r * 15 + q)] = static_cast<float>(trail(q - 7 - sx, r - 7 - sy));
+      }
+      RawPatch raw{};
+      for (int r = 0; r < kPatchSide; ++r) {
+        for (int q = 0; q < kPatchSide; ++q) raw[static_cast<std::size_t>(r * kPatchSide + q)] = static_cast<float>(trail(q - 2, r - 2));
+      }
+      Vec2 shift;
+      ASSERT_TRUE(refine_lk_raw(raw, block.data(), 15, 15, 5, 5, &shift)) << sx << " " << sy;
+      EXPECT_NEAR(shift.x(), sx, 0.05) << sx << " " << sy;
+      EXPECT_NEAR(shift.y(), sy, 0.05) << sx << " " << sy;
+    }
+  }
+}
+
 TEST(RefineLk, FlatBlockFails) {
   const Descriptor d = template_desc();
   std::vector<float> flat(15 * 15, 0.5F);

@@ -60,6 +60,10 @@ struct StereoMatchConfig {
   // a parabola through the neighbouring scores, or Gauss-Newton (Lucas-Kanade with gain and offset)
   // of the descriptor on the bilinearly interpolated time surface (less biased towards integers).
   SubpixelMethod subpixel_method = SubpixelMethod::Lk;
+  // dense_row uniqueness: the best score away from the winner (|d - d_best| > 2 px, any row) must stay
+  // below this fraction of the winner's (1 = off). Edges along the rows match at many disparities,
+  // and the wrong ones are mostly too large (the true ones sit at the near end of the range).
+  double max_second_ratio = 1.0;
   bool operator==(const StereoMatchConfig&) const = default;
 };
 
@@ -130,6 +134,9 @@ void visit_fields(V& v, StereoMatchConfig& c) {
   v.field("subpixel", c.subpixel, "dense searches: sub-pixel refinement of the best integer position");
   v.enumeration("subpixel_method", c.subpixel_method, kSubpixelMethodNames,
                 "parabola: fit through the neighbouring scores; lk: Gauss-Newton on the interpolated time surface");
+  v.field("max_second_ratio", c.max_second_ratio,
+          "dense_row: reject if the best score more than 2 px away reaches this fraction of the best (1 = off)",
+          config::in_range(0.0, 1.0));
 }
 template <class V>
 void visit_fields(V& v, TemporalMatchConfig& c) {

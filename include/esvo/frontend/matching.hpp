@@ -117,6 +117,14 @@ struct DenseRowScratch {
 [[nodiscard]] bool refine_lk(const Descriptor& desc, const float* block, int cols, int rows, int q0, int r0, bool two_d,
                              Vec2* shift) noexcept;
 
+// The same on raw time-surface values, without gain or offset: minimises sum_i (I(x_i + shift) - raw_i)^2.
+// A time surface moved at constant velocity is the old one shifted, values unchanged
+// (tau_cur(x + v dt) = tau_prev(x)); a gain would also absorb any shift of an exponential trail
+// (exp(a (x + s)) = e^(a s) exp(a x)), so the gain-invariant fit slides towards its start (the
+// zero-motion bias of ZNCC on time surfaces). Used by temporal matching with score = ssd.
+[[nodiscard]] bool refine_lk_raw(const RawPatch& raw, const float* block, int cols, int rows, int q0, int r0,
+                                 Vec2* shift) noexcept;
+
 // The previous frame's stereo features with their predicted positions in the current frame.
 struct PredictedFeature {
   Vec2 left = Vec2::Zero();
