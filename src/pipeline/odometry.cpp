@@ -117,6 +117,13 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
   rec.temporal_matches = frame.stats.temporal_matches;
   rec.circular_matches = frame.stats.circular_matches;
 
+  if (!anchored_ && frame.stats.stereo_matches < static_cast<std::uint32_t>(config_.anchor_min_stereo)) {
+    // Too few stereo features to serve as the first reference (the event maps are still filling):
+    // no world yet, no estimate; the frontend keeps this frame only until the next one replaces it.
+    ++frames_before_anchor_;
+    stage_ns_[static_cast<std::size_t>(Stage::Pose)] += clock_now() - t_pose;
+    return;
+  }
   bool promote = true;  // this frame becomes the next reference
   if (!anchored_ || quiet) {
     // The first frame anchors the world; a quiet interval holds the pose. Neither attempts a motion.

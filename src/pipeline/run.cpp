@@ -194,7 +194,8 @@ RunSummary run_sequence(const config::RunConfig& config, const fs::path& output_
                  {"stereo_matches", counts.stereo},
                  {"temporal_matches", counts.temporal},
                  {"circular_matches", counts.circular},
-                 {"dropped_events", seq.source->counters().dropped_unsorted}};
+                 {"dropped_events", seq.source->counters().dropped_unsorted},
+                 {"frames_before_anchor", vo.frames_before_anchor()}};
 
   // Evaluation against the reference (CLI > config > discovery), read back from the written file so
   // that `esvo-cli eval` on the outputs gives the same numbers.

@@ -45,6 +45,32 @@ void expect_same_outputs(const fs::path& a, const fs::path& b) {
   EXPECT_EQ(deterministic_metrics(a), deterministic_metrics(b));
 }
 
+// The world is anchored at the first frame with enough stereo matches; earlier frames are counted,
+// not written as estimates.
+TEST(RunPipeline, WorldAnchorWaitsForEnoughStereoMatches) {
+  test::TempDir tmp;
+  const auto first = [](const fs::path& dir) {
+    std::istringstream lines(test::slurp(dir / "estimates.jsonl"));
+    std::string line;
+    std::getline(lines, line);
+    return Json::parse(line);
+  };
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "a0", {"--set", "/pipeline/anchor_min_stereo=0"}).exit_code, 0);
+  const Json m0 = Json::parse(test::slurp(tmp / "a0/metrics.json"));
+  EXPECT_EQ(m0["counts"]["frames_before_anchor"].get<int>(), 0);
+  const int early = first(tmp / "a0")["stereo_matches"].get<int>();
+  const int need = early + 50;
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "a1", {"--set", "/pipeline/anchor_min_stereo=" + std::to_string(need)}).exit_code, 0);
+  const Json m1 = Json::parse(test::slurp(tmp / "a1/metrics.json"));
+  const Json e1 = first(tmp / "a1");
+  EXPECT_EQ(e1["status"], "held");
+  EXPECT_GE(e1["stereo_matches"].get<int>(), need);
+  EXPECT_GT(e1["t_us"].get<std::int64_t>(), first(tmp / "a0")["t_us"].get<std::int64_t>());
+  const int skipped = m1["counts"]["frames_before_anchor"].get<int>();
+  EXPECT_GT(skipped, 0);
+  EXPECT_EQ(m1["counts"]["estimates"].get<int>() + skipped, m0["counts"]["estimates"].get<int>());
+}
+
 TEST(RunPipeline, MvsecWritesExactlyTheDocumentedFiles) {
   test::TempDir tmp;
   const auto r = run(mvsec_sequence(), tmp / "out");

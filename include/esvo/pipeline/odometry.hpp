@@ -86,6 +86,8 @@ class VisualOdometry {
   [[nodiscard]] std::uint64_t events_processed() const noexcept { return events_left_ + events_right_; }
   [[nodiscard]] std::uint64_t events_left() const noexcept { return events_left_; }
   [[nodiscard]] std::uint64_t events_right() const noexcept { return events_right_; }
+  // Frames built before the world was anchored (fewer than anchor_min_stereo stereo matches).
+  [[nodiscard]] std::uint64_t frames_before_anchor() const noexcept { return frames_before_anchor_; }
 
  private:
   enum class Trigger { Count, Interval, End };
@@ -123,6 +125,7 @@ class VisualOdometry {
   std::array<std::int64_t, kNumStages> stage_ns_{};
   std::uint64_t events_left_ = 0;
   std::uint64_t events_right_ = 0;
+  std::uint64_t frames_before_anchor_ = 0;
 };
 
 // Motion `T` over `dt_from_us`, rescaled to `dt_to_us` on the SE3 geodesic (constant velocity).

@@ -38,6 +38,9 @@ struct PipelineConfig {
   TriggerConfig trigger;
   KeyframeConfig keyframe;
   FailurePolicy failure_policy = FailurePolicy::Hold;
+  // The world is anchored at the first frame with at least this many stereo matches (0: the first
+  // frame). Earlier frames are no estimates: nothing can be measured against them.
+  int anchor_min_stereo = 0;
   bool operator==(const PipelineConfig&) const = default;
 };
 
@@ -65,6 +68,9 @@ void visit_fields(V& v, PipelineConfig& c) {
   v.object("keyframe", c.keyframe, "keyframe-style tracking against an older reference frame");
   v.enumeration("failure_policy", c.failure_policy, kFailurePolicyNames,
                 "pose after a failed estimate: hold, or constant_velocity");
+  v.field("anchor_min_stereo", c.anchor_min_stereo,
+          "anchor the world at the first frame with at least this many stereo matches (0: the first frame)",
+          config::at_least(0));
 }
 
 }  // namespace esvo::pipeline
