@@ -17,6 +17,7 @@
 #include "esvo/common/version.hpp"
 #include "esvo/config/run_config_json.hpp"
 #include "esvo/eval/evaluate.hpp"
+#include "esvo/eval/stillness.hpp"
 #include "esvo/eval/report_json.hpp"
 #include "esvo/io/atomic_file.hpp"
 #include "esvo/io/event_source.hpp"
@@ -28,6 +29,7 @@
 namespace esvo::pipeline {
 namespace fs = std::filesystem;
 using OrderedJson = nlohmann::ordered_json;
+using Json = nlohmann::json;
 
 namespace {
 
@@ -88,6 +90,25 @@ std::string time_base(io::DatasetKind k) {
     default:
       return "input clock, us";
   }
+}
+
+// The hover intervals of a simulated sequence (sim.json next to the data, written by `simulate`);
+// none for other inputs. A sim.json whose hover_intervals_us is malformed is a DataError.
+std::vector<TimeWindow> simulated_hover_intervals(const fs::path& dir) {
+  const fs::path path = dir / "sim.json";
+  std::error_code ec;
+  if (dir.empty() || !fs::is_regular_file(path, ec)) return {};
+  std::vector<TimeWindow> out;
+  try {
+    const Json j = Json::parse(io::read_file(path));
+    if (!j.contains("hover_intervals_us")) return {};
+    for (const Json& w : j.at("hover_intervals_us")) {
+      out.push_back({w.at(0).get<std::int64_t>(), w.at(1).get<std::int64_t>()});
+    }
+  } catch (const Json::exception& e) {
+    throw DataError(path.string() + ": hover_intervals_us: expected [[t0_us, t1_us], ...] (" + e.what() + ")");
+  }
+  return out;
 }
 
 struct Counts {
@@ -220,6 +241,16 @@ RunSummary run_sequence(const config::RunConfig& config, const fs::path& output_
       const io::Trajectory estimate = io::read_tum(trajectory_path);
       const eval::EvaluationResult result = eval::evaluate(estimate, reference, options);
       m["evaluation"] = eval::evaluation_to_json(result, json_info);
+      const std::vector<TimeWindow> hovers = simulated_hover_intervals(seq.files.dir);
+      if (!hovers.empty()) {
+        OrderedJson list = OrderedJson::array();
+        double max_drift = 0.0;
+        for (const eval::StillDrift& d : eval::still_drift(t_us, poses_raw, hovers)) {
+          list.push_back({{"t_us", {d.interval.begin_us, d.interval.end_us}}, {"poses", d.poses}, {"drift_m", d.drift_m}});
+          max_drift = std::max(max_drift, d.drift_m);
+        }
+        m["evaluation"]["hover"] = {{"source", "sim.json"}, {"intervals", list}, {"max_drift_m", max_drift}};
+      }
       summary.evaluated = true;
       summary.paper_t_pct = result.paper.t_pct;
       summary.paper_r_deg_per_m = result.paper.r_deg_per_m;

@@ -89,6 +89,11 @@ TEST(RunPipeline, MvsecWritesExactlyTheDocumentedFiles) {
   ASSERT_TRUE(m["evaluation"].contains("paper")) << m["evaluation"].dump();
   EXPECT_EQ(m["evaluation"]["alignment"], "se3");
   EXPECT_GT(m["evaluation"]["matched_poses"].get<int>(), 10);
+  // Its sim.json has one hover interval: the drift over it is reported.
+  ASSERT_TRUE(m["evaluation"].contains("hover")) << m["evaluation"].dump();
+  ASSERT_EQ(m["evaluation"]["hover"]["intervals"].size(), 1U);
+  EXPECT_GT(m["evaluation"]["hover"]["intervals"][0]["poses"].get<int>(), 1);
+  EXPECT_GE(m["evaluation"]["hover"]["max_drift_m"].get<double>(), 0.0);
   for (const char* k : {"throughput", "timing", "provenance"}) EXPECT_TRUE(m.contains(k)) << k;
   // One estimates.jsonl line per estimate, each a JSON object with the documented keys.
   std::istringstream lines(test::slurp(tmp / "out/estimates.jsonl"));
