@@ -509,7 +509,9 @@ class Replay {
         return;
       }
       const std::int64_t t_us = L.t_us[lpos + need - 1] + 1;
-      const std::size_t lend = lpos + need;
+      // Every left event with t < t_us (those with the N-th event's timestamp too) precedes the frame.
+      std::size_t lend = lpos + need;
+      while (lend < L.size() && L.t_us[lend] < t_us) ++lend;
       std::size_t rend = rpos;
       while (rend < R.size() && R.t_us[rend] < t_us) ++rend;
       frontend_.process(CameraId::Left, L, lpos, lend);
