@@ -38,8 +38,10 @@
 // two-variable fit measured = a · GT_cur + b · GT_prev_interval (does matching lag one interval?),
 // the stuck fraction (GT flow > 0.5 px, measured < 0.25 px), the along/across-flow split of the
 // current-left error, percentiles of |cur_left err|, |cur_right err|, |disparity err|, and the signed
-// disparity error (median, robust mean over |e| < 1 px, absolute and relative). A statistic without
-// data prints "n/a" (JSON null).
+// disparity error (median, robust mean over |e| < 1 px, absolute and relative, a histogram in 1 px
+// bins), and the bad-disparity rate (|e| > 1 px) at GT depth discontinuities (the depth in a 7x7 px
+// patch around prev_left spans more than 15 %) vs elsewhere. A statistic without data prints "n/a"
+// (JSON null).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -47,6 +49,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <numbers>
 #include <optional>
 #include <string>
@@ -86,6 +89,11 @@ constexpr double kMovingFlowPx = 0.5;        // stuck: GT flow above this ...
 constexpr double kStuckFlowPx = 0.25;        // ... but measured flow below this
 constexpr double kBadErrorPx = 2.0;          // |cur_left err| above this counts as a gross error
 constexpr int kFlowBins = 5;                 // GT flow bins [0,1), [1,2), [2,3), [3,4), [4,inf) px
+constexpr int kPatchRadiusPx = 3;            // depth discontinuity: GT depth sampled at offsets {-r, 0, r}² ...
+constexpr double kDepthJumpRatio = 1.15;     // ... max depth > this · min depth (or a ray into nothing)
+constexpr double kBadDisparityPx = 1.0;      // |disparity err| above this: a bad disparity
+constexpr int kHistogramMinPx = -6;          // signed disparity error histogram: unit bins [-6, 6) px,
+constexpr int kHistogramBins = 12;           // the end bins also take everything beyond
 
 using Stat = std::optional<double>;  // nullopt: undefined (no data, zero denominator)
 
@@ -194,6 +202,22 @@ class SimGroundTruth {
     if (!std::isfinite(lambda)) return std::nullopt;
     return ray * lambda;
   }
+  // Whether the GT depth around `px` jumps: the rays at offsets {-r, 0, r}² px (r = kPatchRadiusPx)
+  // span more than kDepthJumpRatio in depth, or one of them hits nothing.
+  [[nodiscard]] bool near_depth_discontinuity(const RectifiedStereoCamera& cam, const SE3& T_world_rect,
+                                              const Vec2& px) const {
+    double z_min = std::numeric_limits<double>::infinity();
+    double z_max = 0.0;
+    for (int dy = -kPatchRadiusPx; dy <= kPatchRadiusPx; dy += kPatchRadiusPx) {
+      for (int dx = -kPatchRadiusPx; dx <= kPatchRadiusPx; dx += kPatchRadiusPx) {
+        const std::optional<Vec3> X = point_on_ray(cam, T_world_rect, px + Vec2(dx, dy));
+        if (!X) return true;
+        z_min = std::min(z_min, X->z());
+        z_max = std::max(z_max, X->z());
+      }
+    }
+    return z_max > kDepthJumpRatio * z_min;
+  }
 
  private:
   static nlohmann::json read_sim_json(const fs::path& path) {
@@ -235,6 +259,7 @@ struct QuadTruth {
   Vec2 cur_left, cur_right;
   Vec2 flow;               // GT left flow of this interval (from prev_left, which lies on the GT ray)
   std::optional<Vec2> flow_prev_interval;  // GT left flow of the interval before (from the frame before)
+  bool depth_discontinuity = false;        // near_depth_discontinuity at prev_left
 };
 
 // ------------------------------------------------------------------------------------------------
@@ -280,6 +305,27 @@ struct FlowStats {
   std::uint64_t moving = 0, stuck = 0;
 };
 
+// How often a disparity is bad (|err| > kBadDisparityPx) in one class of quads.
+struct BadRate {
+  std::uint64_t quads = 0;
+  std::uint64_t bad = 0;
+  void add(bool is_bad) {
+    ++quads;
+    bad += is_bad ? 1 : 0;
+  }
+  [[nodiscard]] Stat rate() const { return ratio(static_cast<double>(bad), static_cast<double>(quads)); }
+};
+
+// Counts of the signed disparity error in unit bins [kHistogramMinPx + k, kHistogramMinPx + k + 1).
+std::array<std::uint64_t, kHistogramBins> signed_histogram(const std::vector<double>& errors_px) {
+  std::array<std::uint64_t, kHistogramBins> h{};
+  for (const double e : errors_px) {
+    const int b = std::clamp(static_cast<int>(std::floor(e)) - kHistogramMinPx, 0, kHistogramBins - 1);
+    ++h[static_cast<std::size_t>(b)];
+  }
+  return h;
+}
+
 struct QuadErrors {
   std::uint64_t quads = 0;
   std::uint64_t without_truth = 0;  // the GT ray hit nothing
@@ -287,6 +333,7 @@ struct QuadErrors {
   Mean cur_right_px;        // |cur_right err| (rms)
   Mean disparity_px;        // signed disparity error (mean, rms)
   Mean disparity_robust_px, disparity_robust_rel;  // signed, |e| < 1 px
+  BadRate disparity_at_discontinuity, disparity_elsewhere;
   Samples cur_left_abs, cur_right_abs, disparity_abs, disparity_signed;
 };
 
@@ -307,6 +354,8 @@ void add_quad(const QuadMatch& q, const QuadTruth& gt, QuadErrors* qe, FlowStats
     qe->disparity_robust_px.add(disp_err);
     qe->disparity_robust_rel.add(disp_err / gt.disparity_px);
   }
+  (gt.depth_discontinuity ? qe->disparity_at_discontinuity : qe->disparity_elsewhere)
+      .add(std::abs(disp_err) > kBadDisparityPx);
 
   const Vec2 e = q.cur_left - gt.cur_left;
   const Vec2 measured = q.cur_left - q.prev_left;
@@ -398,6 +447,16 @@ void print_summary(Summary& s) {
   const auto [a_cur, a_prev] = f.two_interval.slopes();
   std::printf("mf = %s * gt_flow_cur + %s * gt_flow_prev (n %llu)\n", fmt(a_cur).c_str(), fmt(a_prev).c_str(),
               static_cast<unsigned long long>(f.two_interval.n));
+  const BadRate& at_jump = q.disparity_at_discontinuity;
+  std::printf("depth-discontinuity patches: %s of quads; bad disparity (>%.0fpx) there %s, elsewhere %s\n",
+              pct(ratio(static_cast<double>(at_jump.quads), with_truth)).c_str(), kBadDisparityPx,
+              pct(at_jump.rate()).c_str(), pct(q.disparity_elsewhere.rate()).c_str());
+  std::printf("signed disparity error histogram [%d..%d) px:", kHistogramMinPx, kHistogramMinPx + kHistogramBins);
+  const auto histogram = signed_histogram(q.disparity_signed.values);
+  for (int b = 0; b < kHistogramBins; ++b) {
+    std::printf(" %d:%llu", kHistogramMinPx + b, static_cast<unsigned long long>(histogram[static_cast<std::size_t>(b)]));
+  }
+  std::printf("\n");
   print_percentiles("cur_left", q.cur_left_abs);
   print_percentiles("cur_right", q.cur_right_abs);
   print_percentiles("disparity", q.disparity_abs);
@@ -446,6 +505,10 @@ Json summary_json(Summary& s) {
                           {"robust_mean_px", js(q.disparity_robust_px.mean())},
                           {"robust_mean_relative", js(q.disparity_robust_rel.mean())},
                           {"robust_quads", q.disparity_robust_px.n},
+                          {"depth_discontinuity_quads", q.disparity_at_discontinuity.quads},
+                          {"bad_rate_at_depth_discontinuity", js(q.disparity_at_discontinuity.rate())},
+                          {"bad_rate_elsewhere", js(q.disparity_elsewhere.rate())},
+                          {"signed_histogram", {{"min_px", kHistogramMinPx}, {"counts", signed_histogram(q.disparity_signed.values)}}},
                           {"abs_px", percentiles_json(q.disparity_abs)}};
   j["flow"] = {{"measured_mean_px", js(f.measured_px.mean())},
                {"gt_mean_px", js(f.gt_px.mean())},
@@ -587,6 +650,7 @@ class Replay {
                       Vec2::Zero(), std::nullopt};
       truth.flow = truth.cur_left - q.prev_left;
       if (T_pp_prev) truth.flow_prev_interval = q.prev_left - cam_.project_left(*T_pp_prev * *X);
+      truth.depth_discontinuity = gt_.near_depth_discontinuity(cam_, T_world_prev, q.prev_left);
       add_quad(q, truth, &summary_.quad, &summary_.flow);
     }
   }
