@@ -204,10 +204,19 @@ class ArcStarDetector {
 
  private:
   [[noreturn]] void throw_out_of_range(int x, int y) const;
+  // One cache line into all cache levels. An asm statement, because GCC 12 at -O2/-O3 dropped every
+  // __builtin_prefetch of prefetch() below as dead code (none was left in the binary).
+  static void prefetch_line(const void* p) noexcept {
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+    asm volatile("prefetcht0 %0" : : "m"(*static_cast<const char*>(p)));
+#else
+    __builtin_prefetch(p, 0, 3);
+#endif
+  }
   void prefetch(int x, int y, bool positive) const noexcept {
     if (x >= width_ || y >= height_) return;  // process() will throw on it
     const std::size_t pixel = flat(x, y);
-    __builtin_prefetch(&t_last_[2 * pixel], 1, 3);
+    prefetch_line(&t_last_[2 * pixel]);
     if (x < kArcStarBorderPx || x >= width_ - kArcStarBorderPx || y < kArcStarBorderPx ||
         y >= height_ - kArcStarBorderPx) {
       return;
@@ -215,8 +224,8 @@ class ArcStarDetector {
     const std::int64_t* ref = t_ref_[positive ? 1 : 0].data() + pixel - kArcStarBorderPx;
     for (int dy = -kArcStarBorderPx; dy <= kArcStarBorderPx; ++dy) {
       const std::int64_t* row = ref + static_cast<std::ptrdiff_t>(dy) * width_;
-      __builtin_prefetch(row, 0, 3);
-      __builtin_prefetch(row + 2 * kArcStarBorderPx, 0, 3);
+      prefetch_line(row);
+      prefetch_line(row + 2 * kArcStarBorderPx);
     }
   }
   [[nodiscard]] std::size_t flat(int x, int y) const noexcept {
