@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include <Eigen/Cholesky>
@@ -86,14 +87,14 @@ void FeatureSelector::accept(const Vec2& p) {
 
 namespace {
 
-constexpr double kFlatSs = 1e-8 * kPatchSize;  // matches normalize_patch's flat threshold
+constexpr double kFlatSs = kFlatWindowSs;  // matches normalize_patch's flat threshold
 
-// ZNCC of a normalised descriptor with the 5x5 window of `block` (cols wide) at (q0, r0).
-double window_score(const Descriptor& d, const float* block, int cols, int q0, int r0) noexcept {
+// ZNCC of a normalised descriptor with the 5x5 window whose top-left value is `w` (row stride `stride`).
+double window_score(const Descriptor& d, const float* tl, std::ptrdiff_t stride) noexcept {
   float w[kPatchSize];
   double mean = 0.0;
   for (int r = 0; r < kPatchSide; ++r) {
-    const float* row = block + static_cast<std::ptrdiff_t>(r0 + r) * cols + q0;
+    const float* row = tl + r * stride;
     for (int q = 0; q < kPatchSide; ++q) {
       w[r * kPatchSide + q] = row[q];
       mean += row[q];
@@ -110,90 +111,20 @@ double window_score(const Descriptor& d, const float* block, int cols, int q0, i
   return std::clamp(dot / std::sqrt(ss), -1.0, 1.0);
 }
 
-bool window_descriptor(const float* block, int cols, int q0, int r0, Descriptor* out, RawPatch* raw = nullptr) noexcept {
+bool window_descriptor(const float* tl, std::ptrdiff_t stride, Descriptor* out, RawPatch* raw = nullptr) noexcept {
   float w[kPatchSize];
   for (int r = 0; r < kPatchSide; ++r) {
-    for (int q = 0; q < kPatchSide; ++q) w[r * kPatchSide + q] = block[static_cast<std::ptrdiff_t>(r0 + r) * cols + q0 + q];
+    for (int q = 0; q < kPatchSide; ++q) w[r * kPatchSide + q] = tl[r * stride + q];
   }
   if (raw != nullptr) std::copy(w, w + kPatchSize, raw->begin());
   return normalize_patch(w, kPatchSize, out->data());
 }
 
-// ZNCC of a normalised descriptor with every 5x5 window of a block, fast: the window sums and sums of
-// squares come from separable box sums computed once per block; per window only the dot product
-// remains (the descriptor has zero mean, so dot(d, w - mean) = dot(d, w) - mean * sum(d)).
-class BlockScorer {
- public:
-  explicit BlockScorer(DenseRowScratch* scratch)
-      : hsum_(scratch->hsum), hsq_(scratch->hsq), sum_(scratch->win_sum), sq_(scratch->win_sq) {}
-  void reset(const float* block, int cols, int rows) {
-    block_ = block;
-    cols_ = cols;
-    wc_ = cols - kPatchSide + 1;
-    const int wr = rows - kPatchSide + 1;
-    hsum_.resize(static_cast<std::size_t>(wc_) * static_cast<std::size_t>(rows));
-    hsq_.resize(hsum_.size());
-    for (int r = 0; r < rows; ++r) {
-      const float* row = block + static_cast<std::ptrdiff_t>(r) * cols;
-      for (int q = 0; q < wc_; ++q) {
-        double a = 0.0, b = 0.0;
-        for (int k = 0; k < kPatchSide; ++k) {
-          a += row[q + k];
-          b += static_cast<double>(row[q + k]) * row[q + k];
-        }
-        hsum_[static_cast<std::size_t>(r * wc_ + q)] = a;
-        hsq_[static_cast<std::size_t>(r * wc_ + q)] = b;
-      }
-    }
-    sum_.resize(static_cast<std::size_t>(wc_) * static_cast<std::size_t>(std::max(wr, 0)));
-    sq_.resize(sum_.size());
-    for (int r = 0; r < wr; ++r) {
-      for (int q = 0; q < wc_; ++q) {
-        double a = 0.0, b = 0.0;
-        for (int k = 0; k < kPatchSide; ++k) {
-          a += hsum_[static_cast<std::size_t>((r + k) * wc_ + q)];
-          b += hsq_[static_cast<std::size_t>((r + k) * wc_ + q)];
-        }
-        sum_[static_cast<std::size_t>(r * wc_ + q)] = a;
-        sq_[static_cast<std::size_t>(r * wc_ + q)] = b;
-      }
-    }
-  }
-  void set_descriptor(const Descriptor& d) noexcept {
-    d_ = &d;
-    dsum_ = 0.0;
-    for (const float v : d) dsum_ += v;
-  }
-  [[nodiscard]] double score(int q0, int r0) const noexcept {
-    const std::size_t i = static_cast<std::size_t>(r0 * wc_ + q0);
-    const double mean = sum_[i] / kPatchSize;
-    const double ss = sq_[i] - sum_[i] * mean;
-    if (ss <= kFlatSs) return 0.0;
-    float dot = 0.0F;
-    for (int r = 0; r < kPatchSide; ++r) {
-      const float* row = block_ + static_cast<std::ptrdiff_t>(r0 + r) * cols_ + q0;
-      const float* dr = d_->data() + r * kPatchSide;
-      for (int q = 0; q < kPatchSide; ++q) dot += dr[q] * row[q];
-    }
-    return std::clamp((static_cast<double>(dot) - mean * dsum_) / std::sqrt(ss), -1.0, 1.0);
-  }
-
- private:
-  const float* block_ = nullptr;
-  int cols_ = 0, wc_ = 0;
-  const Descriptor* d_ = nullptr;
-  double dsum_ = 0.0;
-  std::vector<double>& hsum_;
-  std::vector<double>& hsq_;
-  std::vector<double>& sum_;
-  std::vector<double>& sq_;
-};
-
-// Minus the sum of squared differences between `raw` and the 5x5 window at (q0, r0) (greater = better).
-double window_neg_ssd(const RawPatch& raw, const float* block, int cols, int q0, int r0) noexcept {
+// Minus the sum of squared differences between `raw` and the 5x5 window at `tl` (greater = better).
+double window_neg_ssd(const RawPatch& raw, const float* tl, std::ptrdiff_t stride) noexcept {
   double ssd = 0.0;
   for (int r = 0; r < kPatchSide; ++r) {
-    const float* row = block + static_cast<std::ptrdiff_t>(r0 + r) * cols + q0;
+    const float* row = tl + r * stride;
     for (int q = 0; q < kPatchSide; ++q) {
       const double d = static_cast<double>(row[q]) - raw[static_cast<std::size_t>(r * kPatchSide + q)];
       ssd += d * d;
@@ -202,14 +133,99 @@ double window_neg_ssd(const RawPatch& raw, const float* block, int cols, int q0,
   return -ssd;
 }
 
+// ZNCC of normalised descriptors with windows, fast and exact: the window means and root sums of
+// squares come from the surface memo (SurfaceView); per window only the float dot product with the
+// descriptor remains (it has zero mean, so dot(d, w - mean) = dot(d, w) - mean * sum(d)), summed in
+// the fixed order r, q. Several windows of a row are summed at once in SIMD lanes, each lane doing
+// exactly the scalar sequence of IEEE float operations (no FMA: -ffp-contract=off), so the sums are
+// bit-identical to the scalar ones.
+class WindowScorer {
+ public:
+  WindowScorer(const Descriptor& d, const SurfaceView& sv) : d_(d), sv_(sv) {
+    for (const float v : d) dsum_ += v;
+  }
+  // Dot product of the window centred at (u, v).
+  [[nodiscard]] float dot(int u, int v) const noexcept {
+    const float* tl = sv_.at(u - kPatchRadius, v - kPatchRadius);
+    float dot = 0.0F;
+    for (int r = 0; r < kPatchSide; ++r) {
+      const float* row = tl + r * sv_.stride;
+      const float* dr = d_.data() + r * kPatchSide;
+      for (int q = 0; q < kPatchSide; ++q) dot += dr[q] * row[q];
+    }
+    return dot;
+  }
+  // dots[u - u_lo] = dot(u, v) for u in [u_lo, u_hi].
+  void dots(int v, int u_lo, int u_hi, float* out) const noexcept {
+    int u = u_lo;
+    for (; u + 4 * kLanes - 1 <= u_hi; u += 4 * kLanes) lanes<4>(u, v, out + (u - u_lo));
+    for (; u + kLanes - 1 <= u_hi; u += kLanes) lanes<1>(u, v, out + (u - u_lo));
+    for (; u <= u_hi; ++u) out[u - u_lo] = dot(u, v);
+  }
+  // The ZNCC of the window centred at (u, v) given its dot product (BlockScorer's formula).
+  [[nodiscard]] double score(float dot, int u, int v) const noexcept {
+    const std::ptrdiff_t i = sv_.index(u, v);
+    const double root = sv_.root_ss[i];
+    if (root == 0.0) return 0.0;
+    return std::clamp((static_cast<double>(dot) - sv_.mean[i] * dsum_) / root, -1.0, 1.0);
+  }
+  [[nodiscard]] double score(int u, int v) const noexcept { return score(dot(u, v), u, v); }
+  // Offers the window to a running "first strict maximum" (best, *bu, *bv). Skips the division when
+  // the score cannot exceed a positive best: num <= best * root * (1 - 1e-12) implies
+  // fl(num / root) < best (a few roundings of relative size 2^-53 each), so the result is that of
+  // computing every score.
+  void offer(float dot, int u, int v, double* best, int* bu, int* bv) const noexcept {
+    const std::ptrdiff_t i = sv_.index(u, v);
+    const double root = sv_.root_ss[i];
+    double s = 0.0;
+    if (root != 0.0) {
+      const double num = static_cast<double>(dot) - sv_.mean[i] * dsum_;
+      if (*best > 0.0 && num <= *best * root * (1.0 - 1e-12)) return;
+      s = std::clamp(num / root, -1.0, 1.0);
+    }
+    if (s > *best) {
+      *best = s;
+      *bu = u;
+      *bv = v;
+    }
+  }
+
+ private:
+  static constexpr int kLanes = 4;
+  using Lanes = float __attribute__((vector_size(kLanes * sizeof(float))));
+  template <int K>
+  void lanes(int u, int v, float* out) const noexcept {
+    Lanes acc[K];
+    for (int k = 0; k < K; ++k) acc[k] = Lanes{} ;
+    const float* tl = sv_.at(u - kPatchRadius, v - kPatchRadius);
+    for (int r = 0; r < kPatchSide; ++r) {
+      const float* row = tl + r * sv_.stride;
+      for (int q = 0; q < kPatchSide; ++q) {
+        const float dq = d_[static_cast<std::size_t>(r * kPatchSide + q)];
+        for (int k = 0; k < K; ++k) {
+          Lanes x;
+          std::memcpy(&x, row + q + k * kLanes, sizeof x);
+          acc[k] += dq * x;
+        }
+      }
+    }
+    std::memcpy(out, acc, sizeof acc);
+  }
+  const Descriptor& d_;
+  const SurfaceView& sv_;
+  double dsum_ = 0.0;
+};
+
 }  // namespace
 
-bool refine_lk(const Descriptor& desc, const float* block, int cols, int rows, int q0, int r0, bool two_d,
-               Vec2* shift) noexcept {
+namespace {
+
+bool refine_lk_strided(const Descriptor& desc, const float* block, std::ptrdiff_t stride, int cols, int rows, int q0,
+                       int r0, bool two_d, Vec2* shift) noexcept {
   if (q0 - 2 < 0 || q0 + kPatchSide + 2 > cols) return false;
   if (two_d && (r0 - 2 < 0 || r0 + kPatchSide + 2 > rows)) return false;
   if (!two_d && (r0 < 0 || r0 + kPatchSide > rows)) return false;
-  auto at = [&](int q, int r) { return static_cast<double>(block[static_cast<std::ptrdiff_t>(r) * cols + q]); };
+  auto at = [&](int q, int r) { return static_cast<double>(block[r * stride + q]); };
   double px = 0.0, py = 0.0;
   for (int it = 0; it < 6; ++it) {
     const int ix = static_cast<int>(std::floor(px)), iy = static_cast<int>(std::floor(py));
@@ -262,6 +278,13 @@ bool refine_lk(const Descriptor& desc, const float* block, int cols, int rows, i
   return true;
 }
 
+}  // namespace
+
+bool refine_lk(const Descriptor& desc, const float* block, int cols, int rows, int q0, int r0, bool two_d,
+               Vec2* shift) noexcept {
+  return refine_lk_strided(desc, block, cols, cols, rows, q0, r0, two_d, shift);
+}
+
 std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint32_t left_index,
                                              const RectifiedTimeSurface& right_surface,
                                              const ArcStarDetector& right_maps, std::int64_t t_us,
@@ -280,43 +303,33 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
   const int v_lo = std::max(vc - dv_max, m);
   const int v_hi = std::min(vc + dv_max, rs.height_px - 1 - m);
   if (v_lo > v_hi) return std::nullopt;
-  // The block of (smoothed) values covering every candidate window.
+  // The block of (smoothed) values covering every candidate window (LK's bounds).
   const int u0 = uc - d_hi - kPatchRadius;
   const int v0 = v_lo - kPatchRadius;
   const int cols = (d_hi - d_lo) + kPatchSide;
   const int rows = (v_hi - v_lo) + kPatchSide;
-  right_surface.block(right_maps, t_us, u0, v0, cols, rows, &scratch->raw, &scratch->block);
+  const SurfaceView sv = right_surface.windows(right_maps, t_us, uc - d_hi, v_lo, uc - d_lo, v_hi);
+  const WindowScorer scorer(left.desc, sv);
   const int nd = d_hi - d_lo + 1;
-  const int nv = v_hi - v_lo + 1;
-  scratch->scores.assign(static_cast<std::size_t>(nd) * static_cast<std::size_t>(nv), 0.0);
+  scratch->dots.resize(static_cast<std::size_t>(nd));
+  float* dots = scratch->dots.data();  // dots[u - (uc - d_hi)]
   double best = -std::numeric_limits<double>::infinity();
-  int best_d = 0, best_v = 0;
-  BlockScorer scorer(scratch);
-  scorer.reset(scratch->block.data(), cols, rows);
-  scorer.set_descriptor(left.desc);
+  int best_u = 0, best_v = 0;
   for (int v = v_lo; v <= v_hi; ++v) {
-    for (int d = d_lo; d <= d_hi; ++d) {
-      const int q0 = (uc - d - kPatchRadius) - u0;
-      const int r0 = (v - kPatchRadius) - v0;
-      const double s = scorer.score(q0, r0);
-      scratch->scores[static_cast<std::size_t>((v - v_lo) * nd + (d - d_lo))] = s;
-      if (s > best) {
-        best = s;
-        best_d = d;
-        best_v = v;
-      }
-    }
+    scorer.dots(v, uc - d_hi, uc - d_lo, dots);
+    for (int d = d_lo; d <= d_hi; ++d) scorer.offer(dots[d_hi - d], uc - d, v, &best, &best_u, &best_v);
   }
   if (!(best >= config.min_zncc)) return std::nullopt;
+  const int best_d = uc - best_u;
   double d_sub = best_d;
   Vec2 shift;
+  const float* block = sv.at(u0, v0);
   if (config.subpixel && config.subpixel_method == SubpixelMethod::Lk &&
-      refine_lk(left.desc, scratch->block.data(), cols, rows, (uc - best_d - kPatchRadius) - u0,
-                (best_v - kPatchRadius) - v0, /*two_d=*/false, &shift)) {
+      refine_lk_strided(left.desc, block, sv.stride, cols, rows, (uc - best_d - kPatchRadius) - u0,
+                        (best_v - kPatchRadius) - v0, /*two_d=*/false, &shift)) {
     d_sub = best_d - shift.x();  // the right window moved by +dx: disparity shrinks
   } else if (config.subpixel && best_d > d_lo && best_d < d_hi) {
-    const double* row = scratch->scores.data() + static_cast<std::ptrdiff_t>(best_v - v_lo) * nd;
-    const double sm = row[best_d - 1 - d_lo], s0 = row[best_d - d_lo], sp = row[best_d + 1 - d_lo];
+    const double sm = scorer.score(uc - (best_d - 1), best_v), s0 = best, sp = scorer.score(uc - (best_d + 1), best_v);
     const double denom = sm - 2.0 * s0 + sp;
     if (denom < 0.0) d_sub = best_d + std::clamp(0.5 * (sm - sp) / denom, -0.5, 0.5);
   }
@@ -327,8 +340,8 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
   f.left_index = left_index;
   f.score = best;
   f.raw_left = left.raw;
-  if (!window_descriptor(scratch->block.data(), cols, (uc - best_d - kPatchRadius) - u0, (best_v - kPatchRadius) - v0,
-                         &f.desc_right, &f.raw_right)) {
+  if (!window_descriptor(sv.at(best_u - kPatchRadius, best_v - kPatchRadius), sv.stride, &f.desc_right,
+                         &f.raw_right)) {
     return std::nullopt;
   }
   return f;
@@ -350,37 +363,38 @@ std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& cente
   if (u_lo > u_hi || v_lo > v_hi) return std::nullopt;
   const int u0 = u_lo - kPatchRadius, v0 = v_lo - kPatchRadius;
   const int cols = (u_hi - u_lo) + kPatchSide, rows = (v_hi - v_lo) + kPatchSide;
-  surface.block(maps, t_us, u0, v0, cols, rows, &scratch->raw, &scratch->block);
-  const int nu = u_hi - u_lo + 1, nv = v_hi - v_lo + 1;
-  scratch->scores.assign(static_cast<std::size_t>(nu) * static_cast<std::size_t>(nv), 0.0);
+  const SurfaceView sv = ssd_raw != nullptr ? surface.values(maps, t_us, u0, v0, u0 + cols - 1, v0 + rows - 1)
+                                            : surface.windows(maps, t_us, u_lo, v_lo, u_hi, v_hi);
+  const WindowScorer scorer(desc, sv);
   double best = -std::numeric_limits<double>::infinity();
   int bu = 0, bv = 0;
-  BlockScorer scorer(scratch);
-  if (ssd_raw == nullptr) {
-    scorer.reset(scratch->block.data(), cols, rows);
-    scorer.set_descriptor(desc);
-  }
-  for (int v = v_lo; v <= v_hi; ++v) {
-    for (int u = u_lo; u <= u_hi; ++u) {
-      const int q0 = u - kPatchRadius - u0, r0 = v - kPatchRadius - v0;
-      const double s = ssd_raw != nullptr ? window_neg_ssd(*ssd_raw, scratch->block.data(), cols, q0, r0)
-                                          : scorer.score(q0, r0);
-      scratch->scores[static_cast<std::size_t>((v - v_lo) * nu + (u - u_lo))] = s;
-      if (s > best) {
-        best = s;
-        bu = u;
-        bv = v;
+  if (ssd_raw != nullptr) {
+    for (int v = v_lo; v <= v_hi; ++v) {
+      for (int u = u_lo; u <= u_hi; ++u) {
+        const double s = window_neg_ssd(*ssd_raw, sv.at(u - kPatchRadius, v - kPatchRadius), sv.stride);
+        if (s > best) {
+          best = s;
+          bu = u;
+          bv = v;
+        }
       }
     }
-  }
-  if (ssd_raw != nullptr) {
-    if (!(window_score(desc, scratch->block.data(), cols, bu - kPatchRadius - u0, bv - kPatchRadius - v0) >= min_zncc)) {
+    if (!(window_score(desc, sv.at(bu - kPatchRadius, bv - kPatchRadius), sv.stride) >= min_zncc)) {
       return std::nullopt;
     }
-  } else if (!(best >= min_zncc)) {
-    return std::nullopt;
+  } else {
+    scratch->dots.resize(static_cast<std::size_t>(u_hi - u_lo + 1));
+    float* dots = scratch->dots.data();
+    for (int v = v_lo; v <= v_hi; ++v) {
+      scorer.dots(v, u_lo, u_hi, dots);
+      for (int u = u_lo; u <= u_hi; ++u) scorer.offer(dots[u - u_lo], u, v, &best, &bu, &bv);
+    }
+    if (!(best >= min_zncc)) return std::nullopt;
   }
-  auto at = [&](int u, int v) { return scratch->scores[static_cast<std::size_t>((v - v_lo) * nu + (u - u_lo))]; };
+  auto at = [&](int u, int v) {
+    return ssd_raw != nullptr ? window_neg_ssd(*ssd_raw, sv.at(u - kPatchRadius, v - kPatchRadius), sv.stride)
+                              : scorer.score(u, v);
+  };
   auto refine = [](double sm, double s0, double sp) {
     const double denom = sm - 2.0 * s0 + sp;
     return denom < 0.0 ? std::clamp(0.5 * (sm - sp) / denom, -0.5, 0.5) : 0.0;
@@ -388,8 +402,8 @@ std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& cente
   Vec2 pos(bu, bv);
   Vec2 shift;
   if (subpixel && method == SubpixelMethod::Lk &&
-      refine_lk(desc, scratch->block.data(), cols, rows, bu - kPatchRadius - u0, bv - kPatchRadius - v0,
-                /*two_d=*/true, &shift)) {
+      refine_lk_strided(desc, sv.at(u0, v0), sv.stride, cols, rows, bu - kPatchRadius - u0, bv - kPatchRadius - v0,
+                        /*two_d=*/true, &shift)) {
     pos += shift;
   } else if (subpixel) {
     if (bu > u_lo && bu < u_hi) pos.x() += refine(at(bu - 1, bv), best, at(bu + 1, bv));
@@ -399,7 +413,7 @@ std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& cente
   const int du = std::clamp(static_cast<int>(std::lround(pos.x())), u_lo, u_hi);
   const int dv = std::clamp(static_cast<int>(std::lround(pos.y())), v_lo, v_hi);
   if (out_desc != nullptr &&
-      !window_descriptor(scratch->block.data(), cols, du - kPatchRadius - u0, dv - kPatchRadius - v0, out_desc, out_raw)) {
+      !window_descriptor(sv.at(du - kPatchRadius, dv - kPatchRadius), sv.stride, out_desc, out_raw)) {
     return std::nullopt;
   }
   return pos;

@@ -77,6 +77,18 @@ RectifiedTimeSurface::RectifiedTimeSurface(const RectificationLut& lut, SensorSi
   const int w = rect_size_.width_px, h = rect_size_.height_px;
   cache_.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0.0F);
   stamp_.assign(cache_.size(), 0U);
+  tiles_x_ = (w + kTile - 1) / kTile;
+  tiles_y_ = (h + kTile - 1) / kTile;
+  const std::size_t tiles = static_cast<std::size_t>(tiles_x_) * static_cast<std::size_t>(tiles_y_);
+  if (smooth_) tau_.assign(cache_.size(), 0.0F);
+  value_.assign(cache_.size(), 0.0F);
+  mean_.assign(cache_.size(), 0.0);
+  root_ss_.assign(cache_.size(), 0.0);
+  hsum_.assign(static_cast<std::size_t>(kTile + 4) * kTile, 0.0);
+  hsq_.assign(hsum_.size(), 0.0);
+  tau_stamp_.assign(tiles, 0U);
+  value_stamp_.assign(tiles, 0U);
+  window_stamp_.assign(tiles, 0U);
   raw_index_.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), -1);
   for (int v = 0; v < h; ++v) {
     for (int u = 0; u < w; ++u) {
@@ -90,6 +102,145 @@ RectifiedTimeSurface::RectifiedTimeSurface(const RectificationLut& lut, SensorSi
           static_cast<std::int32_t>(y * raw_size.width_px + x);
     }
   }
+}
+
+float RectifiedTimeSurface::tau(const ArcStarDetector& maps, std::int64_t t_us, std::size_t j) const noexcept {
+  const std::int32_t i = raw_index_[j];
+  float value = 0.0F;
+  if (i >= 0) {
+    const std::int64_t tl = maps.t_latest(static_cast<std::size_t>(i));
+    const std::int64_t dt = t_us > tl ? t_us - tl : 0;
+    // exp(-x) from the table with linear interpolation (|error| < 2e-6); 0 beyond kExpRange.
+    const double x = static_cast<double>(dt) * inv_decay_ * kExpSteps;
+    if (x < kExpRange * kExpSteps) {
+      const auto k = static_cast<std::size_t>(x);
+      const float frac = static_cast<float>(x - static_cast<double>(k));
+      value = exp_table_[k] + frac * (exp_table_[k + 1] - exp_table_[k]);
+    }
+  }
+  return value;
+}
+
+void RectifiedTimeSurface::begin_frame(const ArcStarDetector& maps, std::int64_t t_us) const {
+  if (frame_maps_ == &maps && frame_generation_ == maps.generation() && frame_t_ == t_us && frame_ != 0) return;
+  frame_maps_ = &maps;
+  frame_generation_ = maps.generation();
+  frame_t_ = t_us;
+  if (++frame_ == 0) {  // wrapped: forget every stamp
+    std::fill(tau_stamp_.begin(), tau_stamp_.end(), 0U);
+    std::fill(value_stamp_.begin(), value_stamp_.end(), 0U);
+    std::fill(window_stamp_.begin(), window_stamp_.end(), 0U);
+    frame_ = 1;
+  }
+}
+
+// tau of the tile's pixels (the unsmoothed layer; with smoothing off it is the value layer itself).
+void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
+  const std::size_t tile = static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
+  if (tau_stamp_[tile] == frame_) return;
+  tau_stamp_[tile] = frame_;
+  const int w = rect_size_.width_px, h = rect_size_.height_px;
+  const int u_end = std::min(w, (tx + 1) * kTile), v_end = std::min(h, (ty + 1) * kTile);
+  float* dst = smooth_ ? tau_.data() : value_.data();
+  for (int v = ty * kTile; v < v_end; ++v) {
+    const std::size_t row = static_cast<std::size_t>(v) * static_cast<std::size_t>(w);
+    for (int u = tx * kTile; u < u_end; ++u) {
+      const std::size_t j = row + static_cast<std::size_t>(u);
+      dst[j] = tau(*frame_maps_, frame_t_, j);
+    }
+  }
+}
+
+// Values of the tile: box3 of tau (the 3x3 sum in box3's order, times 1/9) where the 3x3 lies inside
+// the image (0 on the image border, which no descriptor reads), else tau itself.
+void RectifiedTimeSurface::ensure_values(int tx, int ty) const {
+  const std::size_t tile = static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
+  if (value_stamp_[tile] == frame_) return;
+  value_stamp_[tile] = frame_;
+  if (!smooth_) {
+    ensure_tau(tx, ty);
+    return;
+  }
+  for (int y = std::max(0, ty - 1); y <= std::min(tiles_y_ - 1, ty + 1); ++y) {
+    for (int x = std::max(0, tx - 1); x <= std::min(tiles_x_ - 1, tx + 1); ++x) ensure_tau(x, y);
+  }
+  const int w = rect_size_.width_px, h = rect_size_.height_px;
+  const int u_beg = std::max(1, tx * kTile), u_end = std::min(w - 1, (tx + 1) * kTile);
+  const int v_beg = std::max(1, ty * kTile), v_end = std::min(h - 1, (ty + 1) * kTile);
+  for (int v = v_beg; v < v_end; ++v) {
+    const float* a = tau_.data() + static_cast<std::ptrdiff_t>(v - 1) * w - 1;
+    const float* b = a + w;
+    const float* c = b + w;
+    float* o = value_.data() + static_cast<std::ptrdiff_t>(v) * w;
+    for (int q = u_beg; q < u_end; ++q) {
+      const float sum = a[q] + a[q + 1] + a[q + 2] + b[q] + b[q + 1] + b[q + 2] + c[q] + c[q + 1] + c[q + 2];
+      o[q] = sum * (1.0F / 9.0F);
+    }
+  }
+}
+
+// Window statistics of the tile's centres (those whose 5x5 window lies inside the image).
+void RectifiedTimeSurface::ensure_windows(int tx, int ty) const {
+  const std::size_t tile = static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
+  if (window_stamp_[tile] == frame_) return;
+  window_stamp_[tile] = frame_;
+  for (int y = std::max(0, ty - 1); y <= std::min(tiles_y_ - 1, ty + 1); ++y) {
+    for (int x = std::max(0, tx - 1); x <= std::min(tiles_x_ - 1, tx + 1); ++x) ensure_values(x, y);
+  }
+  const int w = rect_size_.width_px, h = rect_size_.height_px;
+  const int u_beg = std::max(kPatchRadius, tx * kTile), u_end = std::min(w - kPatchRadius, (tx + 1) * kTile);
+  const int v_beg = std::max(kPatchRadius, ty * kTile), v_end = std::min(h - kPatchRadius, (ty + 1) * kTile);
+  if (u_beg >= u_end || v_beg >= v_end) return;
+  const int n = u_end - u_beg;
+  // Row sums over the 5 values centred at u of rows v_beg - 2 .. v_end + 1 (a block scan's hsum).
+  for (int y = v_beg - kPatchRadius; y < v_end + kPatchRadius; ++y) {
+    const float* row = value_.data() + static_cast<std::ptrdiff_t>(y) * w + (u_beg - kPatchRadius);
+    double* hs = hsum_.data() + static_cast<std::ptrdiff_t>(y - (v_beg - kPatchRadius)) * kTile;
+    double* hq = hsq_.data() + static_cast<std::ptrdiff_t>(y - (v_beg - kPatchRadius)) * kTile;
+    for (int q = 0; q < n; ++q) {
+      double a = 0.0, b = 0.0;
+      for (int k = 0; k < kPatchSide; ++k) {
+        a += row[q + k];
+        b += static_cast<double>(row[q + k]) * row[q + k];
+      }
+      hs[q] = a;
+      hq[q] = b;
+    }
+  }
+  for (int v = v_beg; v < v_end; ++v) {
+    const std::ptrdiff_t r = v - v_beg;  // hsum row of the window's top row
+    double* mean = mean_.data() + static_cast<std::ptrdiff_t>(v) * w + u_beg;
+    double* root = root_ss_.data() + static_cast<std::ptrdiff_t>(v) * w + u_beg;
+    for (int q = 0; q < n; ++q) {
+      double a = 0.0, b = 0.0;
+      for (int k = 0; k < kPatchSide; ++k) {
+        a += hsum_[static_cast<std::size_t>((r + k) * kTile + q)];
+        b += hsq_[static_cast<std::size_t>((r + k) * kTile + q)];
+      }
+      const double m = a / kPatchSize;
+      const double ss = b - a * m;
+      mean[q] = m;
+      root[q] = ss <= kFlatWindowSs ? 0.0 : std::sqrt(ss);
+    }
+  }
+}
+
+SurfaceView RectifiedTimeSurface::values(const ArcStarDetector& maps, std::int64_t t_us, int u_lo, int v_lo, int u_hi,
+                                         int v_hi) const {
+  begin_frame(maps, t_us);
+  for (int ty = v_lo / kTile; ty <= v_hi / kTile; ++ty) {
+    for (int tx = u_lo / kTile; tx <= u_hi / kTile; ++tx) ensure_values(tx, ty);
+  }
+  return view();
+}
+
+SurfaceView RectifiedTimeSurface::windows(const ArcStarDetector& maps, std::int64_t t_us, int u_lo, int v_lo, int u_hi,
+                                          int v_hi) const {
+  begin_frame(maps, t_us);
+  for (int ty = v_lo / kTile; ty <= v_hi / kTile; ++ty) {
+    for (int tx = u_lo / kTile; tx <= u_hi / kTile; ++tx) ensure_windows(tx, ty);
+  }
+  return view();
 }
 
 void RectifiedTimeSurface::sample(const ArcStarDetector& maps, std::int64_t t_us, int u0, int v0, int cols,
@@ -149,13 +300,11 @@ bool RectifiedTimeSurface::descriptor(const ArcStarDetector& maps, std::int64_t 
                                       Descriptor* out, RawPatch* raw_out) const {
   const int m = margin();
   if (uc - m < 0 || vc - m < 0 || uc + m >= rect_size_.width_px || vc + m >= rect_size_.height_px) return false;
-  std::array<float, (kPatchSide + 2) * (kPatchSide + 2)> raw{};
+  const SurfaceView sv = values(maps, t_us, uc - kPatchRadius, vc - kPatchRadius, uc + kPatchRadius, vc + kPatchRadius);
   std::array<float, kPatchSize> patch{};
-  if (smooth_) {
-    sample(maps, t_us, uc - m, vc - m, kPatchSide + 2, kPatchSide + 2, raw.data());
-    box3(raw.data(), kPatchSide + 2, kPatchSide + 2, patch.data());
-  } else {
-    sample(maps, t_us, uc - m, vc - m, kPatchSide, kPatchSide, patch.data());
+  for (int r = 0; r < kPatchSide; ++r) {
+    const float* row = sv.at(uc - kPatchRadius, vc - kPatchRadius + r);
+    std::copy(row, row + kPatchSide, patch.begin() + r * kPatchSide);
   }
   if (raw_out != nullptr) *raw_out = patch;
   return normalize_patch(patch.data(), kPatchSize, out->data());

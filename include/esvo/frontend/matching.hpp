@@ -79,6 +79,7 @@ struct DenseRowScratch {
   std::vector<float> block;
   std::vector<double> scores;
   std::vector<double> hsum, hsq, win_sum, win_sq;  // window sums of the block (fast ZNCC)
+  std::vector<float> dots;  // descriptor . window dot products of one row of candidates
 };
 
 // Dense search of the right time surface along the rectified row(s) of `left` (|dv| <= max_row_diff

@@ -10,6 +10,7 @@
 // light mean essential): a 5x5 descriptor reads a 7x7 rectified window.
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -41,6 +42,21 @@ using RawPatch = std::array<float, kPatchSize>;
 // 3x3 mean: `in` is rows x cols (row-major), `out` (rows-2) x (cols-2).
 void box3(const float* in, int cols, int rows, float* out) noexcept;
 
+// Windows whose sum of squared deviations is at most this are flat (ZNCC 0); the same threshold as
+// normalize_patch's (its standard deviation 1e-4).
+inline constexpr double kFlatWindowSs = 1e-8 * kPatchSize;
+
+// One frame's memoised surface of one camera, in absolute rectified pixels (index v * stride + u).
+// Valid until the next call on the surface with other maps, maps generation or time.
+struct SurfaceView {
+  const float* value = nullptr;    // the (smoothed) time-surface value: what block() returns there
+  const double* mean = nullptr;    // mean of the 5x5 window of `value` centred at (u, v)
+  const double* root_ss = nullptr; // sqrt of that window's sum of squared deviations; 0 if flat
+  std::ptrdiff_t stride = 0;
+  [[nodiscard]] const float* at(int u, int v) const noexcept { return value + v * stride + u; }
+  [[nodiscard]] std::ptrdiff_t index(int u, int v) const noexcept { return v * stride + u; }
+};
+
 // The rectified view of one camera's event maps.
 class RectifiedTimeSurface {
  public:
@@ -70,6 +86,16 @@ class RectifiedTimeSurface {
   [[nodiscard]] bool descriptor(const ArcStarDetector& maps, std::int64_t t_us, int uc, int vc, Descriptor* out,
                                 RawPatch* raw = nullptr) const;
 
+  // The memo behind the matchers (same values as block(), computed once per frame in tiles):
+  // values() makes `value` valid on [u_lo, u_hi] x [v_lo, v_hi] (inclusive; margin() - 2 inside the
+  // image); windows() makes `mean` / `root_ss` valid for the window centres [u_lo, u_hi] x [v_lo, v_hi]
+  // (margin() inside the image) and `value` on the centres +-2. The window sums are taken in the
+  // order of a block scan (5 values per row as doubles, then 5 row sums), so they are exact copies.
+  [[nodiscard]] SurfaceView values(const ArcStarDetector& maps, std::int64_t t_us, int u_lo, int v_lo, int u_hi,
+                                   int v_hi) const;
+  [[nodiscard]] SurfaceView windows(const ArcStarDetector& maps, std::int64_t t_us, int u_lo, int v_lo, int u_hi,
+                                    int v_hi) const;
+
  private:
   SensorSize rect_size_;
   static constexpr int kExpRange = 20;    // tau = 0 beyond 20 decay constants (e^-20 = 2e-9)
@@ -84,6 +110,27 @@ class RectifiedTimeSurface {
   mutable const ArcStarDetector* cache_maps_ = nullptr;
   mutable std::uint64_t cache_generation_ = 0;
   mutable std::int64_t cache_t_ = 0;
+  // Tile memo (kTile x kTile pixels) of the values and window statistics, keyed like the pixel memo.
+  static constexpr int kTile = 16;
+  void begin_frame(const ArcStarDetector& maps, std::int64_t t_us) const;
+  [[nodiscard]] float tau(const ArcStarDetector& maps, std::int64_t t_us, std::size_t j) const noexcept;
+  void ensure_tau(int tx, int ty) const;
+  void ensure_values(int tx, int ty) const;
+  void ensure_windows(int tx, int ty) const;
+  [[nodiscard]] SurfaceView view() const noexcept {
+    return {value_.data(), mean_.data(), root_ss_.data(), rect_size_.width_px};
+  }
+  int tiles_x_ = 0, tiles_y_ = 0;
+  mutable std::vector<float> tau_;      // unsmoothed tau per pixel (box3 only)
+  mutable std::vector<float> value_;    // per pixel
+  mutable std::vector<double> mean_;    // per window centre
+  mutable std::vector<double> root_ss_; // per window centre
+  mutable std::vector<double> hsum_, hsq_;  // row sums of one tile (scratch)
+  mutable std::vector<std::uint32_t> tau_stamp_, value_stamp_, window_stamp_;  // per tile
+  mutable std::uint32_t frame_ = 0;
+  mutable const ArcStarDetector* frame_maps_ = nullptr;
+  mutable std::uint64_t frame_generation_ = 0;
+  mutable std::int64_t frame_t_ = 0;
   double inv_decay_ = 0.0;
   bool smooth_ = true;
 };
