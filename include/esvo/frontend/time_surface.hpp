@@ -111,7 +111,7 @@ class RectifiedTimeSurface {
   mutable std::uint64_t cache_generation_ = 0;
   mutable std::int64_t cache_t_ = 0;
   // Tile memo (kTile x kTile pixels) of the values and window statistics, keyed like the pixel memo.
-  static constexpr int kTile = 16;
+  static constexpr int kTile = 8;
   void begin_frame(const ArcStarDetector& maps, std::int64_t t_us) const;
   [[nodiscard]] float tau(const ArcStarDetector& maps, std::int64_t t_us, std::size_t j) const noexcept;
   void ensure_tau(int tx, int ty) const;
