@@ -133,7 +133,7 @@ double window_neg_ssd(const RawPatch& raw, const float* tl, std::ptrdiff_t strid
   return -ssd;
 }
 
-// ZNCC of normalised descriptors with windows, fast and exact: the window means and root sums of
+// ZNCC of normalised descriptors with windows, fast and exact: the window means and sums of
 // squares come from the surface memo (SurfaceView); per window only the float dot product with the
 // descriptor remains (it has zero mean, so dot(d, w - mean) = dot(d, w) - mean * sum(d)), summed in
 // the fixed order r, q. Several windows of a row are summed at once in SIMD lanes, each lane doing
@@ -165,28 +165,80 @@ class WindowScorer {
   // The ZNCC of the window centred at (u, v) given its dot product (BlockScorer's formula).
   [[nodiscard]] double score(float dot, int u, int v) const noexcept {
     const std::ptrdiff_t i = sv_.index(u, v);
-    const double root = sv_.root_ss[i];
-    if (root == 0.0) return 0.0;
-    return std::clamp((static_cast<double>(dot) - sv_.mean[i] * dsum_) / root, -1.0, 1.0);
+    const double ss = sv_.ss[i];
+    if (ss <= kFlatSs) return 0.0;
+    return std::clamp((static_cast<double>(dot) - sv_.mean[i] * dsum_) / std::sqrt(ss), -1.0, 1.0);
   }
   [[nodiscard]] double score(int u, int v) const noexcept { return score(dot(u, v), u, v); }
-  // Offers the window to a running "first strict maximum" (best, *bu, *bv). Skips the division when
-  // the score cannot exceed a positive best: num <= best * root * (1 - 1e-12) implies
-  // fl(num / root) < best (a few roundings of relative size 2^-53 each), so the result is that of
-  // computing every score.
+  // Offers the window to a running "first strict maximum" (best, *bu, *bv). Skips the square root
+  // and division when the score cannot exceed a positive best: num <= 0, or num^2 <= best^2 * ss *
+  // (1 - 1e-12), imply fl(num / fl(sqrt(ss))) < best (a few roundings of relative size 2^-53 each,
+  // far below 1e-12), so the result is that of computing every score.
   void offer(float dot, int u, int v, double* best, int* bu, int* bv) const noexcept {
     const std::ptrdiff_t i = sv_.index(u, v);
-    const double root = sv_.root_ss[i];
+    const double ss = sv_.ss[i];
     double s = 0.0;
-    if (root != 0.0) {
+    if (ss > kFlatSs) {
       const double num = static_cast<double>(dot) - sv_.mean[i] * dsum_;
-      if (*best > 0.0 && num <= *best * root * (1.0 - 1e-12)) return;
-      s = std::clamp(num / root, -1.0, 1.0);
+      const double b = *best;
+      if (b > 0.0 && (num <= 0.0 || num * num <= b * b * ss * (1.0 - 1e-12))) return;
+      s = std::clamp(num / std::sqrt(ss), -1.0, 1.0);
     }
     if (s > *best) {
       *best = s;
       *bu = u;
       *bv = v;
+    }
+  }
+  // offer() for the centres (u, v), u in [u_lo, u_hi], dots[u - u_lo], in increasing u (or decreasing
+  // with `descending`). A window that cannot beat the best at the start of the row cannot beat the
+  // running best either, so a branch-free pre-pass against that best leaves only the few candidates
+  // to offer() in order: same result as offering every window.
+  void offer_row(const float* dots, int u_lo, int u_hi, int v, bool descending, std::vector<std::uint8_t>* mask,
+                 double* best, int* bu, int* bv) const {
+    const int n = u_hi - u_lo + 1;
+    const double b = *best;
+    if (!(b > 0.0)) {
+      for (int k = 0; k < n; ++k) {
+        const int u = descending ? u_hi - k : u_lo + k;
+        offer(dots[u - u_lo], u, v, best, bu, bv);
+      }
+      return;
+    }
+    mask->resize(static_cast<std::size_t>(n));
+    std::uint8_t* keep = mask->data();
+    const double* mean = sv_.mean + sv_.index(u_lo, v);
+    const double* ss = sv_.ss + sv_.index(u_lo, v);
+    const double bb = b * b * (1.0 - 1e-12);
+    const double dsum = dsum_;
+    // Two windows per step in double lanes (the same IEEE operations as the scalar expression).
+    using D2 = double __attribute__((vector_size(16)));
+    using M2 = long long __attribute__((vector_size(16)));
+    const D2 flat = {kFlatSs, kFlatSs}, zero = {0.0, 0.0};
+    M2 any = {0, 0};
+    int k = 0;
+    for (; k + 1 < n; k += 2) {
+      D2 m, q;
+      std::memcpy(&m, mean + k, sizeof m);
+      std::memcpy(&q, ss + k, sizeof q);
+      const D2 dd = {static_cast<double>(dots[k]), static_cast<double>(dots[k + 1])};
+      const D2 num = dd - m * dsum;
+      const M2 c = (q > flat) & (num > zero) & (num * num > bb * q);
+      any |= c;
+      keep[k] = static_cast<std::uint8_t>(c[0] & 1);
+      keep[k + 1] = static_cast<std::uint8_t>(c[1] & 1);
+    }
+    bool kept = (any[0] | any[1]) != 0;
+    for (; k < n; ++k) {
+      const double num = static_cast<double>(dots[k]) - mean[k] * dsum;
+      const bool c = (ss[k] > kFlatSs) & (num > 0.0) & (num * num > bb * ss[k]);
+      keep[k] = static_cast<std::uint8_t>(c);
+      kept = kept || c;
+    }
+    if (!kept) return;
+    for (int j = 0; j < n; ++j) {
+      const int q = descending ? n - 1 - j : j;
+      if (keep[q] != 0) offer(dots[q], u_lo + q, v, best, bu, bv);
     }
   }
 
@@ -317,7 +369,8 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
   int best_u = 0, best_v = 0;
   for (int v = v_lo; v <= v_hi; ++v) {
     scorer.dots(v, uc - d_hi, uc - d_lo, dots);
-    for (int d = d_lo; d <= d_hi; ++d) scorer.offer(dots[d_hi - d], uc - d, v, &best, &best_u, &best_v);
+    // d ascending = u descending
+    scorer.offer_row(dots, uc - d_hi, uc - d_lo, v, /*descending=*/true, &scratch->mask, &best, &best_u, &best_v);
   }
   if (!(best >= config.min_zncc)) return std::nullopt;
   const int best_d = uc - best_u;
@@ -387,7 +440,7 @@ std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& cente
     float* dots = scratch->dots.data();
     for (int v = v_lo; v <= v_hi; ++v) {
       scorer.dots(v, u_lo, u_hi, dots);
-      for (int u = u_lo; u <= u_hi; ++u) scorer.offer(dots[u - u_lo], u, v, &best, &bu, &bv);
+      scorer.offer_row(dots, u_lo, u_hi, v, /*descending=*/false, &scratch->mask, &best, &bu, &bv);
     }
     if (!(best >= min_zncc)) return std::nullopt;
   }

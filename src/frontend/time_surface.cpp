@@ -83,7 +83,7 @@ RectifiedTimeSurface::RectifiedTimeSurface(const RectificationLut& lut, SensorSi
   if (smooth_) tau_.assign(cache_.size(), 0.0F);
   value_.assign(cache_.size(), 0.0F);
   mean_.assign(cache_.size(), 0.0);
-  root_ss_.assign(cache_.size(), 0.0);
+  ss_.assign(cache_.size(), 0.0);
   hsum_.assign(static_cast<std::size_t>(kTile + 4) * kTile, 0.0);
   hsq_.assign(hsum_.size(), 0.0);
   tau_stamp_.assign(tiles, 0U);
@@ -142,11 +142,26 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
   const int w = rect_size_.width_px, h = rect_size_.height_px;
   const int u_end = std::min(w, (tx + 1) * kTile), v_end = std::min(h, (ty + 1) * kTile);
   float* dst = smooth_ ? tau_.data() : value_.data();
+  const ArcStarDetector& maps = *frame_maps_;
+  const std::int64_t t_us = frame_t_;
+  const float* table = exp_table_.data();
+  constexpr double kLimit = kExpRange * kExpSteps;
+  // tau() without branches (the pattern of old / recent / unmapped pixels is unpredictable): the
+  // same operations on the same values where tau() computes, selects where it returns 0.
   for (int v = ty * kTile; v < v_end; ++v) {
     const std::size_t row = static_cast<std::size_t>(v) * static_cast<std::size_t>(w);
     for (int u = tx * kTile; u < u_end; ++u) {
       const std::size_t j = row + static_cast<std::size_t>(u);
-      dst[j] = tau(*frame_maps_, frame_t_, j);
+      const std::int32_t i = raw_index_[j];
+      const std::int64_t tl = maps.t_latest(static_cast<std::size_t>(i >= 0 ? i : 0));
+      const std::int64_t dt = t_us > tl ? t_us - tl : 0;
+      const double x = static_cast<double>(dt) * inv_decay_ * kExpSteps;
+      const bool live = i >= 0 && x < kLimit;
+      const double xc = x < kLimit ? x : kLimit;  // table index <= kLimit (the table has kLimit + 2 entries)
+      const auto k = static_cast<std::size_t>(xc);
+      const float frac = static_cast<float>(xc - static_cast<double>(k));
+      const float value = table[k] + frac * (table[k + 1] - table[k]);
+      dst[j] = live ? value : 0.0F;
     }
   }
 }
@@ -179,7 +194,8 @@ void RectifiedTimeSurface::ensure_values(int tx, int ty) const {
   }
 }
 
-// Window statistics of the tile's centres (those whose 5x5 window lies inside the image).
+// Window statistics of the tile's centres (those whose 5x5 window lies inside the image): the mean
+// and the sum of squared deviations sum(x^2) - sum(x) * mean, as BlockScorer computed them.
 void RectifiedTimeSurface::ensure_windows(int tx, int ty) const {
   const std::size_t tile = static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
   if (window_stamp_[tile] == frame_) return;
@@ -210,7 +226,7 @@ void RectifiedTimeSurface::ensure_windows(int tx, int ty) const {
   for (int v = v_beg; v < v_end; ++v) {
     const std::ptrdiff_t r = v - v_beg;  // hsum row of the window's top row
     double* mean = mean_.data() + static_cast<std::ptrdiff_t>(v) * w + u_beg;
-    double* root = root_ss_.data() + static_cast<std::ptrdiff_t>(v) * w + u_beg;
+    double* sq_dev = ss_.data() + static_cast<std::ptrdiff_t>(v) * w + u_beg;
     for (int q = 0; q < n; ++q) {
       double a = 0.0, b = 0.0;
       for (int k = 0; k < kPatchSide; ++k) {
@@ -218,9 +234,8 @@ void RectifiedTimeSurface::ensure_windows(int tx, int ty) const {
         b += hsq_[static_cast<std::size_t>((r + k) * kTile + q)];
       }
       const double m = a / kPatchSize;
-      const double ss = b - a * m;
       mean[q] = m;
-      root[q] = ss <= kFlatWindowSs ? 0.0 : std::sqrt(ss);
+      sq_dev[q] = b - a * m;
     }
   }
 }

@@ -51,7 +51,7 @@ inline constexpr double kFlatWindowSs = 1e-8 * kPatchSize;
 struct SurfaceView {
   const float* value = nullptr;    // the (smoothed) time-surface value: what block() returns there
   const double* mean = nullptr;    // mean of the 5x5 window of `value` centred at (u, v)
-  const double* root_ss = nullptr; // sqrt of that window's sum of squared deviations; 0 if flat
+  const double* ss = nullptr;      // that window's sum of squared deviations (flat if <= kFlatWindowSs)
   std::ptrdiff_t stride = 0;
   [[nodiscard]] const float* at(int u, int v) const noexcept { return value + v * stride + u; }
   [[nodiscard]] std::ptrdiff_t index(int u, int v) const noexcept { return v * stride + u; }
@@ -88,7 +88,7 @@ class RectifiedTimeSurface {
 
   // The memo behind the matchers (same values as block(), computed once per frame in tiles):
   // values() makes `value` valid on [u_lo, u_hi] x [v_lo, v_hi] (inclusive; margin() - 2 inside the
-  // image); windows() makes `mean` / `root_ss` valid for the window centres [u_lo, u_hi] x [v_lo, v_hi]
+  // image); windows() makes `mean` / `ss` valid for the window centres [u_lo, u_hi] x [v_lo, v_hi]
   // (margin() inside the image) and `value` on the centres +-2. The window sums are taken in the
   // order of a block scan (5 values per row as doubles, then 5 row sums), so they are exact copies.
   [[nodiscard]] SurfaceView values(const ArcStarDetector& maps, std::int64_t t_us, int u_lo, int v_lo, int u_hi,
@@ -118,13 +118,13 @@ class RectifiedTimeSurface {
   void ensure_values(int tx, int ty) const;
   void ensure_windows(int tx, int ty) const;
   [[nodiscard]] SurfaceView view() const noexcept {
-    return {value_.data(), mean_.data(), root_ss_.data(), rect_size_.width_px};
+    return {value_.data(), mean_.data(), ss_.data(), rect_size_.width_px};
   }
   int tiles_x_ = 0, tiles_y_ = 0;
   mutable std::vector<float> tau_;      // unsmoothed tau per pixel (box3 only)
   mutable std::vector<float> value_;    // per pixel
   mutable std::vector<double> mean_;    // per window centre
-  mutable std::vector<double> root_ss_; // per window centre
+  mutable std::vector<double> ss_;      // per window centre
   mutable std::vector<double> hsum_, hsq_;  // row sums of one tile (scratch)
   mutable std::vector<std::uint32_t> tau_stamp_, value_stamp_, window_stamp_;  // per tile
   mutable std::uint32_t frame_ = 0;
