@@ -154,14 +154,14 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
       const std::size_t j = row + static_cast<std::size_t>(u);
       const std::int32_t i = raw_index_[j];
       const std::int64_t tl = maps.t_latest(static_cast<std::size_t>(i >= 0 ? i : 0));
-      const std::int64_t dt = t_us > tl ? t_us - tl : 0;
+      const std::int64_t dt = std::max<std::int64_t>(t_us - tl, 0);  // no overflow: |t|, |tl| < 2^61
       const double x = static_cast<double>(dt) * inv_decay_ * kExpSteps;
-      const bool live = i >= 0 && x < kLimit;
-      const double xc = x < kLimit ? x : kLimit;  // table index <= kLimit (the table has kLimit + 2 entries)
-      const auto k = static_cast<std::size_t>(xc);
+      const double xc = std::min(x, kLimit);  // table index <= kLimit (the table has kLimit + 2 entries)
+      const int k = static_cast<int>(xc);     // = the size_t conversion of tau(), without its branches
       const float frac = static_cast<float>(xc - static_cast<double>(k));
-      const float value = table[k] + frac * (table[k + 1] - table[k]);
-      dst[j] = live ? value : 0.0F;
+      const float value = table[k] + frac * (table[k + 1] - table[k]);  // >= 0 (the table decreases)
+      // value * 1 = value, value * 0 = +0 (what tau() returns): a select the compiler keeps branch-free
+      dst[j] = value * static_cast<float>((i >= 0) & (x < kLimit));
     }
   }
 }
@@ -279,19 +279,7 @@ void RectifiedTimeSurface::sample(const ArcStarDetector& maps, std::int64_t t_us
         o[q] = cache_[j];
         continue;
       }
-      const std::int32_t i = raw_index_[j];
-      float value = 0.0F;
-      if (i >= 0) {
-        const std::int64_t tl = maps.t_latest(static_cast<std::size_t>(i));
-        const std::int64_t dt = t_us > tl ? t_us - tl : 0;
-        // exp(-x) from the table with linear interpolation (|error| < 2e-6); 0 beyond kExpRange.
-        const double x = static_cast<double>(dt) * inv_decay_ * kExpSteps;
-        if (x < kExpRange * kExpSteps) {
-          const auto k = static_cast<std::size_t>(x);
-          const float frac = static_cast<float>(x - static_cast<double>(k));
-          value = exp_table_[k] + frac * (exp_table_[k + 1] - exp_table_[k]);
-        }
-      }
+      const float value = tau(maps, t_us, j);
       cache_[j] = value;
       stamp_[j] = stamp_now_;
       o[q] = value;
