@@ -308,16 +308,40 @@ bool refine_lk_strided(const Descriptor& desc, const float* block, std::ptrdiff_
     }
     if (sii <= 1e-12 || sid <= 0.0) return false;
     const double a = sid / sii;
-    Eigen::Matrix4d H = Eigen::Matrix4d::Zero();
-    Eigen::Vector4d g = Eigen::Vector4d::Zero();
+    // H += J J^T and g += J res with J = (a gx, a gy (0 in 1D), I - mean, 1), summed in k order:
+    // entry by entry the operations of the Eigen expressions, without their stack temporaries (whose
+    // store-to-load forwarding stalls dominated). H is symmetric (J_i J_j = J_j J_i exactly); in 1D
+    // the gy row and column are sums of zeros, i.e. +0.
+    double h00 = 0.0, h01 = 0.0, h02 = 0.0, h03 = 0.0, h11 = 0.0, h12 = 0.0, h13 = 0.0, h22 = 0.0, h23 = 0.0,
+           h33 = 0.0;
+    double g0 = 0.0, g1 = 0.0, g2 = 0.0, g3 = 0.0;
     for (int k = 0; k < kPatchSize; ++k) {
       const double res = a * (I[k] - mean_i) - static_cast<double>(desc[static_cast<std::size_t>(k)]);
-      Eigen::Vector4d J;
-      J << a * gx[k], a * gy[k], I[k] - mean_i, 1.0;
-      if (!two_d) J(1) = 0.0;
-      H += J * J.transpose();
-      g += J * res;
+      const double j0 = a * gx[k], j2 = I[k] - mean_i, j3 = 1.0;
+      h00 += j0 * j0;
+      h02 += j0 * j2;
+      h03 += j0 * j3;
+      h22 += j2 * j2;
+      h23 += j2 * j3;
+      h33 += j3 * j3;
+      g0 += j0 * res;
+      g2 += j2 * res;
+      g3 += j3 * res;
+      if (two_d) {
+        const double j1 = a * gy[k];
+        h01 += j0 * j1;
+        h11 += j1 * j1;
+        h12 += j1 * j2;
+        h13 += j1 * j3;
+        g1 += j1 * res;
+      }
     }
+    Eigen::Matrix4d H;
+    H << h00, h01, h02, h03,  //
+        h01, h11, h12, h13,   //
+        h02, h12, h22, h23,   //
+        h03, h13, h23, h33;
+    const Eigen::Vector4d g(g0, g1, g2, g3);
     if (!two_d) H(1, 1) = 1.0;
     const Eigen::Vector4d delta = H.ldlt().solve(-g);
     if (!delta.allFinite()) return false;
