@@ -192,10 +192,10 @@ class WindowScorer {
   }
   // offer() for the centres (u, v), u in [u_lo, u_hi], dots[u - u_lo], in increasing u (or decreasing
   // with `descending`). A window that cannot beat the best at the start of the row cannot beat the
-  // running best either, so a branch-free pre-pass against that best leaves only the few candidates
-  // to offer() in order: same result as offering every window.
-  void offer_row(const float* dots, int u_lo, int u_hi, int v, bool descending, std::vector<std::uint8_t>* mask,
-                 double* best, int* bu, int* bv) const {
+  // running best either, so a row without a window that passes the (branch-free) test against that
+  // best is skipped, the others are offered in order: same result as offering every window.
+  void offer_row(const float* dots, int u_lo, int u_hi, int v, bool descending, double* best, int* bu,
+                 int* bv) const {
     const int n = u_hi - u_lo + 1;
     const double b = *best;
     if (!(b > 0.0)) {
@@ -205,40 +205,38 @@ class WindowScorer {
       }
       return;
     }
-    mask->resize(static_cast<std::size_t>(n));
-    std::uint8_t* keep = mask->data();
     const double* mean = sv_.mean + sv_.index(u_lo, v);
     const double* ss = sv_.ss + sv_.index(u_lo, v);
     const double bb = b * b * (1.0 - 1e-12);
     const double dsum = dsum_;
-    // Two windows per step in double lanes (the same IEEE operations as the scalar expression).
+    // Any candidate in the row? Four windows per step in double lanes (the same IEEE operations as
+    // the scalar expression); only a row with one is offered (rare once the best is high).
     using D2 = double __attribute__((vector_size(16)));
     using M2 = long long __attribute__((vector_size(16)));
     const D2 flat = {kFlatSs, kFlatSs}, zero = {0.0, 0.0};
     M2 any = {0, 0};
     int k = 0;
-    for (; k + 1 < n; k += 2) {
-      D2 m, q;
-      std::memcpy(&m, mean + k, sizeof m);
-      std::memcpy(&q, ss + k, sizeof q);
-      const D2 dd = {static_cast<double>(dots[k]), static_cast<double>(dots[k + 1])};
-      const D2 num = dd - m * dsum;
-      const M2 c = (q > flat) & (num > zero) & (num * num > bb * q);
-      any |= c;
-      keep[k] = static_cast<std::uint8_t>(c[0] & 1);
-      keep[k + 1] = static_cast<std::uint8_t>(c[1] & 1);
+    for (; k + 3 < n; k += 4) {
+      D2 m0, m1, q0, q1;
+      std::memcpy(&m0, mean + k, sizeof m0);
+      std::memcpy(&m1, mean + k + 2, sizeof m1);
+      std::memcpy(&q0, ss + k, sizeof q0);
+      std::memcpy(&q1, ss + k + 2, sizeof q1);
+      const D2 d0 = {static_cast<double>(dots[k]), static_cast<double>(dots[k + 1])};
+      const D2 d1 = {static_cast<double>(dots[k + 2]), static_cast<double>(dots[k + 3])};
+      const D2 n0 = d0 - m0 * dsum, n1 = d1 - m1 * dsum;
+      any |= (q0 > flat) & (n0 > zero) & (n0 * n0 > bb * q0);
+      any |= (q1 > flat) & (n1 > zero) & (n1 * n1 > bb * q1);
     }
     bool kept = (any[0] | any[1]) != 0;
-    for (; k < n; ++k) {
+    for (; k < n && !kept; ++k) {
       const double num = static_cast<double>(dots[k]) - mean[k] * dsum;
-      const bool c = (ss[k] > kFlatSs) & (num > 0.0) & (num * num > bb * ss[k]);
-      keep[k] = static_cast<std::uint8_t>(c);
-      kept = kept || c;
+      kept = (ss[k] > kFlatSs) & (num > 0.0) & (num * num > bb * ss[k]);
     }
     if (!kept) return;
     for (int j = 0; j < n; ++j) {
-      const int q = descending ? n - 1 - j : j;
-      if (keep[q] != 0) offer(dots[q], u_lo + q, v, best, bu, bv);
+      const int u = descending ? u_hi - j : u_lo + j;
+      offer(dots[u - u_lo], u, v, best, bu, bv);
     }
   }
 
@@ -394,7 +392,7 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
   for (int v = v_lo; v <= v_hi; ++v) {
     scorer.dots(v, uc - d_hi, uc - d_lo, dots);
     // d ascending = u descending
-    scorer.offer_row(dots, uc - d_hi, uc - d_lo, v, /*descending=*/true, &scratch->mask, &best, &best_u, &best_v);
+    scorer.offer_row(dots, uc - d_hi, uc - d_lo, v, /*descending=*/true, &best, &best_u, &best_v);
   }
   if (!(best >= config.min_zncc)) return std::nullopt;
   const int best_d = uc - best_u;
@@ -464,7 +462,7 @@ std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& cente
     float* dots = scratch->dots.data();
     for (int v = v_lo; v <= v_hi; ++v) {
       scorer.dots(v, u_lo, u_hi, dots);
-      scorer.offer_row(dots, u_lo, u_hi, v, /*descending=*/false, &scratch->mask, &best, &bu, &bv);
+      scorer.offer_row(dots, u_lo, u_hi, v, /*descending=*/false, &best, &bu, &bv);
     }
     if (!(best >= min_zncc)) return std::nullopt;
   }

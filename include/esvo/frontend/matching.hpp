@@ -80,7 +80,6 @@ struct DenseRowScratch {
   std::vector<double> scores;
   std::vector<double> hsum, hsq, win_sum, win_sq;  // window sums of the block (fast ZNCC)
   std::vector<float> dots;  // descriptor . window dot products of one row of candidates
-  std::vector<std::uint8_t> mask;  // candidates of that row that may beat the best
 };
 
 // Dense search of the right time surface along the rectified row(s) of `left` (|dv| <= max_row_diff
