@@ -77,14 +77,14 @@ RectifiedTimeSurface::RectifiedTimeSurface(const RectificationLut& lut, SensorSi
   const int w = rect_size_.width_px, h = rect_size_.height_px;
   cache_.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0.0F);
   stamp_.assign(cache_.size(), 0U);
-  tiles_x_ = (w + kTile - 1) / kTile;
-  tiles_y_ = (h + kTile - 1) / kTile;
+  tiles_x_ = (w + kTileW - 1) / kTileW;
+  tiles_y_ = (h + kTileH - 1) / kTileH;
   const std::size_t tiles = static_cast<std::size_t>(tiles_x_) * static_cast<std::size_t>(tiles_y_);
   if (smooth_) tau_.assign(cache_.size(), 0.0F);
   value_.assign(cache_.size(), 0.0F);
   mean_.assign(cache_.size(), 0.0);
   ss_.assign(cache_.size(), 0.0);
-  hsum_.assign(static_cast<std::size_t>(kTile + 4) * kTile, 0.0);
+  hsum_.assign(static_cast<std::size_t>(kTileH + 4) * kTileW, 0.0);
   hsq_.assign(hsum_.size(), 0.0);
   tau_stamp_.assign(tiles, 0U);
   value_stamp_.assign(tiles, 0U);
@@ -140,7 +140,7 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
   if (tau_stamp_[tile] == frame_) return;
   tau_stamp_[tile] = frame_;
   const int w = rect_size_.width_px, h = rect_size_.height_px;
-  const int u_end = std::min(w, (tx + 1) * kTile), v_end = std::min(h, (ty + 1) * kTile);
+  const int u_end = std::min(w, (tx + 1) * kTileW), v_end = std::min(h, (ty + 1) * kTileH);
   float* dst = smooth_ ? tau_.data() : value_.data();
   const ArcStarDetector& maps = *frame_maps_;
   const std::int64_t t_us = frame_t_;
@@ -148,9 +148,9 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
   constexpr double kLimit = kExpRange * kExpSteps;
   // tau() without branches (the pattern of old / recent / unmapped pixels is unpredictable): the
   // same operations on the same values where tau() computes, selects where it returns 0.
-  for (int v = ty * kTile; v < v_end; ++v) {
+  for (int v = ty * kTileH; v < v_end; ++v) {
     const std::size_t row = static_cast<std::size_t>(v) * static_cast<std::size_t>(w);
-    for (int u = tx * kTile; u < u_end; ++u) {
+    for (int u = tx * kTileW; u < u_end; ++u) {
       const std::size_t j = row + static_cast<std::size_t>(u);
       const std::int32_t i = raw_index_[j];
       const std::int64_t tl = maps.t_latest(static_cast<std::size_t>(i >= 0 ? i : 0));
@@ -180,8 +180,8 @@ void RectifiedTimeSurface::ensure_values(int tx, int ty) const {
     for (int x = std::max(0, tx - 1); x <= std::min(tiles_x_ - 1, tx + 1); ++x) ensure_tau(x, y);
   }
   const int w = rect_size_.width_px, h = rect_size_.height_px;
-  const int u_beg = std::max(1, tx * kTile), u_end = std::min(w - 1, (tx + 1) * kTile);
-  const int v_beg = std::max(1, ty * kTile), v_end = std::min(h - 1, (ty + 1) * kTile);
+  const int u_beg = std::max(1, tx * kTileW), u_end = std::min(w - 1, (tx + 1) * kTileW);
+  const int v_beg = std::max(1, ty * kTileH), v_end = std::min(h - 1, (ty + 1) * kTileH);
   for (int v = v_beg; v < v_end; ++v) {
     const float* a = tau_.data() + static_cast<std::ptrdiff_t>(v - 1) * w - 1;
     const float* b = a + w;
@@ -204,15 +204,15 @@ void RectifiedTimeSurface::ensure_windows(int tx, int ty) const {
     for (int x = std::max(0, tx - 1); x <= std::min(tiles_x_ - 1, tx + 1); ++x) ensure_values(x, y);
   }
   const int w = rect_size_.width_px, h = rect_size_.height_px;
-  const int u_beg = std::max(kPatchRadius, tx * kTile), u_end = std::min(w - kPatchRadius, (tx + 1) * kTile);
-  const int v_beg = std::max(kPatchRadius, ty * kTile), v_end = std::min(h - kPatchRadius, (ty + 1) * kTile);
+  const int u_beg = std::max(kPatchRadius, tx * kTileW), u_end = std::min(w - kPatchRadius, (tx + 1) * kTileW);
+  const int v_beg = std::max(kPatchRadius, ty * kTileH), v_end = std::min(h - kPatchRadius, (ty + 1) * kTileH);
   if (u_beg >= u_end || v_beg >= v_end) return;
   const int n = u_end - u_beg;
   // Row sums over the 5 values centred at u of rows v_beg - 2 .. v_end + 1 (a block scan's hsum).
   for (int y = v_beg - kPatchRadius; y < v_end + kPatchRadius; ++y) {
     const float* row = value_.data() + static_cast<std::ptrdiff_t>(y) * w + (u_beg - kPatchRadius);
-    double* hs = hsum_.data() + static_cast<std::ptrdiff_t>(y - (v_beg - kPatchRadius)) * kTile;
-    double* hq = hsq_.data() + static_cast<std::ptrdiff_t>(y - (v_beg - kPatchRadius)) * kTile;
+    double* hs = hsum_.data() + static_cast<std::ptrdiff_t>(y - (v_beg - kPatchRadius)) * kTileW;
+    double* hq = hsq_.data() + static_cast<std::ptrdiff_t>(y - (v_beg - kPatchRadius)) * kTileW;
     for (int q = 0; q < n; ++q) {
       double a = 0.0, b = 0.0;
       for (int k = 0; k < kPatchSide; ++k) {
@@ -230,8 +230,8 @@ void RectifiedTimeSurface::ensure_windows(int tx, int ty) const {
     for (int q = 0; q < n; ++q) {
       double a = 0.0, b = 0.0;
       for (int k = 0; k < kPatchSide; ++k) {
-        a += hsum_[static_cast<std::size_t>((r + k) * kTile + q)];
-        b += hsq_[static_cast<std::size_t>((r + k) * kTile + q)];
+        a += hsum_[static_cast<std::size_t>((r + k) * kTileW + q)];
+        b += hsq_[static_cast<std::size_t>((r + k) * kTileW + q)];
       }
       const double m = a / kPatchSize;
       mean[q] = m;
@@ -243,8 +243,8 @@ void RectifiedTimeSurface::ensure_windows(int tx, int ty) const {
 SurfaceView RectifiedTimeSurface::values(const ArcStarDetector& maps, std::int64_t t_us, int u_lo, int v_lo, int u_hi,
                                          int v_hi) const {
   begin_frame(maps, t_us);
-  for (int ty = v_lo / kTile; ty <= v_hi / kTile; ++ty) {
-    for (int tx = u_lo / kTile; tx <= u_hi / kTile; ++tx) ensure_values(tx, ty);
+  for (int ty = v_lo / kTileH; ty <= v_hi / kTileH; ++ty) {
+    for (int tx = u_lo / kTileW; tx <= u_hi / kTileW; ++tx) ensure_values(tx, ty);
   }
   return view();
 }
@@ -252,8 +252,8 @@ SurfaceView RectifiedTimeSurface::values(const ArcStarDetector& maps, std::int64
 SurfaceView RectifiedTimeSurface::windows(const ArcStarDetector& maps, std::int64_t t_us, int u_lo, int v_lo, int u_hi,
                                           int v_hi) const {
   begin_frame(maps, t_us);
-  for (int ty = v_lo / kTile; ty <= v_hi / kTile; ++ty) {
-    for (int tx = u_lo / kTile; tx <= u_hi / kTile; ++tx) ensure_windows(tx, ty);
+  for (int ty = v_lo / kTileH; ty <= v_hi / kTileH; ++ty) {
+    for (int tx = u_lo / kTileW; tx <= u_hi / kTileW; ++tx) ensure_windows(tx, ty);
   }
   return view();
 }

@@ -110,8 +110,11 @@ class RectifiedTimeSurface {
   mutable const ArcStarDetector* cache_maps_ = nullptr;
   mutable std::uint64_t cache_generation_ = 0;
   mutable std::int64_t cache_t_ = 0;
-  // Tile memo (kTile x kTile pixels) of the values and window statistics, keyed like the pixel memo.
-  static constexpr int kTile = 8;
+  // Tile memo (kTileW x kTileH pixels) of the values and window statistics, keyed like the pixel memo.
+  // Tiles span whole rows of the usual sensors (measured: faster than 8x8 or 16x8 tiles, because the
+  // raw maps are then read in long sequential runs, which the hardware prefetcher follows).
+  static constexpr int kTileW = 1024;
+  static constexpr int kTileH = 8;
   void begin_frame(const ArcStarDetector& maps, std::int64_t t_us) const;
   [[nodiscard]] float tau(const ArcStarDetector& maps, std::int64_t t_us, std::size_t j) const noexcept;
   void ensure_tau(int tx, int ty) const;
