@@ -146,12 +146,17 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
   const std::int64_t t_us = frame_t_;
   const float* table = exp_table_.data();
   constexpr double kLimit = kExpRange * kExpSteps;
+  const std::size_t prefetch_ahead = 16;
   // tau() without branches (the pattern of old / recent / unmapped pixels is unpredictable): the
   // same operations on the same values where tau() computes, selects where it returns 0.
   for (int v = ty * kTileH; v < v_end; ++v) {
     const std::size_t row = static_cast<std::size_t>(v) * static_cast<std::size_t>(w);
     for (int u = tx * kTileW; u < u_end; ++u) {
       const std::size_t j = row + static_cast<std::size_t>(u);
+      if (j + prefetch_ahead < raw_index_.size()) {
+        const std::int32_t ahead = raw_index_[j + prefetch_ahead];
+        maps.prefetch_latest(static_cast<std::size_t>(ahead >= 0 ? ahead : 0));
+      }
       const std::int32_t i = raw_index_[j];
       const std::int64_t tl = maps.t_latest(static_cast<std::size_t>(i >= 0 ? i : 0));
       const std::int64_t dt = std::max<std::int64_t>(t_us - tl, 0);  // no overflow: |t|, |tl| < 2^61

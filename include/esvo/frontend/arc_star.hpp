@@ -191,6 +191,8 @@ class ArcStarDetector {
     const std::int64_t b = t_last_[2 * pixel + 1];
     return a > b ? a : b;
   }
+  // Prefetches the map line t_latest(pixel) reads.
+  void prefetch_latest(std::size_t pixel) const noexcept { prefetch_line(&t_last_[2 * pixel]); }
   [[nodiscard]] std::int64_t t_last(int x, int y, bool positive) const noexcept {
     return t_last_[2 * flat(x, y) + (positive ? 1 : 0)];
   }
