@@ -149,6 +149,14 @@ class CameraStream {
 
 constexpr double kMaxAbsSeconds = 9.0e12;  // |t| * 1e6 must fit int64
 
+// std::llround (halves away from zero) for finite |v| < 2^63, inline (the libm call showed in the
+// read loop): the truncation and v - truncation are exact in double, so is the comparison with 0.5.
+inline std::int64_t round_half_away(double v) noexcept {
+  const auto t = static_cast<std::int64_t>(v);
+  const double frac = v - static_cast<double>(t);
+  return t + (frac >= 0.5 ? 1 : 0) - (frac <= -0.5 ? 1 : 0);
+}
+
 class MvsecCameraFile final : public CameraFile {
  public:
   MvsecCameraFile(std::shared_ptr<h5::Hid> file, fs::path path, std::string name, SensorSize sensor,
@@ -199,7 +207,7 @@ class MvsecCameraFile final : public CameraFile {
       if (xi != x || yi != y) [[unlikely]] {
         throw DataError(fmt::format("{} row {}: pixel ({}, {}) is not integer-valued", where_, row0 + k, x, y));
       }
-      t_out[k] = std::llround(t * 1e6);
+      t_out[k] = round_half_away(t * 1e6);
       x_out[k] = xi;
       y_out[k] = yi;
       p_out[k] = p > 0.0 ? std::int8_t{1} : std::int8_t{-1};
