@@ -7,6 +7,10 @@
 
 #include <Eigen/Cholesky>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "esvo/common/check.hpp"
 
 namespace esvo::frontend {
@@ -211,24 +215,25 @@ class WindowScorer {
     const double dsum = dsum_;
     // Any candidate in the row? Four windows per step in double lanes (the same IEEE operations as
     // the scalar expression); only a row with one is offered (rare once the best is high).
-    using D2 = double __attribute__((vector_size(16)));
-    using M2 = long long __attribute__((vector_size(16)));
-    const D2 flat = {kFlatSs, kFlatSs}, zero = {0.0, 0.0};
-    M2 any = {0, 0};
     int k = 0;
+    bool kept = false;
+#if defined(__SSE2__)
+    const __m128d flat = _mm_set1_pd(kFlatSs), zero = _mm_setzero_pd(), vb = _mm_set1_pd(bb), vd = _mm_set1_pd(dsum);
+    __m128d any = _mm_setzero_pd();
     for (; k + 3 < n; k += 4) {
-      D2 m0, m1, q0, q1;
-      std::memcpy(&m0, mean + k, sizeof m0);
-      std::memcpy(&m1, mean + k + 2, sizeof m1);
-      std::memcpy(&q0, ss + k, sizeof q0);
-      std::memcpy(&q1, ss + k + 2, sizeof q1);
-      const D2 d0 = {static_cast<double>(dots[k]), static_cast<double>(dots[k + 1])};
-      const D2 d1 = {static_cast<double>(dots[k + 2]), static_cast<double>(dots[k + 3])};
-      const D2 n0 = d0 - m0 * dsum, n1 = d1 - m1 * dsum;
-      any |= (q0 > flat) & (n0 > zero) & (n0 * n0 > bb * q0);
-      any |= (q1 > flat) & (n1 > zero) & (n1 * n1 > bb * q1);
+      const __m128d q0 = _mm_loadu_pd(ss + k), q1 = _mm_loadu_pd(ss + k + 2);
+      const __m128 f = _mm_loadu_ps(dots + k);
+      const __m128d d0 = _mm_cvtps_pd(f), d1 = _mm_cvtps_pd(_mm_movehl_ps(f, f));
+      const __m128d n0 = _mm_sub_pd(d0, _mm_mul_pd(_mm_loadu_pd(mean + k), vd));
+      const __m128d n1 = _mm_sub_pd(d1, _mm_mul_pd(_mm_loadu_pd(mean + k + 2), vd));
+      const __m128d c0 = _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(q0, flat), _mm_cmpgt_pd(n0, zero)),
+                                    _mm_cmpgt_pd(_mm_mul_pd(n0, n0), _mm_mul_pd(vb, q0)));
+      const __m128d c1 = _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(q1, flat), _mm_cmpgt_pd(n1, zero)),
+                                    _mm_cmpgt_pd(_mm_mul_pd(n1, n1), _mm_mul_pd(vb, q1)));
+      any = _mm_or_pd(any, _mm_or_pd(c0, c1));
     }
-    bool kept = (any[0] | any[1]) != 0;
+    kept = _mm_movemask_pd(any) != 0;
+#endif
     for (; k < n && !kept; ++k) {
       const double num = static_cast<double>(dots[k]) - mean[k] * dsum;
       kept = (ss[k] > kFlatSs) & (num > 0.0) & (num * num > bb * ss[k]);
