@@ -213,40 +213,52 @@ class WindowScorer {
     const double* ss = sv_.ss + sv_.index(u_lo, v);
     const double bb = b * b * (1.0 - 1e-12);
     const double dsum = dsum_;
-    // Any candidate in the row? Four windows per step in double lanes (the same IEEE operations as
-    // the scalar expression); only a row with one is offered (rare once the best is high).
+    // The candidates of the row: four windows per step in double lanes (the same IEEE operations as
+    // the scalar expression), one bit each; only those are offered, in order (few once the best is
+    // high). Rows longer than kMaxRowWindows are offered whole.
+    std::array<std::uint8_t, kMaxRowWindows / 4> group{};
     int k = 0;
     bool kept = false;
+    if (n <= kMaxRowWindows) {
 #if defined(__SSE2__)
-    const __m128d flat = _mm_set1_pd(kFlatSs), zero = _mm_setzero_pd(), vb = _mm_set1_pd(bb), vd = _mm_set1_pd(dsum);
-    __m128d any = _mm_setzero_pd();
-    for (; k + 3 < n; k += 4) {
-      const __m128d q0 = _mm_loadu_pd(ss + k), q1 = _mm_loadu_pd(ss + k + 2);
-      const __m128 f = _mm_loadu_ps(dots + k);
-      const __m128d d0 = _mm_cvtps_pd(f), d1 = _mm_cvtps_pd(_mm_movehl_ps(f, f));
-      const __m128d n0 = _mm_sub_pd(d0, _mm_mul_pd(_mm_loadu_pd(mean + k), vd));
-      const __m128d n1 = _mm_sub_pd(d1, _mm_mul_pd(_mm_loadu_pd(mean + k + 2), vd));
-      const __m128d c0 = _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(q0, flat), _mm_cmpgt_pd(n0, zero)),
-                                    _mm_cmpgt_pd(_mm_mul_pd(n0, n0), _mm_mul_pd(vb, q0)));
-      const __m128d c1 = _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(q1, flat), _mm_cmpgt_pd(n1, zero)),
-                                    _mm_cmpgt_pd(_mm_mul_pd(n1, n1), _mm_mul_pd(vb, q1)));
-      any = _mm_or_pd(any, _mm_or_pd(c0, c1));
-    }
-    kept = _mm_movemask_pd(any) != 0;
+      const __m128d flat = _mm_set1_pd(kFlatSs), zero = _mm_setzero_pd(), vb = _mm_set1_pd(bb),
+                    vd = _mm_set1_pd(dsum);
+      for (; k + 3 < n; k += 4) {
+        const __m128d q0 = _mm_loadu_pd(ss + k), q1 = _mm_loadu_pd(ss + k + 2);
+        const __m128 f = _mm_loadu_ps(dots + k);
+        const __m128d d0 = _mm_cvtps_pd(f), d1 = _mm_cvtps_pd(_mm_movehl_ps(f, f));
+        const __m128d n0 = _mm_sub_pd(d0, _mm_mul_pd(_mm_loadu_pd(mean + k), vd));
+        const __m128d n1 = _mm_sub_pd(d1, _mm_mul_pd(_mm_loadu_pd(mean + k + 2), vd));
+        const __m128d c0 = _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(q0, flat), _mm_cmpgt_pd(n0, zero)),
+                                      _mm_cmpgt_pd(_mm_mul_pd(n0, n0), _mm_mul_pd(vb, q0)));
+        const __m128d c1 = _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(q1, flat), _mm_cmpgt_pd(n1, zero)),
+                                      _mm_cmpgt_pd(_mm_mul_pd(n1, n1), _mm_mul_pd(vb, q1)));
+        const int bits = _mm_movemask_pd(c0) | (_mm_movemask_pd(c1) << 2);
+        group[static_cast<std::size_t>(k / 4)] = static_cast<std::uint8_t>(bits);
+        kept = kept || bits != 0;
+      }
 #endif
-    for (; k < n && !kept; ++k) {
-      const double num = static_cast<double>(dots[k]) - mean[k] * dsum;
-      kept = (ss[k] > kFlatSs) & (num > 0.0) & (num * num > bb * ss[k]);
+      for (; k < n; ++k) {
+        const double num = static_cast<double>(dots[k]) - mean[k] * dsum;
+        const bool c = (ss[k] > kFlatSs) & (num > 0.0) & (num * num > bb * ss[k]);
+        group[static_cast<std::size_t>(k / 4)] |= static_cast<std::uint8_t>(c ? 1 << (k % 4) : 0);
+        kept = kept || c;
+      }
+      if (!kept) return;
     }
-    if (!kept) return;
     for (int j = 0; j < n; ++j) {
-      const int u = descending ? u_hi - j : u_lo + j;
-      offer(dots[u - u_lo], u, v, best, bu, bv);
+      const int q = descending ? n - 1 - j : j;
+      if (n <= kMaxRowWindows && (group[static_cast<std::size_t>(q / 4)] >> (q % 4) & 1) == 0) {
+        if (group[static_cast<std::size_t>(q / 4)] == 0) j += descending ? q % 4 : 3 - q % 4;  // skip the group
+        continue;
+      }
+      offer(dots[q], u_lo + q, v, best, bu, bv);
     }
   }
 
  private:
   static constexpr int kLanes = 4;
+  static constexpr int kMaxRowWindows = 256;
   using Lanes = float __attribute__((vector_size(kLanes * sizeof(float))));
   template <int K>
   void lanes(int u, int v, float* out) const noexcept {
