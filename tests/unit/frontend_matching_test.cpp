@@ -124,6 +124,12 @@ TEST(TimeSurface, BilinearSamplingInterpolatesTauBetweenRawPixels) {
   float sum = 0.0F;
   for (float v : b) sum += v;
   EXPECT_NEAR(sum, tau, 1e-6);  // the event's weight is split, not lost or duplicated
+  // The matchers' memo (values()) holds the same values as sample().
+  const SurfaceView view = bilinear.values(maps, 14'000, 5, 5, 6, 6);
+  EXPECT_EQ(*view.at(5, 5), b[0]);
+  EXPECT_EQ(*view.at(6, 5), b[1]);
+  EXPECT_EQ(*view.at(5, 6), b[2]);
+  EXPECT_EQ(*view.at(6, 6), b[3]);
 }
 
 TEST(FeatureSelector, BucketingCapsAndDedupRadius) {
