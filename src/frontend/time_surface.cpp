@@ -118,6 +118,25 @@ RectifiedTimeSurface::RectifiedTimeSurface(const RectificationLut& lut, SensorSi
           static_cast<std::int32_t>(y * raw_size.width_px + x);
     }
   }
+  if (bilinear_) {
+    // Raw rows read by each row of tiles (cells: rows r and r + 1), so that ensure_tau computes the
+    // raw tau of those rows once instead of four times per rectified pixel.
+    cell_rows_.assign(static_cast<std::size_t>(tiles_y_), {raw_size.height_px, -1});
+    int span = 0;
+    for (int ty = 0; ty < tiles_y_; ++ty) {
+      auto& [lo, hi] = cell_rows_[static_cast<std::size_t>(ty)];
+      for (int v = ty * kTileH; v < std::min(h, (ty + 1) * kTileH); ++v) {
+        for (int u = 0; u < w; ++u) {
+          const std::int32_t c = cell_index_[static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u)];
+          if (c < 0) continue;
+          lo = std::min(lo, c / raw_width_);
+          hi = std::max(hi, c / raw_width_ + 1);
+        }
+      }
+      span = std::max(span, hi - lo + 1);
+    }
+    raw_tau_.assign(static_cast<std::size_t>(span) * static_cast<std::size_t>(raw_width_), 0.0F);
+  }
 }
 
 float RectifiedTimeSurface::tau_raw(const ArcStarDetector& maps, std::int64_t t_us, std::size_t pixel) const noexcept {
@@ -174,10 +193,41 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
   const float* table = exp_table_.data();
   constexpr double kLimit = kExpRange * kExpSteps;
   const std::size_t prefetch_ahead = 16;
-  if (bilinear_) {  // four raw pixels per rectified one: the plain tau()
+  if (bilinear_) {
+    // tau of the raw rows under this row of tiles, once per raw pixel; then tau()'s interpolation.
+    const auto [lo, hi] = cell_rows_[static_cast<std::size_t>(ty)];
+    if (lo > hi) {
+      for (int v = ty * kTileH; v < v_end; ++v) {
+        std::fill(dst + static_cast<std::ptrdiff_t>(v) * w + tx * kTileW, dst + static_cast<std::ptrdiff_t>(v) * w + u_end, 0.0F);
+      }
+      return;
+    }
+    const auto rw = static_cast<std::size_t>(raw_width_);
+    const std::size_t base = static_cast<std::size_t>(lo) * rw;
+    const std::size_t n = static_cast<std::size_t>(hi - lo + 1) * rw;
+    for (std::size_t k = 0; k < n; ++k) {  // tau_raw() without branches, as below
+      const std::int64_t dt = std::max<std::int64_t>(t_us - maps.t_latest(base + k), 0);
+      const double x = static_cast<double>(dt) * inv_decay_ * kExpSteps;
+      const double xc = std::min(x, kLimit);
+      const int e = static_cast<int>(xc);
+      const float frac = static_cast<float>(xc - static_cast<double>(e));
+      raw_tau_[k] = (table[e] + frac * (table[e + 1] - table[e])) * static_cast<float>(x < kLimit);
+    }
     for (int v = ty * kTileH; v < v_end; ++v) {
       const std::size_t row = static_cast<std::size_t>(v) * static_cast<std::size_t>(w);
-      for (int u = tx * kTileW; u < u_end; ++u) dst[row + static_cast<std::size_t>(u)] = tau(maps, t_us, row + static_cast<std::size_t>(u));
+      for (int u = tx * kTileW; u < u_end; ++u) {
+        const std::size_t j = row + static_cast<std::size_t>(u);
+        const std::int32_t c = cell_index_[j];
+        if (c < 0) {
+          dst[j] = 0.0F;
+          continue;
+        }
+        const float* p = raw_tau_.data() + (static_cast<std::size_t>(c) - base);
+        const float fx = cell_fx_[j], fy = cell_fy_[j];
+        const float top = p[0] + fx * (p[1] - p[0]);
+        const float bottom = p[rw] + fx * (p[rw + 1] - p[rw]);
+        dst[j] = top + fy * (bottom - top);
+      }
     }
     return;
   }

@@ -12,6 +12,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "esvo/frontend/arc_star.hpp"
@@ -106,6 +107,8 @@ class RectifiedTimeSurface {
   std::vector<std::int32_t> cell_index_;
   std::vector<float> cell_fx_, cell_fy_;
   int raw_width_ = 0;
+  std::vector<std::pair<int, int>> cell_rows_;  // per row of tiles: raw rows [lo, hi] its cells read
+  mutable std::vector<float> raw_tau_;          // tau of those raw rows (scratch of ensure_tau)
   std::vector<float> exp_table_;          // exp(-k / kExpSteps)
   // Memo of tau per rectified pixel for one (maps, maps generation, t) — overlapping searches of one
   // frame sample each pixel once. stamp_[pixel] == stamp_now_ marks a valid entry.
