@@ -48,6 +48,21 @@ void paint(ArcStarDetector& maps, const TimeImage& img, int dx, int dy, std::int
   for (const E& e : ev) maps.process(e.t, e.x, e.y, true);
 }
 
+// Features with a descriptor on a grid of left pixels (u in [40, 110) step 9, v in [8, 52) step 7).
+std::vector<FeaturePoint> grid_features(const RectifiedTimeSurface& ts, const ArcStarDetector& maps, std::int64_t t) {
+  std::vector<FeaturePoint> out;
+  for (int v = 8; v < 52; v += 7) {
+    for (int u = 40; u < 110; u += 9) {
+      FeaturePoint f;
+      f.pos = Vec2(u, v);
+      f.uc = u;
+      f.vc = v;
+      if (ts.descriptor(maps, t, u, v, &f.desc)) out.push_back(f);
+    }
+  }
+  return out;
+}
+
 TEST(Zncc, IdenticalInvertedAffineConstant) {
   Rng rng(3);
   std::vector<float> a(25), inv(25), aff(25), flat(25, 0.7F);
@@ -179,21 +194,14 @@ TEST_P(DenseStereo, FindsTheKnownDisparity) {
   DenseRowScratch scratch;
   const std::int64_t t = 40'100;
   int tried = 0, matched = 0;
-  for (int v = 8; v < 52; v += 7) {
-    for (int u = 40; u < 110; u += 9) {
-      FeaturePoint f;
-      f.pos = Vec2(u, v);
-      f.uc = u;
-      f.vc = v;
-      if (!ls.descriptor(left, t, u, v, &f.desc)) continue;
-      ++tried;
-      const auto m = match_dense_row(f, 0, rs, right, t, range, cfg, &scratch);
-      if (!m) continue;
-      ++matched;
-      EXPECT_NEAR(m->disparity_px(), disparity, 0.5) << u << "," << v;
-      EXPECT_DOUBLE_EQ(m->right.y(), v);
-      EXPECT_GT(m->score, 0.99);
-    }
+  for (const FeaturePoint& f : grid_features(ls, left, t)) {
+    ++tried;
+    const auto m = match_dense_row(f, 0, rs, right, t, range, cfg, &scratch);
+    if (!m) continue;
+    ++matched;
+    EXPECT_NEAR(m->disparity_px(), disparity, 0.5) << f.uc << "," << f.vc;
+    EXPECT_DOUBLE_EQ(m->right.y(), f.vc);
+    EXPECT_GT(m->score, 0.99);
   }
   EXPECT_GT(tried, 30);
   EXPECT_GE(matched, tried * 9 / 10);
@@ -237,19 +245,12 @@ TEST(DenseStereo, UniquenessRejectsRowsThatRepeat) {
   DenseRowScratch scratch;
   const std::int64_t t = 40'100;
   int tried = 0, unchecked = 0, unique = 0;
-  for (int v = 8; v < 52; v += 7) {
-    for (int u = 40; u < 110; u += 9) {
-      FeaturePoint f;
-      f.pos = Vec2(u, v);
-      f.uc = u;
-      f.vc = v;
-      if (!ls.descriptor(left, t, u, v, &f.desc)) continue;
-      ++tried;
-      cfg.max_second_ratio = 1.0;
-      if (match_dense_row(f, 0, rs, right, t, range, cfg, &scratch)) ++unchecked;
-      cfg.max_second_ratio = 0.95;
-      if (match_dense_row(f, 0, rs, right, t, range, cfg, &scratch)) ++unique;
-    }
+  for (const FeaturePoint& f : grid_features(ls, left, t)) {
+    ++tried;
+    cfg.max_second_ratio = 1.0;
+    if (match_dense_row(f, 0, rs, right, t, range, cfg, &scratch)) ++unchecked;
+    cfg.max_second_ratio = 0.95;
+    if (match_dense_row(f, 0, rs, right, t, range, cfg, &scratch)) ++unique;
   }
   EXPECT_GT(tried, 30);
   EXPECT_GE(unchecked, tried * 9 / 10);  // off: the first of the equal peaks wins
