@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include <Eigen/Cholesky>
 
@@ -137,12 +138,77 @@ double window_neg_ssd(const RawPatch& raw, const float* tl, std::ptrdiff_t strid
   return -ssd;
 }
 
+// Dot products of a descriptor with the windows whose top-left values are tl + k, k in [0, n) (one
+// row of candidates, row stride `stride`), each summed in the fixed order r, q. W windows per vector,
+// each lane doing exactly the scalar sequence of IEEE float operations (no FMA: -ffp-contract=off),
+// so the sums are bit-identical to the scalar ones whatever the vector width.
+using FloatX4 = float __attribute__((vector_size(16)));
+using FloatX8 = float __attribute__((vector_size(32)));
+
+template <int W>
+[[gnu::always_inline]] inline void window_dots_impl(const float* d, const float* tl, std::ptrdiff_t stride, int n,
+                                                    float* out) noexcept {
+  static_assert(W == 4 || W == 8);
+  // (a vector_size depending on W is not reliable in GCC 12 templates: spelled out per width)
+  using Lanes = std::conditional_t<W == 8, FloatX8, FloatX4>;
+  static_assert(sizeof(Lanes) == W * sizeof(float));
+  constexpr int kBlock = 4;  // independent accumulators (the sums are latency-bound)
+  int k = 0;
+  auto run = [&](auto count) {
+    constexpr int kVectors = decltype(count)::value;
+    Lanes acc[kVectors];
+    for (int a = 0; a < kVectors; ++a) acc[a] = Lanes{};
+    for (int r = 0; r < kPatchSide; ++r) {
+      const float* row = tl + r * stride + k;
+      for (int q = 0; q < kPatchSide; ++q) {
+        const float dq = d[r * kPatchSide + q];
+        for (int a = 0; a < kVectors; ++a) {
+          Lanes x;
+          std::memcpy(&x, row + q + a * W, sizeof x);
+          acc[a] += dq * x;
+        }
+      }
+    }
+    std::memcpy(out + k, acc, sizeof acc);
+    k += kVectors * W;
+  };
+  while (k + kBlock * W <= n) run(std::integral_constant<int, kBlock>{});
+  while (k + W <= n) run(std::integral_constant<int, 1>{});
+  for (; k < n; ++k) {
+    float dot = 0.0F;
+    for (int r = 0; r < kPatchSide; ++r) {
+      const float* row = tl + r * stride + k;
+      for (int q = 0; q < kPatchSide; ++q) dot += d[r * kPatchSide + q] * row[q];
+    }
+    out[k] = dot;
+  }
+}
+
+void window_dots_sse(const float* d, const float* tl, std::ptrdiff_t stride, int n, float* out) noexcept {
+  window_dots_impl<4>(d, tl, stride, n, out);
+}
+
+#if defined(__GNUC__) && defined(__x86_64__)
+// 8 lanes where the CPU has AVX (chosen at run time: the build stays portable, the results equal).
+[[gnu::target("avx")]] void window_dots_avx(const float* d, const float* tl, std::ptrdiff_t stride, int n,
+                                            float* out) noexcept {
+  window_dots_impl<8>(d, tl, stride, n, out);
+}
+#endif
+
+using WindowDotsFn = void (*)(const float*, const float*, std::ptrdiff_t, int, float*) noexcept;
+
+WindowDotsFn window_dots_kernel() noexcept {
+#if defined(__GNUC__) && defined(__x86_64__)
+  if (__builtin_cpu_supports("avx")) return window_dots_avx;
+#endif
+  return window_dots_sse;
+}
+
 // ZNCC of normalised descriptors with windows, fast and exact: the window means and sums of
 // squares come from the surface memo (SurfaceView); per window only the float dot product with the
 // descriptor remains (it has zero mean, so dot(d, w - mean) = dot(d, w) - mean * sum(d)), summed in
-// the fixed order r, q. Several windows of a row are summed at once in SIMD lanes, each lane doing
-// exactly the scalar sequence of IEEE float operations (no FMA: -ffp-contract=off), so the sums are
-// bit-identical to the scalar ones.
+// the fixed order r, q (window_dots_impl).
 class WindowScorer {
  public:
   WindowScorer(const Descriptor& d, const SurfaceView& sv) : d_(d), sv_(sv) {
@@ -161,10 +227,8 @@ class WindowScorer {
   }
   // dots[u - u_lo] = dot(u, v) for u in [u_lo, u_hi].
   void dots(int v, int u_lo, int u_hi, float* out) const noexcept {
-    int u = u_lo;
-    for (; u + 4 * kLanes - 1 <= u_hi; u += 4 * kLanes) lanes<4>(u, v, out + (u - u_lo));
-    for (; u + kLanes - 1 <= u_hi; u += kLanes) lanes<1>(u, v, out + (u - u_lo));
-    for (; u <= u_hi; ++u) out[u - u_lo] = dot(u, v);
+    static const WindowDotsFn kernel = window_dots_kernel();
+    kernel(d_.data(), sv_.at(u_lo - kPatchRadius, v - kPatchRadius), sv_.stride, u_hi - u_lo + 1, out);
   }
   // The ZNCC of the window centred at (u, v) given its dot product (BlockScorer's formula).
   [[nodiscard]] double score(float dot, int u, int v) const noexcept {
@@ -257,27 +321,7 @@ class WindowScorer {
   }
 
  private:
-  static constexpr int kLanes = 4;
   static constexpr int kMaxRowWindows = 256;
-  using Lanes = float __attribute__((vector_size(kLanes * sizeof(float))));
-  template <int K>
-  void lanes(int u, int v, float* out) const noexcept {
-    Lanes acc[K];
-    for (int k = 0; k < K; ++k) acc[k] = Lanes{} ;
-    const float* tl = sv_.at(u - kPatchRadius, v - kPatchRadius);
-    for (int r = 0; r < kPatchSide; ++r) {
-      const float* row = tl + r * sv_.stride;
-      for (int q = 0; q < kPatchSide; ++q) {
-        const float dq = d_[static_cast<std::size_t>(r * kPatchSide + q)];
-        for (int k = 0; k < K; ++k) {
-          Lanes x;
-          std::memcpy(&x, row + q + k * kLanes, sizeof x);
-          acc[k] += dq * x;
-        }
-      }
-    }
-    std::memcpy(out, acc, sizeof acc);
-  }
   const Descriptor& d_;
   const SurfaceView& sv_;
   double dsum_ = 0.0;
