@@ -8,7 +8,9 @@
 
 #include <Eigen/Cholesky>
 
-#if defined(__SSE2__)
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#elif defined(__SSE2__)
 #include <emmintrin.h>
 #endif
 
@@ -205,6 +207,76 @@ WindowDotsFn window_dots_kernel() noexcept {
   return window_dots_sse;
 }
 
+// The candidate test of WindowScorer::offer_row, (ss > flat) & (num > 0) & (num^2 > bb * ss) with
+// num = dot - mean * dsum, for windows [0, k) of a row in double lanes (the same IEEE operations as
+// the scalar expression): bit i % 4 of group[i / 4] per window, *any if one is set. Returns k (a
+// multiple of 4 or 8); the caller tests the rest.
+using RowCandidatesFn = int (*)(const float*, const double*, const double*, double, double, int, std::uint8_t*,
+                                bool*) noexcept;
+
+int row_candidates_sse(const float* dots, const double* mean, const double* ss, double bb, double dsum, int n,
+                       std::uint8_t* group, bool* any) noexcept {
+  int k = 0;
+#if defined(__SSE2__)
+  const __m128d flat = _mm_set1_pd(kFlatWindowSs), zero = _mm_setzero_pd(), vb = _mm_set1_pd(bb),
+                vd = _mm_set1_pd(dsum);
+  int all = 0;
+  for (; k + 3 < n; k += 4) {
+    const __m128d q0 = _mm_loadu_pd(ss + k), q1 = _mm_loadu_pd(ss + k + 2);
+    const __m128 f = _mm_loadu_ps(dots + k);
+    const __m128d d0 = _mm_cvtps_pd(f), d1 = _mm_cvtps_pd(_mm_movehl_ps(f, f));
+    const __m128d n0 = _mm_sub_pd(d0, _mm_mul_pd(_mm_loadu_pd(mean + k), vd));
+    const __m128d n1 = _mm_sub_pd(d1, _mm_mul_pd(_mm_loadu_pd(mean + k + 2), vd));
+    const __m128d c0 = _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(q0, flat), _mm_cmpgt_pd(n0, zero)),
+                                  _mm_cmpgt_pd(_mm_mul_pd(n0, n0), _mm_mul_pd(vb, q0)));
+    const __m128d c1 = _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(q1, flat), _mm_cmpgt_pd(n1, zero)),
+                                  _mm_cmpgt_pd(_mm_mul_pd(n1, n1), _mm_mul_pd(vb, q1)));
+    const int bits = _mm_movemask_pd(c0) | (_mm_movemask_pd(c1) << 2);
+    group[k / 4] = static_cast<std::uint8_t>(bits);
+    all |= bits;
+  }
+  *any = all != 0;
+#else
+  (void)dots, (void)mean, (void)ss, (void)bb, (void)dsum, (void)n, (void)group;
+  *any = false;
+#endif
+  return k;
+}
+
+#if defined(__GNUC__) && defined(__x86_64__)
+[[gnu::target("avx")]] int row_candidates_avx(const float* dots, const double* mean, const double* ss, double bb,
+                                              double dsum, int n, std::uint8_t* group, bool* any) noexcept {
+  const __m256d flat = _mm256_set1_pd(kFlatWindowSs), zero = _mm256_setzero_pd(), vb = _mm256_set1_pd(bb),
+                vd = _mm256_set1_pd(dsum);
+  int k = 0, all = 0;
+  for (; k + 7 < n; k += 8) {
+    const __m256d q0 = _mm256_loadu_pd(ss + k), q1 = _mm256_loadu_pd(ss + k + 4);
+    const __m256d d0 = _mm256_cvtps_pd(_mm_loadu_ps(dots + k)), d1 = _mm256_cvtps_pd(_mm_loadu_ps(dots + k + 4));
+    const __m256d n0 = _mm256_sub_pd(d0, _mm256_mul_pd(_mm256_loadu_pd(mean + k), vd));
+    const __m256d n1 = _mm256_sub_pd(d1, _mm256_mul_pd(_mm256_loadu_pd(mean + k + 4), vd));
+    const __m256d c0 = _mm256_and_pd(
+        _mm256_and_pd(_mm256_cmp_pd(q0, flat, _CMP_GT_OQ), _mm256_cmp_pd(n0, zero, _CMP_GT_OQ)),
+        _mm256_cmp_pd(_mm256_mul_pd(n0, n0), _mm256_mul_pd(vb, q0), _CMP_GT_OQ));
+    const __m256d c1 = _mm256_and_pd(
+        _mm256_and_pd(_mm256_cmp_pd(q1, flat, _CMP_GT_OQ), _mm256_cmp_pd(n1, zero, _CMP_GT_OQ)),
+        _mm256_cmp_pd(_mm256_mul_pd(n1, n1), _mm256_mul_pd(vb, q1), _CMP_GT_OQ));
+    const int b0 = _mm256_movemask_pd(c0), b1 = _mm256_movemask_pd(c1);
+    group[k / 4] = static_cast<std::uint8_t>(b0);
+    group[k / 4 + 1] = static_cast<std::uint8_t>(b1);
+    all |= b0 | b1;
+  }
+  *any = all != 0;
+  return k;
+}
+#endif
+
+RowCandidatesFn row_candidates_kernel() noexcept {
+#if defined(__GNUC__) && defined(__x86_64__)
+  if (__builtin_cpu_supports("avx")) return row_candidates_avx;
+#endif
+  return row_candidates_sse;
+}
+
 // ZNCC of normalised descriptors with windows, fast and exact: the window means and sums of
 // squares come from the surface memo (SurfaceView); per window only the float dot product with the
 // descriptor remains (it has zero mean, so dot(d, w - mean) = dot(d, w) - mean * sum(d)), summed in
@@ -284,24 +356,8 @@ class WindowScorer {
     int k = 0;
     bool kept = false;
     if (n <= kMaxRowWindows) {
-#if defined(__SSE2__)
-      const __m128d flat = _mm_set1_pd(kFlatSs), zero = _mm_setzero_pd(), vb = _mm_set1_pd(bb),
-                    vd = _mm_set1_pd(dsum);
-      for (; k + 3 < n; k += 4) {
-        const __m128d q0 = _mm_loadu_pd(ss + k), q1 = _mm_loadu_pd(ss + k + 2);
-        const __m128 f = _mm_loadu_ps(dots + k);
-        const __m128d d0 = _mm_cvtps_pd(f), d1 = _mm_cvtps_pd(_mm_movehl_ps(f, f));
-        const __m128d n0 = _mm_sub_pd(d0, _mm_mul_pd(_mm_loadu_pd(mean + k), vd));
-        const __m128d n1 = _mm_sub_pd(d1, _mm_mul_pd(_mm_loadu_pd(mean + k + 2), vd));
-        const __m128d c0 = _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(q0, flat), _mm_cmpgt_pd(n0, zero)),
-                                      _mm_cmpgt_pd(_mm_mul_pd(n0, n0), _mm_mul_pd(vb, q0)));
-        const __m128d c1 = _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(q1, flat), _mm_cmpgt_pd(n1, zero)),
-                                      _mm_cmpgt_pd(_mm_mul_pd(n1, n1), _mm_mul_pd(vb, q1)));
-        const int bits = _mm_movemask_pd(c0) | (_mm_movemask_pd(c1) << 2);
-        group[static_cast<std::size_t>(k / 4)] = static_cast<std::uint8_t>(bits);
-        kept = kept || bits != 0;
-      }
-#endif
+      static const RowCandidatesFn candidates = row_candidates_kernel();
+      k = candidates(dots, mean, ss, bb, dsum, n, group.data(), &kept);
       for (; k < n; ++k) {
         const double num = static_cast<double>(dots[k]) - mean[k] * dsum;
         const bool c = (ss[k] > kFlatSs) & (num > 0.0) & (num * num > bb * ss[k]);
