@@ -400,19 +400,50 @@ bool refine_lk_strided(const Descriptor& desc, const float* block, std::ptrdiff_
     // Samples and gradients on the 5x5 grid shifted by (px, py): bilinear value, analytic
     // derivative of the bilinear interpolant.
     double I[kPatchSize], gx[kPatchSize], gy[kPatchSize];
-    double mean_i = 0.0;
+    const bool lower = two_d || fy > 0.0;  // else the rows below are not read (v01 = v00, v11 = v10)
+    int q_done = 0;
+#if defined(__SSE2__)
+    // Columns (0, 1) and (2, 3) in double lanes: the same IEEE operations per sample as the scalar
+    // expressions below (1 - f is computed once, the same value).
+    {
+      const __m128d vfx = _mm_set1_pd(fx), vfy = _mm_set1_pd(fy), ofx = _mm_set1_pd(1 - fx), ofy = _mm_set1_pd(1 - fy);
+      auto pair = [](const float* p) {
+        return _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p))));
+      };
+      for (int r = 0; r < kPatchSide; ++r) {
+        const float* row0 = block + (r0 + r + iy) * stride + q0 + ix;
+        const float* row1 = row0 + stride;
+        for (int q = 0; q + 1 < kPatchSide; q += 2) {
+          const __m128d v00 = pair(row0 + q), v10 = pair(row0 + q + 1);
+          const __m128d v01 = lower ? pair(row1 + q) : v00, v11 = lower ? pair(row1 + q + 1) : v10;
+          const int k = r * kPatchSide + q;
+          const __m128d i_v = _mm_add_pd(_mm_mul_pd(ofy, _mm_add_pd(_mm_mul_pd(ofx, v00), _mm_mul_pd(vfx, v10))),
+                                         _mm_mul_pd(vfy, _mm_add_pd(_mm_mul_pd(ofx, v01), _mm_mul_pd(vfx, v11))));
+          const __m128d gx_v =
+              _mm_add_pd(_mm_mul_pd(ofy, _mm_sub_pd(v10, v00)), _mm_mul_pd(vfy, _mm_sub_pd(v11, v01)));
+          const __m128d gy_v =
+              _mm_add_pd(_mm_mul_pd(ofx, _mm_sub_pd(v01, v00)), _mm_mul_pd(vfx, _mm_sub_pd(v11, v10)));
+          _mm_storeu_pd(I + k, i_v);
+          _mm_storeu_pd(gx + k, gx_v);
+          _mm_storeu_pd(gy + k, gy_v);
+        }
+      }
+      q_done = kPatchSide - 1;
+    }
+#endif
     for (int r = 0; r < kPatchSide; ++r) {
-      for (int q = 0; q < kPatchSide; ++q) {
+      for (int q = q_done; q < kPatchSide; ++q) {
         const int qq = q0 + q + ix, rr = r0 + r + iy;
         const double v00 = at(qq, rr), v10 = at(qq + 1, rr);
-        const double v01 = two_d || fy > 0.0 ? at(qq, rr + 1) : v00, v11 = two_d || fy > 0.0 ? at(qq + 1, rr + 1) : v10;
+        const double v01 = lower ? at(qq, rr + 1) : v00, v11 = lower ? at(qq + 1, rr + 1) : v10;
         const int k = r * kPatchSide + q;
         I[k] = (1 - fy) * ((1 - fx) * v00 + fx * v10) + fy * ((1 - fx) * v01 + fx * v11);
         gx[k] = (1 - fy) * (v10 - v00) + fy * (v11 - v01);
         gy[k] = (1 - fx) * (v01 - v00) + fx * (v11 - v10);
-        mean_i += I[k];
       }
     }
+    double mean_i = 0.0;
+    for (int k = 0; k < kPatchSize; ++k) mean_i += I[k];
     mean_i /= kPatchSize;
     // Gain a and offset b in closed form for the current shift (desc has zero mean).
     double sii = 0.0, sid = 0.0;
