@@ -4,10 +4,13 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include <Eigen/Cholesky>
 
-#if defined(__SSE2__)
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#elif defined(__SSE2__)
 #include <emmintrin.h>
 #endif
 
@@ -137,12 +140,147 @@ double window_neg_ssd(const RawPatch& raw, const float* tl, std::ptrdiff_t strid
   return -ssd;
 }
 
+// Dot products of a descriptor with the windows whose top-left values are tl + k, k in [0, n) (one
+// row of candidates, row stride `stride`), each summed in the fixed order r, q. W windows per vector,
+// each lane doing exactly the scalar sequence of IEEE float operations (no FMA: -ffp-contract=off),
+// so the sums are bit-identical to the scalar ones whatever the vector width.
+using FloatX4 = float __attribute__((vector_size(16)));
+using FloatX8 = float __attribute__((vector_size(32)));
+
+template <int W>
+[[gnu::always_inline]] inline void window_dots_impl(const float* d, const float* tl, std::ptrdiff_t stride, int n,
+                                                    float* out) noexcept {
+  static_assert(W == 4 || W == 8);
+  // (a vector_size depending on W is not reliable in GCC 12 templates: spelled out per width)
+  using Lanes = std::conditional_t<W == 8, FloatX8, FloatX4>;
+  static_assert(sizeof(Lanes) == W * sizeof(float));
+  constexpr int kBlock = 4;  // independent accumulators (the sums are latency-bound)
+  int k = 0;
+  auto run = [&](auto count) {
+    constexpr int kVectors = decltype(count)::value;
+    Lanes acc[kVectors];
+    for (int a = 0; a < kVectors; ++a) acc[a] = Lanes{};
+    for (int r = 0; r < kPatchSide; ++r) {
+      const float* row = tl + r * stride + k;
+      for (int q = 0; q < kPatchSide; ++q) {
+        const float dq = d[r * kPatchSide + q];
+        for (int a = 0; a < kVectors; ++a) {
+          Lanes x;
+          std::memcpy(&x, row + q + a * W, sizeof x);
+          acc[a] += dq * x;
+        }
+      }
+    }
+    std::memcpy(out + k, acc, sizeof acc);
+    k += kVectors * W;
+  };
+  while (k + kBlock * W <= n) run(std::integral_constant<int, kBlock>{});
+  while (k + W <= n) run(std::integral_constant<int, 1>{});
+  for (; k < n; ++k) {
+    float dot = 0.0F;
+    for (int r = 0; r < kPatchSide; ++r) {
+      const float* row = tl + r * stride + k;
+      for (int q = 0; q < kPatchSide; ++q) dot += d[r * kPatchSide + q] * row[q];
+    }
+    out[k] = dot;
+  }
+}
+
+void window_dots_sse(const float* d, const float* tl, std::ptrdiff_t stride, int n, float* out) noexcept {
+  window_dots_impl<4>(d, tl, stride, n, out);
+}
+
+#if defined(__GNUC__) && defined(__x86_64__)
+// 8 lanes where the CPU has AVX (chosen at run time: the build stays portable, the results equal).
+[[gnu::target("avx")]] void window_dots_avx(const float* d, const float* tl, std::ptrdiff_t stride, int n,
+                                            float* out) noexcept {
+  window_dots_impl<8>(d, tl, stride, n, out);
+}
+#endif
+
+using WindowDotsFn = void (*)(const float*, const float*, std::ptrdiff_t, int, float*) noexcept;
+
+WindowDotsFn window_dots_kernel() noexcept {
+#if defined(__GNUC__) && defined(__x86_64__)
+  if (__builtin_cpu_supports("avx")) return window_dots_avx;
+#endif
+  return window_dots_sse;
+}
+
+// The candidate test of WindowScorer::offer_row, (ss > flat) & (num > 0) & (num^2 > bb * ss) with
+// num = dot - mean * dsum, for windows [0, k) of a row in double lanes (the same IEEE operations as
+// the scalar expression): bit i % 4 of group[i / 4] per window, *any if one is set. Returns k (a
+// multiple of 4 or 8); the caller tests the rest.
+using RowCandidatesFn = int (*)(const float*, const double*, const double*, double, double, int, std::uint8_t*,
+                                bool*) noexcept;
+
+int row_candidates_sse(const float* dots, const double* mean, const double* ss, double bb, double dsum, int n,
+                       std::uint8_t* group, bool* any) noexcept {
+  int k = 0;
+#if defined(__SSE2__)
+  const __m128d flat = _mm_set1_pd(kFlatWindowSs), zero = _mm_setzero_pd(), vb = _mm_set1_pd(bb),
+                vd = _mm_set1_pd(dsum);
+  int all = 0;
+  for (; k + 3 < n; k += 4) {
+    const __m128d q0 = _mm_loadu_pd(ss + k), q1 = _mm_loadu_pd(ss + k + 2);
+    const __m128 f = _mm_loadu_ps(dots + k);
+    const __m128d d0 = _mm_cvtps_pd(f), d1 = _mm_cvtps_pd(_mm_movehl_ps(f, f));
+    const __m128d n0 = _mm_sub_pd(d0, _mm_mul_pd(_mm_loadu_pd(mean + k), vd));
+    const __m128d n1 = _mm_sub_pd(d1, _mm_mul_pd(_mm_loadu_pd(mean + k + 2), vd));
+    const __m128d c0 = _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(q0, flat), _mm_cmpgt_pd(n0, zero)),
+                                  _mm_cmpgt_pd(_mm_mul_pd(n0, n0), _mm_mul_pd(vb, q0)));
+    const __m128d c1 = _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(q1, flat), _mm_cmpgt_pd(n1, zero)),
+                                  _mm_cmpgt_pd(_mm_mul_pd(n1, n1), _mm_mul_pd(vb, q1)));
+    const int bits = _mm_movemask_pd(c0) | (_mm_movemask_pd(c1) << 2);
+    group[k / 4] = static_cast<std::uint8_t>(bits);
+    all |= bits;
+  }
+  *any = all != 0;
+#else
+  (void)dots, (void)mean, (void)ss, (void)bb, (void)dsum, (void)n, (void)group;
+  *any = false;
+#endif
+  return k;
+}
+
+#if defined(__GNUC__) && defined(__x86_64__)
+[[gnu::target("avx")]] int row_candidates_avx(const float* dots, const double* mean, const double* ss, double bb,
+                                              double dsum, int n, std::uint8_t* group, bool* any) noexcept {
+  const __m256d flat = _mm256_set1_pd(kFlatWindowSs), zero = _mm256_setzero_pd(), vb = _mm256_set1_pd(bb),
+                vd = _mm256_set1_pd(dsum);
+  int k = 0, all = 0;
+  for (; k + 7 < n; k += 8) {
+    const __m256d q0 = _mm256_loadu_pd(ss + k), q1 = _mm256_loadu_pd(ss + k + 4);
+    const __m256d d0 = _mm256_cvtps_pd(_mm_loadu_ps(dots + k)), d1 = _mm256_cvtps_pd(_mm_loadu_ps(dots + k + 4));
+    const __m256d n0 = _mm256_sub_pd(d0, _mm256_mul_pd(_mm256_loadu_pd(mean + k), vd));
+    const __m256d n1 = _mm256_sub_pd(d1, _mm256_mul_pd(_mm256_loadu_pd(mean + k + 4), vd));
+    const __m256d c0 = _mm256_and_pd(
+        _mm256_and_pd(_mm256_cmp_pd(q0, flat, _CMP_GT_OQ), _mm256_cmp_pd(n0, zero, _CMP_GT_OQ)),
+        _mm256_cmp_pd(_mm256_mul_pd(n0, n0), _mm256_mul_pd(vb, q0), _CMP_GT_OQ));
+    const __m256d c1 = _mm256_and_pd(
+        _mm256_and_pd(_mm256_cmp_pd(q1, flat, _CMP_GT_OQ), _mm256_cmp_pd(n1, zero, _CMP_GT_OQ)),
+        _mm256_cmp_pd(_mm256_mul_pd(n1, n1), _mm256_mul_pd(vb, q1), _CMP_GT_OQ));
+    const int b0 = _mm256_movemask_pd(c0), b1 = _mm256_movemask_pd(c1);
+    group[k / 4] = static_cast<std::uint8_t>(b0);
+    group[k / 4 + 1] = static_cast<std::uint8_t>(b1);
+    all |= b0 | b1;
+  }
+  *any = all != 0;
+  return k;
+}
+#endif
+
+RowCandidatesFn row_candidates_kernel() noexcept {
+#if defined(__GNUC__) && defined(__x86_64__)
+  if (__builtin_cpu_supports("avx")) return row_candidates_avx;
+#endif
+  return row_candidates_sse;
+}
+
 // ZNCC of normalised descriptors with windows, fast and exact: the window means and sums of
 // squares come from the surface memo (SurfaceView); per window only the float dot product with the
 // descriptor remains (it has zero mean, so dot(d, w - mean) = dot(d, w) - mean * sum(d)), summed in
-// the fixed order r, q. Several windows of a row are summed at once in SIMD lanes, each lane doing
-// exactly the scalar sequence of IEEE float operations (no FMA: -ffp-contract=off), so the sums are
-// bit-identical to the scalar ones.
+// the fixed order r, q (window_dots_impl).
 class WindowScorer {
  public:
   WindowScorer(const Descriptor& d, const SurfaceView& sv) : d_(d), sv_(sv) {
@@ -161,10 +299,8 @@ class WindowScorer {
   }
   // dots[u - u_lo] = dot(u, v) for u in [u_lo, u_hi].
   void dots(int v, int u_lo, int u_hi, float* out) const noexcept {
-    int u = u_lo;
-    for (; u + 4 * kLanes - 1 <= u_hi; u += 4 * kLanes) lanes<4>(u, v, out + (u - u_lo));
-    for (; u + kLanes - 1 <= u_hi; u += kLanes) lanes<1>(u, v, out + (u - u_lo));
-    for (; u <= u_hi; ++u) out[u - u_lo] = dot(u, v);
+    static const WindowDotsFn kernel = window_dots_kernel();
+    kernel(d_.data(), sv_.at(u_lo - kPatchRadius, v - kPatchRadius), sv_.stride, u_hi - u_lo + 1, out);
   }
   // The ZNCC of the window centred at (u, v) given its dot product (BlockScorer's formula).
   [[nodiscard]] double score(float dot, int u, int v) const noexcept {
@@ -220,24 +356,8 @@ class WindowScorer {
     int k = 0;
     bool kept = false;
     if (n <= kMaxRowWindows) {
-#if defined(__SSE2__)
-      const __m128d flat = _mm_set1_pd(kFlatSs), zero = _mm_setzero_pd(), vb = _mm_set1_pd(bb),
-                    vd = _mm_set1_pd(dsum);
-      for (; k + 3 < n; k += 4) {
-        const __m128d q0 = _mm_loadu_pd(ss + k), q1 = _mm_loadu_pd(ss + k + 2);
-        const __m128 f = _mm_loadu_ps(dots + k);
-        const __m128d d0 = _mm_cvtps_pd(f), d1 = _mm_cvtps_pd(_mm_movehl_ps(f, f));
-        const __m128d n0 = _mm_sub_pd(d0, _mm_mul_pd(_mm_loadu_pd(mean + k), vd));
-        const __m128d n1 = _mm_sub_pd(d1, _mm_mul_pd(_mm_loadu_pd(mean + k + 2), vd));
-        const __m128d c0 = _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(q0, flat), _mm_cmpgt_pd(n0, zero)),
-                                      _mm_cmpgt_pd(_mm_mul_pd(n0, n0), _mm_mul_pd(vb, q0)));
-        const __m128d c1 = _mm_and_pd(_mm_and_pd(_mm_cmpgt_pd(q1, flat), _mm_cmpgt_pd(n1, zero)),
-                                      _mm_cmpgt_pd(_mm_mul_pd(n1, n1), _mm_mul_pd(vb, q1)));
-        const int bits = _mm_movemask_pd(c0) | (_mm_movemask_pd(c1) << 2);
-        group[static_cast<std::size_t>(k / 4)] = static_cast<std::uint8_t>(bits);
-        kept = kept || bits != 0;
-      }
-#endif
+      static const RowCandidatesFn candidates = row_candidates_kernel();
+      k = candidates(dots, mean, ss, bb, dsum, n, group.data(), &kept);
       for (; k < n; ++k) {
         const double num = static_cast<double>(dots[k]) - mean[k] * dsum;
         const bool c = (ss[k] > kFlatSs) & (num > 0.0) & (num * num > bb * ss[k]);
@@ -257,27 +377,7 @@ class WindowScorer {
   }
 
  private:
-  static constexpr int kLanes = 4;
   static constexpr int kMaxRowWindows = 256;
-  using Lanes = float __attribute__((vector_size(kLanes * sizeof(float))));
-  template <int K>
-  void lanes(int u, int v, float* out) const noexcept {
-    Lanes acc[K];
-    for (int k = 0; k < K; ++k) acc[k] = Lanes{} ;
-    const float* tl = sv_.at(u - kPatchRadius, v - kPatchRadius);
-    for (int r = 0; r < kPatchSide; ++r) {
-      const float* row = tl + r * sv_.stride;
-      for (int q = 0; q < kPatchSide; ++q) {
-        const float dq = d_[static_cast<std::size_t>(r * kPatchSide + q)];
-        for (int k = 0; k < K; ++k) {
-          Lanes x;
-          std::memcpy(&x, row + q + k * kLanes, sizeof x);
-          acc[k] += dq * x;
-        }
-      }
-    }
-    std::memcpy(out, acc, sizeof acc);
-  }
   const Descriptor& d_;
   const SurfaceView& sv_;
   double dsum_ = 0.0;
@@ -300,19 +400,50 @@ bool refine_lk_strided(const Descriptor& desc, const float* block, std::ptrdiff_
     // Samples and gradients on the 5x5 grid shifted by (px, py): bilinear value, analytic
     // derivative of the bilinear interpolant.
     double I[kPatchSize], gx[kPatchSize], gy[kPatchSize];
-    double mean_i = 0.0;
+    const bool lower = two_d || fy > 0.0;  // else the rows below are not read (v01 = v00, v11 = v10)
+    int q_done = 0;
+#if defined(__SSE2__)
+    // Columns (0, 1) and (2, 3) in double lanes: the same IEEE operations per sample as the scalar
+    // expressions below (1 - f is computed once, the same value).
+    {
+      const __m128d vfx = _mm_set1_pd(fx), vfy = _mm_set1_pd(fy), ofx = _mm_set1_pd(1 - fx), ofy = _mm_set1_pd(1 - fy);
+      auto pair = [](const float* p) {
+        return _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p))));
+      };
+      for (int r = 0; r < kPatchSide; ++r) {
+        const float* row0 = block + (r0 + r + iy) * stride + q0 + ix;
+        const float* row1 = row0 + stride;
+        for (int q = 0; q + 1 < kPatchSide; q += 2) {
+          const __m128d v00 = pair(row0 + q), v10 = pair(row0 + q + 1);
+          const __m128d v01 = lower ? pair(row1 + q) : v00, v11 = lower ? pair(row1 + q + 1) : v10;
+          const int k = r * kPatchSide + q;
+          const __m128d i_v = _mm_add_pd(_mm_mul_pd(ofy, _mm_add_pd(_mm_mul_pd(ofx, v00), _mm_mul_pd(vfx, v10))),
+                                         _mm_mul_pd(vfy, _mm_add_pd(_mm_mul_pd(ofx, v01), _mm_mul_pd(vfx, v11))));
+          const __m128d gx_v =
+              _mm_add_pd(_mm_mul_pd(ofy, _mm_sub_pd(v10, v00)), _mm_mul_pd(vfy, _mm_sub_pd(v11, v01)));
+          const __m128d gy_v =
+              _mm_add_pd(_mm_mul_pd(ofx, _mm_sub_pd(v01, v00)), _mm_mul_pd(vfx, _mm_sub_pd(v11, v10)));
+          _mm_storeu_pd(I + k, i_v);
+          _mm_storeu_pd(gx + k, gx_v);
+          _mm_storeu_pd(gy + k, gy_v);
+        }
+      }
+      q_done = kPatchSide - 1;
+    }
+#endif
     for (int r = 0; r < kPatchSide; ++r) {
-      for (int q = 0; q < kPatchSide; ++q) {
+      for (int q = q_done; q < kPatchSide; ++q) {
         const int qq = q0 + q + ix, rr = r0 + r + iy;
         const double v00 = at(qq, rr), v10 = at(qq + 1, rr);
-        const double v01 = two_d || fy > 0.0 ? at(qq, rr + 1) : v00, v11 = two_d || fy > 0.0 ? at(qq + 1, rr + 1) : v10;
+        const double v01 = lower ? at(qq, rr + 1) : v00, v11 = lower ? at(qq + 1, rr + 1) : v10;
         const int k = r * kPatchSide + q;
         I[k] = (1 - fy) * ((1 - fx) * v00 + fx * v10) + fy * ((1 - fx) * v01 + fx * v11);
         gx[k] = (1 - fy) * (v10 - v00) + fy * (v11 - v01);
         gy[k] = (1 - fx) * (v01 - v00) + fx * (v11 - v10);
-        mean_i += I[k];
       }
     }
+    double mean_i = 0.0;
+    for (int k = 0; k < kPatchSize; ++k) mean_i += I[k];
     mean_i /= kPatchSize;
     // Gain a and offset b in closed form for the current shift (desc has zero mean).
     double sii = 0.0, sid = 0.0;
