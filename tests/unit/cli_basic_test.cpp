@@ -48,9 +48,10 @@ TEST(Cli, ValidateReportsAllThreeMistakesWithPointers) {
 }
 
 TEST(Cli, ValidatePrintsResolvedConfig) {
-  const auto r = test::run_cli({"validate", "--config", std::string(ESVO_SOURCE_DIR) + "/configs/demo.json"});
+  const auto r =
+      test::run_cli({"validate", "--config", std::string(ESVO_SOURCE_DIR) + "/configs/mvsec_indoor_flying.json"});
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_THAT(r.out, HasSubstr("\"events_per_estimate\": 10000"));
+  EXPECT_THAT(r.out, HasSubstr("\"events_per_estimate\": 20000"));
 }
 
 TEST(Cli, MissingConfigFileIsAUsageError) {
@@ -62,8 +63,8 @@ TEST(Cli, RunRefusesNonEmptyOutputDirAndChangesNothing) {
   const fs::path out = dir / "out";
   fs::create_directories(out);
   io::write_file_atomic(out / "keep.txt", "precious");
-  const auto r = test::run_cli({"run", "--config", std::string(ESVO_SOURCE_DIR) + "/configs/demo.json", "--output",
-                                out.string(), "--input", "/nonexistent"});
+  const auto r = test::run_cli({"run", "--config", std::string(ESVO_SOURCE_DIR) + "/configs/mvsec_indoor_flying.json",
+                                "--output", out.string(), "--input", "/nonexistent"});
   EXPECT_EQ(r.exit_code, cli::kExitUsage);
   EXPECT_THAT(r.err, HasSubstr("not empty"));
   std::size_t n = 0;

@@ -137,7 +137,7 @@ TEST(RunConfig, NotJsonIsAConfigError) {
 }
 
 TEST(RunConfig, ShippedConfigsAreValid) {
-  for (const char* name : {"mvsec_indoor_flying.json", "dsec_zurich_city.json", "demo.json", "defaults.json"}) {
+  for (const char* name : {"mvsec_indoor_flying.json", "dsec_zurich_city.json", "defaults.json"}) {
     SCOPED_TRACE(name);
     EXPECT_NO_THROW((void)load_run_config(std::filesystem::path(ESVO_SOURCE_DIR) / "configs" / name));
   }
