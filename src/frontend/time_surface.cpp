@@ -11,6 +11,13 @@ namespace {
 // Patches whose standard deviation is below this are flat: no reliable match (tau lies in [0, 1]).
 constexpr double kFlatNorm = 1e-4;
 
+// Bilinear interpolation of the four values of a cell at (fx, fy) in [0, 1)².
+inline float bilerp(float t00, float t10, float t01, float t11, float fx, float fy) noexcept {
+  const float top = t00 + fx * (t10 - t00);
+  const float bottom = t01 + fx * (t11 - t01);
+  return top + fy * (bottom - top);
+}
+
 }  // namespace
 
 double zncc(const float* a, const float* b, int n) noexcept {
@@ -150,6 +157,18 @@ float RectifiedTimeSurface::tau_raw(const ArcStarDetector& maps, std::int64_t t_
   return exp_table_[k] + frac * (exp_table_[k + 1] - exp_table_[k]);
 }
 
+float RectifiedTimeSurface::tau_branch_free(std::int64_t dt, bool valid) const noexcept {
+  constexpr double kLimit = kExpRange * kExpSteps;
+  const double x = static_cast<double>(dt) * inv_decay_ * kExpSteps;
+  const double xc = std::min(x, kLimit);  // table index <= kLimit (the table has kLimit + 2 entries)
+  const int k = static_cast<int>(xc);     // = the size_t conversion of tau_raw(), without its branches
+  const float frac = static_cast<float>(xc - static_cast<double>(k));
+  const float value = exp_table_[static_cast<std::size_t>(k)] +
+                      frac * (exp_table_[static_cast<std::size_t>(k) + 1] - exp_table_[static_cast<std::size_t>(k)]);
+  // value * 1 = value, value * 0 = +0 (what tau_raw() returns): a select the compiler keeps branch-free
+  return value * static_cast<float>(valid & (x < kLimit));
+}
+
 float RectifiedTimeSurface::tau(const ArcStarDetector& maps, std::int64_t t_us, std::size_t j) const noexcept {
   if (bilinear_) {
     const std::int32_t c = cell_index_[j];
@@ -157,11 +176,8 @@ float RectifiedTimeSurface::tau(const ArcStarDetector& maps, std::int64_t t_us, 
     const auto p = static_cast<std::size_t>(c);
     const auto rw = static_cast<std::size_t>(raw_width_);
     const float fx = cell_fx_[j], fy = cell_fy_[j];
-    const float t00 = tau_raw(maps, t_us, p), t10 = tau_raw(maps, t_us, p + 1);
-    const float t01 = tau_raw(maps, t_us, p + rw), t11 = tau_raw(maps, t_us, p + rw + 1);
-    const float top = t00 + fx * (t10 - t00);
-    const float bottom = t01 + fx * (t11 - t01);
-    return top + fy * (bottom - top);
+    return bilerp(tau_raw(maps, t_us, p), tau_raw(maps, t_us, p + 1), tau_raw(maps, t_us, p + rw),
+                  tau_raw(maps, t_us, p + rw + 1), fx, fy);
   }
   const std::int32_t i = raw_index_[j];
   return i >= 0 ? tau_raw(maps, t_us, static_cast<std::size_t>(i)) : 0.0F;
@@ -190,8 +206,6 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
   float* dst = smooth_ ? tau_.data() : value_.data();
   const ArcStarDetector& maps = *frame_maps_;
   const std::int64_t t_us = frame_t_;
-  const float* table = exp_table_.data();
-  constexpr double kLimit = kExpRange * kExpSteps;
   const std::size_t prefetch_ahead = 16;
   if (bilinear_) {
     // tau of the raw rows under this row of tiles, once per raw pixel; then tau()'s interpolation.
@@ -205,13 +219,8 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
     const auto rw = static_cast<std::size_t>(raw_width_);
     const std::size_t base = static_cast<std::size_t>(lo) * rw;
     const std::size_t n = static_cast<std::size_t>(hi - lo + 1) * rw;
-    for (std::size_t k = 0; k < n; ++k) {  // tau_raw() without branches, as below
-      const std::int64_t dt = std::max<std::int64_t>(t_us - maps.t_latest(base + k), 0);
-      const double x = static_cast<double>(dt) * inv_decay_ * kExpSteps;
-      const double xc = std::min(x, kLimit);
-      const int e = static_cast<int>(xc);
-      const float frac = static_cast<float>(xc - static_cast<double>(e));
-      raw_tau_[k] = (table[e] + frac * (table[e + 1] - table[e])) * static_cast<float>(x < kLimit);
+    for (std::size_t k = 0; k < n; ++k) {
+      raw_tau_[k] = tau_branch_free(std::max<std::int64_t>(t_us - maps.t_latest(base + k), 0), true);
     }
     for (int v = ty * kTileH; v < v_end; ++v) {
       const std::size_t row = static_cast<std::size_t>(v) * static_cast<std::size_t>(w);
@@ -223,16 +232,12 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
           continue;
         }
         const float* p = raw_tau_.data() + (static_cast<std::size_t>(c) - base);
-        const float fx = cell_fx_[j], fy = cell_fy_[j];
-        const float top = p[0] + fx * (p[1] - p[0]);
-        const float bottom = p[rw] + fx * (p[rw + 1] - p[rw]);
-        dst[j] = top + fy * (bottom - top);
+        dst[j] = bilerp(p[0], p[1], p[rw], p[rw + 1], cell_fx_[j], cell_fy_[j]);
       }
     }
     return;
   }
-  // tau() without branches (the pattern of old / recent / unmapped pixels is unpredictable): the
-  // same operations on the same values where tau() computes, selects where it returns 0.
+  // tau() without branches (the pattern of old / recent / unmapped pixels is unpredictable).
   for (int v = ty * kTileH; v < v_end; ++v) {
     const std::size_t row = static_cast<std::size_t>(v) * static_cast<std::size_t>(w);
     for (int u = tx * kTileW; u < u_end; ++u) {
@@ -243,14 +248,8 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
       }
       const std::int32_t i = raw_index_[j];
       const std::int64_t tl = maps.t_latest(static_cast<std::size_t>(i >= 0 ? i : 0));
-      const std::int64_t dt = std::max<std::int64_t>(t_us - tl, 0);  // no overflow: |t|, |tl| < 2^61
-      const double x = static_cast<double>(dt) * inv_decay_ * kExpSteps;
-      const double xc = std::min(x, kLimit);  // table index <= kLimit (the table has kLimit + 2 entries)
-      const int k = static_cast<int>(xc);     // = the size_t conversion of tau(), without its branches
-      const float frac = static_cast<float>(xc - static_cast<double>(k));
-      const float value = table[k] + frac * (table[k + 1] - table[k]);  // >= 0 (the table decreases)
-      // value * 1 = value, value * 0 = +0 (what tau() returns): a select the compiler keeps branch-free
-      dst[j] = value * static_cast<float>((i >= 0) & (x < kLimit));
+      // no overflow: |t|, |tl| < 2^61
+      dst[j] = tau_branch_free(std::max<std::int64_t>(t_us - tl, 0), i >= 0);
     }
   }
 }

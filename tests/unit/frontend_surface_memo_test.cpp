@@ -20,6 +20,32 @@ RectificationLut identity_lut(SensorSize size) {
   return RectificationLut(cam, SO3(), cam.intrinsics(), size);
 }
 
+// Mean and sum of squared deviations of the 5x5 window of `block` (cols wide) with top-left (q0, r0),
+// in the old block scan's order: row sums of 5 in doubles from 0, then the 5 row sums.
+struct WindowStats {
+  double mean = 0.0, ss = 0.0;
+};
+WindowStats reference_window(const std::vector<float>& block, int cols, int q0, int r0) {
+  double hs[kPatchSide], hq[kPatchSide];
+  for (int k = 0; k < kPatchSide; ++k) {
+    const float* row = block.data() + static_cast<std::ptrdiff_t>(r0 + k) * cols + q0;
+    double a = 0.0, b = 0.0;
+    for (int j = 0; j < kPatchSide; ++j) {
+      a += row[j];
+      b += static_cast<double>(row[j]) * row[j];
+    }
+    hs[k] = a;
+    hq[k] = b;
+  }
+  double sum = 0.0, sq = 0.0;
+  for (int k = 0; k < kPatchSide; ++k) {
+    sum += hs[k];
+    sq += hq[k];
+  }
+  const double mean = sum / kPatchSize;
+  return {mean, sq - sum * mean};
+}
+
 // Random events: every pixel fires a few times at random times in [0, span), some never.
 void random_maps(ArcStarDetector& maps, std::int64_t span_us, std::uint64_t seed) {
   const SensorSize s = maps.sensor();
@@ -76,27 +102,9 @@ TEST_P(SurfaceMemo, ValuesAndWindowSumsAreThoseOfBlocks) {
     mismatches = 0;
     for (int v = m; v < s.height_px - m; ++v) {
       for (int u = m; u < s.width_px - m; ++u) {
-        // Row sums of 5, then 5 row sums, in doubles from 0 (the old scan's order).
-        double hs[kPatchSide], hq[kPatchSide];
-        for (int k = 0; k < kPatchSide; ++k) {
-          const float* row = block.data() + static_cast<std::ptrdiff_t>(v - kPatchRadius + k - v0) * cols +
-                             (u - kPatchRadius - u0);
-          double a = 0.0, b = 0.0;
-          for (int j = 0; j < kPatchSide; ++j) {
-            a += row[j];
-            b += static_cast<double>(row[j]) * row[j];
-          }
-          hs[k] = a;
-          hq[k] = b;
-        }
-        double sum = 0.0, sq = 0.0;
-        for (int k = 0; k < kPatchSide; ++k) {
-          sum += hs[k];
-          sq += hq[k];
-        }
-        const double mean = sum / kPatchSize;
+        const WindowStats w = reference_window(block, cols, u - kPatchRadius - u0, v - kPatchRadius - v0);
         const std::ptrdiff_t i = sv.index(u, v);
-        if (!same_bits(sv.mean[i], mean) || !same_bits(sv.ss[i], sq - sum * mean)) ++mismatches;
+        if (!same_bits(sv.mean[i], w.mean) || !same_bits(sv.ss[i], w.ss)) ++mismatches;
       }
     }
     EXPECT_EQ(mismatches, 0) << "window sums, t " << t;
@@ -125,24 +133,7 @@ INSTANTIATE_TEST_SUITE_P(Smoothing, SurfaceMemo, ::testing::Values(DescriptorSmo
 
 // The ZNCC of a descriptor with the 5x5 window of `block` at (q0, r0), as the old block scorer computed it.
 double reference_score(const Descriptor& d, const std::vector<float>& block, int cols, int q0, int r0) {
-  double hs[kPatchSide], hq[kPatchSide];
-  for (int k = 0; k < kPatchSide; ++k) {
-    const float* row = block.data() + static_cast<std::ptrdiff_t>(r0 + k) * cols + q0;
-    double a = 0.0, b = 0.0;
-    for (int j = 0; j < kPatchSide; ++j) {
-      a += row[j];
-      b += static_cast<double>(row[j]) * row[j];
-    }
-    hs[k] = a;
-    hq[k] = b;
-  }
-  double sum = 0.0, sq = 0.0;
-  for (int k = 0; k < kPatchSide; ++k) {
-    sum += hs[k];
-    sq += hq[k];
-  }
-  const double mean = sum / kPatchSize;
-  const double ss = sq - sum * mean;
+  const auto [mean, ss] = reference_window(block, cols, q0, r0);
   if (ss <= 1e-8 * kPatchSize) return 0.0;
   double dsum = 0.0;
   for (const float v : d) dsum += v;

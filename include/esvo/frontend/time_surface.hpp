@@ -126,6 +126,8 @@ class RectifiedTimeSurface {
   void begin_frame(const ArcStarDetector& maps, std::int64_t t_us) const;
   [[nodiscard]] float tau(const ArcStarDetector& maps, std::int64_t t_us, std::size_t j) const noexcept;
   [[nodiscard]] float tau_raw(const ArcStarDetector& maps, std::int64_t t_us, std::size_t pixel) const noexcept;
+  // tau_raw()'s value for an age dt >= 0 without branches; 0 unless `valid` (same bits as tau_raw()).
+  [[nodiscard]] float tau_branch_free(std::int64_t dt, bool valid) const noexcept;
   void ensure_tau(int tx, int ty) const;
   void ensure_values(int tx, int ty) const;
   void ensure_windows(int tx, int ty) const;
