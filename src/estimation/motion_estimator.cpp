@@ -168,6 +168,17 @@ MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const Rectif
   }
 
   gather(points, inliers, &inlier_points);
+  if (config.pose_solver.refinement == Refinement::Joint) {
+    // Motion and points together on the final inliers (the inlier set stays as selected).
+    const SolverResult joint = refine_joint(inlier_points, camera, T, config.pose_solver.max_iterations,
+                                            config.pose_solver.convergence_step);
+    est.gn_iterations += joint.iterations;
+    if (!joint.ok() || !is_finite(joint.T_cur_prev)) {
+      est.status = EstimateStatus::SolverFailed;
+      return est;
+    }
+    T = joint.T_cur_prev;
+  }
   const double cost = reprojection_cost(inlier_points, camera, T);
   est.rmse_px = std::sqrt(cost / (2.0 * static_cast<double>(inlier_points.size())));
   est.inlier_indices.reserve(inliers.size());

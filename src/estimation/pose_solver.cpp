@@ -2,6 +2,10 @@
 
 #include <cmath>
 #include <limits>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Cholesky>
 
 
 namespace esvo::estimation {
@@ -215,6 +219,156 @@ SolverResult solve_pose(std::span<const StereoPoint> points, const RectifiedSter
   result.T_cur_prev = SE3(to_so3(R), t);
   result.cost = cost;
   result.iterations = iterations;
+  return result;
+}
+
+namespace {
+
+// Prediction of both rectified views of point p (current-frame coordinates) and its Jacobian d/dp.
+struct StereoProjection {
+  Vec4 pred;
+  Eigen::Matrix<double, 4, 3> J;  // d pred / d p
+};
+
+bool project_stereo(const RectifiedStereoCamera& camera, const Vec3& p, StereoProjection* out) noexcept {
+  const double z = p.z();
+  if (!(z >= kMinProjectionDepthM)) return false;
+  const double inv_z = 1.0 / z;
+  const double f = camera.f;
+  const double xl = p.x() * inv_z;
+  const double xr = (p.x() - camera.baseline_m) * inv_z;
+  const double yn = p.y() * inv_z;
+  out->pred(0) = f * xl + camera.cx;
+  out->pred(1) = f * yn + camera.cy;
+  out->pred(2) = f * xr + camera.cx;
+  out->pred(3) = out->pred(1);
+  const double fz = f * inv_z;
+  out->J.setZero();
+  out->J(0, 0) = fz;
+  out->J(0, 2) = -fz * xl;
+  out->J(1, 1) = fz;
+  out->J(1, 2) = -fz * yn;
+  out->J(2, 0) = fz;
+  out->J(2, 2) = -fz * xr;
+  out->J(3, 1) = fz;
+  out->J(3, 2) = -fz * yn;
+  return true;
+}
+
+// Cost of the joint problem at (R, t, X); +inf if a point cannot be projected in either frame.
+double joint_cost(std::span<const StereoPoint> points, const std::vector<Vec3>& X, const RectifiedStereoCamera& camera,
+                  const Mat3& R, const Vec3& t) noexcept {
+  double cost = 0.0;
+  StereoProjection pr;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (!project_stereo(camera, X[i], &pr)) return kInf;
+    cost += (points[i].obs_prev - pr.pred).squaredNorm();
+    if (!project_stereo(camera, R * X[i] + t, &pr)) return kInf;
+    cost += (points[i].obs_cur - pr.pred).squaredNorm();
+  }
+  return std::isfinite(cost) ? cost : kInf;
+}
+
+// The Gauss-Newton step of the joint problem: δ (motion) and ΔX_i, by the Schur complement.
+bool joint_step(std::span<const StereoPoint> points, const std::vector<Vec3>& X, const RectifiedStereoCamera& camera,
+                const Mat3& R, const Vec3& t, Vec6* delta, std::vector<Vec3>* dX) {
+  Mat6 S = Mat6::Zero();
+  Vec6 g = Vec6::Zero();
+  const std::size_t n = points.size();
+  // Per point: H_XX^-1, H_pX, b_X (kept for the back-substitution).
+  std::vector<Mat3> HXX_inv(n);
+  std::vector<Eigen::Matrix<double, 6, 3>> HpX(n);
+  std::vector<Vec3> bX(n);
+  StereoProjection prev;
+  StereoProjection cur;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!project_stereo(camera, X[i], &prev)) return false;
+    const Vec3 p = R * X[i] + t;
+    if (!project_stereo(camera, p, &cur)) return false;
+    const Vec4 r_prev = points[i].obs_prev - prev.pred;
+    const Vec4 r_cur = points[i].obs_cur - cur.pred;
+    // d pred_cur / d δ = J_cur [I | -p^]; d pred_cur / d X = J_cur R; d pred_prev / d X = J_prev.
+    Eigen::Matrix<double, 4, 6> J_motion;
+    J_motion.leftCols<3>() = cur.J;
+    J_motion.rightCols<3>() = -cur.J * hat(p);
+    const Eigen::Matrix<double, 4, 3> J_point = cur.J * R;
+    S.noalias() += J_motion.transpose() * J_motion;
+    g.noalias() += J_motion.transpose() * r_cur;
+    const Mat3 HXX = prev.J.transpose() * prev.J + J_point.transpose() * J_point;
+    HpX[i].noalias() = J_motion.transpose() * J_point;
+    bX[i].noalias() = prev.J.transpose() * r_prev + J_point.transpose() * r_cur;
+    const Eigen::LDLT<Mat3> ldlt(HXX);
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) return false;
+    HXX_inv[i] = ldlt.solve(Mat3::Identity());
+    S.noalias() -= HpX[i] * HXX_inv[i] * HpX[i].transpose();
+    g.noalias() -= HpX[i] * (HXX_inv[i] * bX[i]);
+  }
+  if (!solve_ldlt6(S, g, kRelativePivotTolerance, delta)) return false;
+  dX->resize(n);
+  for (std::size_t i = 0; i < n; ++i) (*dX)[i] = HXX_inv[i] * (bX[i] - HpX[i].transpose() * *delta);
+  return true;
+}
+
+}  // namespace
+
+SolverResult refine_joint(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const SE3& T_init,
+                          int max_iterations, double convergence_step, std::vector<Vec3>* X_out,
+                          int max_step_halvings) {
+  SolverResult result;
+  result.T_cur_prev = is_finite(T_init) ? T_init : SE3();
+  std::vector<Vec3> X(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) X[i] = points[i].X_prev;
+  if (X_out != nullptr) *X_out = X;
+  if (points.size() < 3 || !is_finite(T_init)) return result;
+
+  Mat3 R = T_init.rotation_matrix();
+  Vec3 t = T_init.translation();
+  double cost = joint_cost(points, X, camera, R, t);
+  result.cost = cost;
+  if (!std::isfinite(cost)) return result;
+
+  std::vector<Vec3> dX;
+  std::vector<Vec3> X_new(points.size());
+  Mat3 R_new;
+  Vec3 t_new;
+  SolverStatus status = SolverStatus::MaxIterations;
+  std::uint32_t iterations = 0;
+  for (int it = 0; it < max_iterations; ++it) {
+    Vec6 delta;
+    if (!joint_step(points, X, camera, R, t, &delta, &dX)) return result;
+    ++iterations;
+    const bool small = delta.norm() < convergence_step;
+    bool accepted = false;
+    double scale = 1.0;
+    for (int h = 0; h <= max_step_halvings; ++h) {
+      apply_update(scale * delta, R, t, &R_new, &t_new);
+      for (std::size_t i = 0; i < X.size(); ++i) X_new[i] = X[i] + scale * dX[i];
+      const double cost_new = joint_cost(points, X_new, camera, R_new, t_new);
+      if (cost_new <= cost) {
+        accepted = true;
+        R = R_new;
+        t = t_new;
+        X.swap(X_new);
+        cost = cost_new;
+        break;
+      }
+      scale *= 0.5;
+    }
+    if (small) {
+      status = SolverStatus::Converged;
+      break;
+    }
+    if (!accepted) {
+      status = SolverStatus::Stalled;
+      break;
+    }
+  }
+  if (!R.allFinite() || !t.allFinite()) return result;
+  result.status = status;
+  result.T_cur_prev = SE3(to_so3(R), t);
+  result.cost = cost;
+  result.iterations = iterations;
+  if (X_out != nullptr) *X_out = std::move(X);
   return result;
 }
 

@@ -25,6 +25,7 @@ void triangulate_quads(const std::vector<QuadMatch>& quads, const RectifiedStere
     const QuadMatch& q = quads[i];
     if (const auto X = triangulate_quad(q, camera, config)) {
       out->push_back({*X, Vec4(q.cur_left.x(), q.cur_left.y(), q.cur_right.x(), q.cur_right.y()),
+                      Vec4(q.prev_left.x(), q.prev_left.y(), q.prev_right.x(), q.prev_right.y()),
                       static_cast<std::uint32_t>(i)});
     }
   }

@@ -242,5 +242,115 @@ TEST(PoseSolver, NonFiniteStartFailsWithAFinitePose) {
   EXPECT_TRUE(test::is_finite_pose(res.T_cur_prev));
 }
 
+// ---- Joint (two-view bundle adjustment) refinement ----
+
+// The joint cost of (T, X): all four observations of every point (pose_solver.hpp).
+double joint_cost_of(const std::vector<StereoPoint>& pts, const RectifiedStereoCamera& cam, const SE3& T,
+                     const std::vector<Vec3>& X) {
+  double c = 0.0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const Vec3 p = T * X[i];
+    const Vec4 prev(cam.project_left(X[i]).x(), cam.project_left(X[i]).y(), cam.project_right(X[i]).x(),
+                    cam.project_right(X[i]).y());
+    const Vec4 cur(cam.project_left(p).x(), cam.project_left(p).y(), cam.project_right(p).x(),
+                   cam.project_right(p).y());
+    c += (pts[i].obs_prev - prev).squaredNorm() + (pts[i].obs_cur - cur).squaredNorm();
+  }
+  return c;
+}
+
+TEST(JointRefinement, RecoversMotionAndPointsWithoutNoise) {
+  for (const bool dsec : {false, true}) {
+    test::PoseProblemOptions o = dsec ? test::dsec_like(40, 0.0) : test::mvsec_like(40, 0.0);
+    o.noise_px = 0.0;
+    const test::PoseProblem p = test::make_pose_problem(o);
+    const std::vector<StereoPoint> pts = points_of(p);
+    const SE3 start = SE3(SO3::exp(Vec3(0.03, -0.02, 0.01)), Vec3(0.02, 0.01, -0.03)) * p.T_cur_prev;
+    std::vector<Vec3> X;
+    const SolverResult res = refine_joint(pts, p.camera, start, 30, 1e-10, &X);
+    ASSERT_TRUE(res.ok());
+    EXPECT_THAT(res.T_cur_prev, SE3Near(p.T_cur_prev, 1e-7, 1e-8)) << (dsec ? "dsec" : "mvsec");
+    EXPECT_LT(res.cost, 1e-12);
+    ASSERT_EQ(X.size(), pts.size());
+    for (std::size_t i = 0; i < pts.size(); ++i) EXPECT_LT((X[i] - pts[i].X_prev).norm(), 1e-7 * pts[i].X_prev.norm());
+  }
+}
+
+// With noise on all four views, the result is a stationary point of the joint cost (numeric
+// gradient in the motion and in every point vanishes) and costs no more than the motion-only fit
+// with the points where the previous stereo pair put them (a feasible point of the same problem).
+TEST(JointRefinement, ReachesAStationaryPointOfTheFullCost) {
+  const test::PoseProblem p = test::make_pose_problem(test::mvsec_like(30, 0.0));
+  const std::vector<StereoPoint> pts = points_of(p);
+  std::vector<Vec3> X;
+  const SolverResult res = refine_joint(pts, p.camera, SE3(), 50, 1e-12, &X);
+  ASSERT_TRUE(res.ok());
+  EXPECT_NEAR(res.cost, joint_cost_of(pts, p.camera, res.T_cur_prev, X), 1e-9 * res.cost);
+  std::vector<Vec3> X_fixed;
+  for (const StereoPoint& s : pts) X_fixed.push_back(s.X_prev);
+  const SolverResult motion_only = solve_pose(pts, p.camera, SE3(), 50, 1e-12);
+  ASSERT_TRUE(motion_only.ok());
+  EXPECT_LT(res.cost, joint_cost_of(pts, p.camera, motion_only.T_cur_prev, X_fixed));
+
+  const double h = 1e-6;
+  const double c0 = res.cost;
+  double max_grad = 0.0;
+  for (int k = 0; k < 6; ++k) {
+    Vec6 d = Vec6::Zero();
+    d(k) = h;
+    const double cp = joint_cost_of(pts, p.camera, SE3::exp(d) * res.T_cur_prev, X);
+    const double cm = joint_cost_of(pts, p.camera, SE3::exp(-d) * res.T_cur_prev, X);
+    max_grad = std::max(max_grad, std::abs(cp - cm) / (2.0 * h));
+  }
+  for (std::size_t i = 0; i < X.size(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      std::vector<Vec3> Xp = X, Xm = X;
+      Xp[i](k) += h;
+      Xm[i](k) -= h;
+      max_grad = std::max(max_grad, std::abs(joint_cost_of(pts, p.camera, res.T_cur_prev, Xp) -
+                                             joint_cost_of(pts, p.camera, res.T_cur_prev, Xm)) /
+                                        (2.0 * h));
+    }
+  }
+  // The gradient of a cost of ~c0 px² at a stationary point is zero up to the numeric error; a
+  // step of one thousandth of a pixel's worth in any variable already gives gradients ~c0 / 1e-3.
+  EXPECT_LT(max_grad, 1e-3) << "cost " << c0;
+}
+
+// Errors in variables: holding the noisy previous depths fixed shrinks a sideways translation that a
+// rotation can imitate (points at similar depths); refining the points with the motion does not.
+TEST(JointRefinement, RemovesTheShrinkOfNoisyDisparities) {
+  double ratio_motion = 0.0;
+  double ratio_joint = 0.0;
+  constexpr int kTrials = 40;
+  const double tx = 0.05;
+  for (int k = 0; k < kTrials; ++k) {
+    test::PoseProblemOptions o = test::mvsec_like(80, 0.0);
+    o.min_depth_m = 2.0;
+    o.max_depth_m = 4.0;
+    o.noise_px = 0.4;
+    o.T_cur_prev = SE3(SO3::exp(Vec3(0.0, 0.01, 0.0)), Vec3(tx, 0.0, 0.0));
+    o.seed = 100 + static_cast<std::uint64_t>(k);
+    const test::PoseProblem p = test::make_pose_problem(o);
+    const std::vector<StereoPoint> pts = points_of(p);
+    const SolverResult motion_only = solve_pose(pts, p.camera, SE3(), 50, 1e-12);
+    const SolverResult joint = refine_joint(pts, p.camera, motion_only.T_cur_prev, 50, 1e-12);
+    ASSERT_TRUE(motion_only.ok() && joint.ok()) << "trial " << k;
+    ratio_motion += motion_only.T_cur_prev.translation().x() / tx / kTrials;
+    ratio_joint += joint.T_cur_prev.translation().x() / tx / kTrials;
+  }
+  EXPECT_LT(ratio_motion, 0.95);
+  EXPECT_NEAR(ratio_joint, 1.0, 0.03);
+}
+
+TEST(JointRefinement, FailsOnTooFewPointsWithTheStartPose) {
+  const test::PoseProblem p = test::make_pose_problem(test::mvsec_like(2, 0.0));
+  const std::vector<StereoPoint> pts = points_of(p);
+  const SE3 start(SO3::exp(Vec3(0.0, 0.01, 0.0)), Vec3(0.01, 0.0, 0.0));
+  const SolverResult res = refine_joint(pts, p.camera, start, 10, 1e-10);
+  EXPECT_FALSE(res.ok());
+  EXPECT_THAT(res.T_cur_prev, SE3Near(start, 0.0, 0.0));
+}
+
 }  // namespace
 }  // namespace esvo::estimation

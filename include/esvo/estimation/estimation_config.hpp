@@ -25,9 +25,20 @@ struct RansacConfig {
   bool operator==(const RansacConfig&) const = default;
 };
 
+// What the final refinement on the inliers optimises.
+//   motion: the motion only; the 3D points stay where the previous stereo pair put them (libviso2).
+//   joint:  the motion and every inlier's 3D point together, on all four observations of its quad
+//           (a two-view stereo bundle adjustment). The previous disparities are noisy too: holding
+//           them fixed is an errors-in-variables fit that shrinks the translation, most of all the
+//           sideways one that a rotation can imitate when depths vary little.
+enum class Refinement { Motion, Joint };
+inline constexpr config::EnumNames<Refinement, 2> kRefinementNames{{
+    {"motion", Refinement::Motion}, {"joint", Refinement::Joint}}};
+
 struct PoseSolverConfig {
   int max_iterations = 20;            // Gauss-Newton iterations of each refinement on the inliers
   double convergence_step = 1e-8;     // stop when |δ| falls below this (libviso2: 1e-8)
+  Refinement refinement = Refinement::Motion;
   bool operator==(const PoseSolverConfig&) const = default;
 };
 
@@ -61,6 +72,8 @@ template <class V>
 void visit_fields(V& v, PoseSolverConfig& c) {
   v.field("max_iterations", c.max_iterations, "Gauss-Newton iterations per refinement", config::in_range(1, 1000));
   v.field("convergence_step", c.convergence_step, "stop when the update norm is below this", config::greater_than(0.0));
+  v.enumeration("refinement", c.refinement, kRefinementNames,
+                "final refinement on the inliers: motion (points fixed) or joint (motion and points, all four views)");
 }
 template <class V>
 void visit_fields(V& v, EstimationConfig& c) {

@@ -18,6 +18,10 @@
 //      refined pose, Gauss-Newton again on them, and the inliers recomputed once more at the final
 //      pose: these are the reported inlier_indices, rmse_px is over them. Fewer than min_inliers at
 //      any stage: TooFewInliers; a failed refinement: SolverFailed.
+//   4. With pose_solver.refinement = joint: the motion and the inliers' 3D points are refined
+//      together on all four observations of each quad (refine_joint, a two-view stereo bundle
+//      adjustment); the inlier set stays that of step 3, rmse_px is taken at the final motion with the
+//      previous-stereo points as in step 3.
 //
 // On failure T_cur_prev is the prior (finite; identity if the prior is not finite), so callers never
 // see NaN poses; the status says what happened and the pipeline applies its failure policy.

@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include "esvo/estimation/stereo_reprojection.hpp"
 
@@ -40,6 +41,17 @@ inline constexpr double kRelativePivotTolerance = 1e-12;
 // unspecified). The solver's own (specialised) accumulation, exposed for tests and diagnostics.
 [[nodiscard]] double normal_equations(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,
                                       const SE3& T_cur_prev, Mat6* H, Vec6* b) noexcept;
+
+// Two-view stereo bundle adjustment: minimises over T and the points X_i
+//   Σ_i |obs_prev_i - π(X_i)|² + |obs_cur_i - π(T X_i)|²     (π = both rectified views, 4 residuals)
+// from `T_init` and the points' X_prev, by Gauss-Newton with the points eliminated per iteration
+// (Schur complement: one 3×3 block per point, then the 6×6 reduced system). Same step control as
+// solve_pose (halving, Stalled, Converged on |δ| of the motion). `X_out` (optional) receives the
+// refined points. `cost` is the full cost above; Failed if the reduced system is singular.
+[[nodiscard]] SolverResult refine_joint(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,
+                                        const SE3& T_init, int max_iterations, double convergence_step,
+                                        std::vector<Vec3>* X_out = nullptr,
+                                        int max_step_halvings = kMaxStepHalvings);
 
 // Σ |r_i|² of `points` under T; +inf if a point lands behind the camera.
 [[nodiscard]] double reprojection_cost(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,

@@ -30,6 +30,7 @@ inline constexpr double kMinProjectionDepthM = 1e-6;
 struct StereoPoint {
   Vec3 X_prev = Vec3::Zero();
   Vec4 obs_cur = Vec4::Zero();  // (u_L, v_L, u_R, v_R) at the current time
+  Vec4 obs_prev = Vec4::Zero(); // (u_L, v_L, u_R, v_R) at the previous time (X_prev's stereo pair)
   std::uint32_t quad_index = 0; // index into the quads vector it came from
 };
 
