@@ -31,6 +31,12 @@ StereoFrontend::StereoFrontend(const StereoRig& rig, RectificationLut left_lut, 
 void StereoFrontend::process(CameraId camera, const EventChunk& chunk, std::size_t begin, std::size_t end) {
   ESVO_CHECK(begin <= end && end <= chunk.size()) << begin << ".." << end << " of " << chunk.size();
   Camera& c = cam(camera);
+  if (camera == CameraId::Right && config_.stereo.mode == StereoMode::DenseRow) {
+    // Dense row stereo reads only the right event maps, never its corners: no Arc* test there
+    // (the maps are updated exactly as with it; corners_right is then 0).
+    c.maps.update_range(chunk, begin, end);
+    return;
+  }
   const auto cap = static_cast<std::size_t>(config_.features.max_buffered_corners);
   c.maps.process_range(chunk, begin, end, [&](std::size_t i) {
     if (c.corners.size() >= cap) {
@@ -87,13 +93,7 @@ FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T
   if (config_.stereo.mode == StereoMode::Corners) {
     result.stats.corners_right = select_features(right_, lo, t_us, /*bucketing=*/false, &right_features_);
   } else {
-    right_features_.clear();
-    for (std::size_t k = right_.corners.size(); k-- > 0;) {
-      const std::int64_t t = right_.corners[k].t_us;
-      if (t >= t_us) continue;
-      if (t < lo) break;
-      ++result.stats.corners_right;
-    }
+    right_features_.clear();  // dense row stereo: no right corners are detected (corners_right = 0)
   }
 
   cur_.clear();

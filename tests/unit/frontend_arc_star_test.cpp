@@ -175,6 +175,42 @@ TEST(ArcStar, LargeSensorHasNoHardCodedSize) {
   EXPECT_TRUE(d.process(t, 1270, 710, true));
 }
 
+TEST(ArcStar, UpdateLeavesTheMapsOfProcess) {
+  // update()/update_range() (the maps without the corner test) against process()/process_range():
+  // every t_last / t_ref equal and the same generation, on random events with bursts and polarity
+  // changes (so that the filter both passes and blocks).
+  Rng rng(5);
+  const SensorSize size{24, 20};
+  EventChunk chunk;
+  std::int64_t t = 0;
+  for (int i = 0; i < 20'000; ++i) {
+    t += static_cast<std::int64_t>(rng.uniform_index(30'000));
+    chunk.push_back({t, static_cast<std::uint16_t>(rng.uniform_index(24)), static_cast<std::uint16_t>(rng.uniform_index(20)),
+                     static_cast<std::int8_t>(rng.uniform_index(2) == 0 ? -1 : 1)});
+  }
+  ArcStarDetector full(size, kKappa), maps_only(size, kKappa);
+  std::size_t corners = 0;
+  full.process_range(chunk, 0, chunk.size(), [&](std::size_t) { ++corners; });
+  maps_only.update_range(chunk, 0, chunk.size() / 2);
+  for (std::size_t i = chunk.size() / 2; i < chunk.size(); ++i) {
+    maps_only.update(chunk.t_us[i], chunk.x[i], chunk.y[i], chunk.polarity[i] > 0);
+  }
+  EXPECT_GT(corners, 0u);
+  EXPECT_EQ(maps_only.generation(), full.generation());
+  int ref_differs_from_last = 0;
+  for (int y = 0; y < size.height_px; ++y) {
+    for (int x = 0; x < size.width_px; ++x) {
+      for (const bool p : {false, true}) {
+        ASSERT_EQ(maps_only.t_last(x, y, p), full.t_last(x, y, p)) << x << "," << y;
+        ASSERT_EQ(maps_only.t_ref(x, y, p), full.t_ref(x, y, p)) << x << "," << y;
+        ref_differs_from_last += full.t_ref(x, y, p) != full.t_last(x, y, p) ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_GT(ref_differs_from_last, 0);  // the filter blocked some events
+  EXPECT_THROW(maps_only.update(1, 24, 0, true), DataError);
+}
+
 // A contiguous arc of `len` equal new values starting at `start` (cyclic), older values elsewhere.
 template <int N>
 std::array<std::int64_t, N> arc(int start, int len) {

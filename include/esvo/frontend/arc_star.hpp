@@ -183,6 +183,43 @@ class ArcStarDetector {
   }
   static constexpr std::size_t kPrefetchDistance = 8;
 
+  // The map updates of process() without the corner test (for a camera whose corners nobody uses):
+  // t_last, and t_ref through the filter, end exactly as after process() on the same events (same
+  // generation too); only no corner is reported. Same DataError for an event outside the sensor.
+  void update(std::int64_t t, int x, int y, bool positive) {
+    if (static_cast<unsigned>(x) >= static_cast<unsigned>(width_) ||
+        static_cast<unsigned>(y) >= static_cast<unsigned>(height_)) {
+      throw_out_of_range(x, y);
+    }
+    const std::size_t pixel = flat(x, y);
+    const int p = positive ? 1 : 0;
+    ++generation_;
+    std::int64_t* last = &t_last_[2 * pixel];
+    const std::int64_t mine = last[p];
+    const std::int64_t other = last[1 - p];
+    last[p] = t;
+    if (t > mine + filter_ticks_ || other > mine) t_ref_[p][pixel] = t;
+  }
+  // update() on events [begin, end) of `chunk` in order (the map lines prefetched ahead, as in
+  // process_range()).
+  void update_range(const EventChunk& chunk, std::size_t begin, std::size_t end) {
+    const std::int64_t* t = chunk.t_us.data();
+    const std::uint16_t* xs = chunk.x.data();
+    const std::uint16_t* ys = chunk.y.data();
+    const std::int8_t* ps = chunk.polarity.data();
+    for (std::size_t i = begin; i < end; ++i) {
+      if (i + kPrefetchDistance < end) {
+        const std::size_t a = i + kPrefetchDistance;
+        if (xs[a] < width_ && ys[a] < height_) {
+          const std::size_t pixel = flat(xs[a], ys[a]);
+          prefetch_line(&t_last_[2 * pixel]);
+          prefetch_line(&t_ref_[ps[a] > 0 ? 1 : 0][pixel]);
+        }
+      }
+      update(t[i], xs[i], ys[i], ps[i] > 0);
+    }
+  }
+
   [[nodiscard]] const SensorSize& sensor() const noexcept { return sensor_; }
   [[nodiscard]] std::int64_t filter_ticks() const noexcept { return filter_ticks_; }
   // Latest event time of either polarity at flat pixel index y * W + x (kLongAgo if none).

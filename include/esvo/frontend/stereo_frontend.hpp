@@ -19,6 +19,9 @@
 
 namespace esvo::frontend {
 
+// corners_left / corners_right: the Arc* corners of each camera in the frame's corner window. With
+// stereo.mode = dense_row the right camera's Arc* test is not run (its corners are never used; its
+// event maps are updated all the same), so corners_right is 0 there.
 struct FrameStats {
   std::uint32_t corners_left = 0, corners_right = 0, features_left = 0, stereo_matches = 0,
                 temporal_matches = 0, circular_matches = 0;
@@ -36,7 +39,7 @@ class StereoFrontend {
                  const FrontendConfig& config);
 
   // Feeds events [begin, end) of one camera's chunk, in time order (updates the event maps, runs
-  // Arc*, keeps the corners). Throws DataError for an event outside the sensor.
+  // Arc*, keeps the corners; the right camera in stereo.mode dense_row: the maps only). Throws DataError for an event outside the sensor.
   void process(CameraId camera, const EventChunk& chunk, std::size_t begin, std::size_t end);
 
   // Builds the frame at estimate time t_us (all events with t < t_us have been processed): selects

@@ -54,7 +54,7 @@ struct EstimateRecord {
   std::string status;                  // "ok", "held", "failed:<reason>"
   std::uint32_t left_events = 0;       // left events since the previous estimate
   std::uint32_t corners_left = 0;
-  std::uint32_t corners_right = 0;
+  std::uint32_t corners_right = 0;     // 0 with stereo.mode dense_row (no right Arc*, FrameStats)
   std::uint32_t stereo_matches = 0;
   std::uint32_t temporal_matches = 0;
   std::uint32_t circular_matches = 0;
