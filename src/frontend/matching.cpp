@@ -375,6 +375,46 @@ class WindowScorer {
       offer(dots[q], u_lo + q, v, best, bu, bv);
     }
   }
+  // Whether a window centred at (u, v), u in [u_lo, u_hi] outside [skip_lo, skip_hi], has
+  // score(dots[u - u_lo], u, v) >= thr, for thr > 0. The branch-free candidate test (with the bound
+  // thr^2 (1 - 1e-12), as in offer()) only rules out windows whose score is below thr; the others
+  // are scored exactly, so the answer is that of scoring every window.
+  [[nodiscard]] bool any_at_least(const float* dots, int u_lo, int u_hi, int v, double thr, int skip_lo,
+                                  int skip_hi) const noexcept {
+    const int n = u_hi - u_lo + 1;
+    if (n > kMaxRowWindows) {
+      for (int k = 0; k < n; ++k) {
+        const int u = u_lo + k;
+        if (u >= skip_lo && u <= skip_hi) continue;
+        if (score(dots[k], u, v) >= thr) return true;
+      }
+      return false;
+    }
+    const double* mean = sv_.mean + sv_.index(u_lo, v);
+    const double* ss = sv_.ss + sv_.index(u_lo, v);
+    const double bb = thr * thr * (1.0 - 1e-12);
+    const double dsum = dsum_;
+    std::array<std::uint8_t, kMaxRowWindows / 4> group{};
+    bool kept = false;
+    static const RowCandidatesFn candidates = row_candidates_kernel();
+    int k = candidates(dots, mean, ss, bb, dsum, n, group.data(), &kept);
+    for (; k < n; ++k) {
+      const double num = static_cast<double>(dots[k]) - mean[k] * dsum;
+      const bool c = (ss[k] > kFlatSs) & (num > 0.0) & (num * num > bb * ss[k]);
+      group[static_cast<std::size_t>(k / 4)] |= static_cast<std::uint8_t>(c ? 1 << (k % 4) : 0);
+      kept = kept || c;
+    }
+    if (!kept) return false;
+    for (int g = 0; g < (n + 3) / 4; ++g) {
+      for (unsigned bits = group[static_cast<std::size_t>(g)]; bits != 0; bits &= bits - 1) {
+        const int q = 4 * g + __builtin_ctz(bits);
+        const int u = u_lo + q;
+        if (u >= skip_lo && u <= skip_hi) continue;
+        if (score(dots[q], u, v) >= thr) return true;
+      }
+    }
+    return false;
+  }
 
  private:
   static constexpr int kMaxRowWindows = 256;
@@ -570,11 +610,13 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
   const SurfaceView sv = right_surface.windows(right_maps, t_us, uc - d_hi, v_lo, uc - d_lo, v_hi);
   const WindowScorer scorer(left.desc, sv);
   const int nd = d_hi - d_lo + 1;
-  scratch->dots.resize(static_cast<std::size_t>(nd));
-  float* dots = scratch->dots.data();  // dots[u - (uc - d_hi)]
+  scratch->dots.resize(static_cast<std::size_t>(nd) * static_cast<std::size_t>(v_hi - v_lo + 1));
+  // dots of row v: dots + (v - v_lo) * nd, [u - (uc - d_hi)]
+  auto row_dots = [&](int v) { return scratch->dots.data() + static_cast<std::ptrdiff_t>(v - v_lo) * nd; };
   double best = -std::numeric_limits<double>::infinity();
   int best_u = 0, best_v = 0;
   for (int v = v_lo; v <= v_hi; ++v) {
+    float* dots = row_dots(v);
     scorer.dots(v, uc - d_hi, uc - d_lo, dots);
     // d ascending = u descending
     scorer.offer_row(dots, uc - d_hi, uc - d_lo, v, /*descending=*/true, &best, &best_u, &best_v);
@@ -583,15 +625,25 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
   const int best_d = uc - best_u;
   if (config.max_second_ratio < 1.0) {
     // Uniqueness: the best score more than 2 px away from the winner (every row), computed only here
-    // (the scan above skips windows that cannot win).
-    double second = -std::numeric_limits<double>::infinity();
-    for (int v = v_lo; v <= v_hi; ++v) {
-      for (int d = d_lo; d <= d_hi; ++d) {
-        if (std::abs(d - best_d) <= 2) continue;
-        second = std::max(second, scorer.score(uc - d, v));
+    // (the scan above skips windows that cannot win): rejected if it reaches ratio * best.
+    const double thr = config.max_second_ratio * best;
+    if (thr > 0.0) {
+      // Only whether some window reaches thr matters (the dot products of the scan, kept per row).
+      for (int v = v_lo; v <= v_hi; ++v) {
+        if (scorer.any_at_least(row_dots(v), uc - d_hi, uc - d_lo, v, thr, best_u - 2, best_u + 2)) {
+          return std::nullopt;
+        }
       }
+    } else {
+      double second = -std::numeric_limits<double>::infinity();
+      for (int v = v_lo; v <= v_hi; ++v) {
+        for (int d = d_lo; d <= d_hi; ++d) {
+          if (std::abs(d - best_d) <= 2) continue;
+          second = std::max(second, scorer.score(uc - d, v));
+        }
+      }
+      if (second >= thr) return std::nullopt;
     }
-    if (second >= config.max_second_ratio * best) return std::nullopt;
   }
   double d_sub = best_d;
   Vec2 shift;
