@@ -5,6 +5,11 @@
 
 #include "esvo/common/check.hpp"
 
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#define ESVO_TAU_SIMD 1
+#endif
+
 namespace esvo::frontend {
 namespace {
 
@@ -17,6 +22,75 @@ inline float bilerp(float t00, float t10, float t01, float t11, float fx, float 
   const float bottom = t01 + fx * (t11 - t01);
   return top + fy * (bottom - top);
 }
+
+#if defined(ESVO_TAU_SIMD)
+// GCC 12 warns inside its own AVX-512 headers (_mm512_undefined_* operands of masked builtins).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+// The loops of ensure_tau()'s bilinear path in vector lanes, chosen at run time where the CPU
+// has them. Every lane does exactly the IEEE operations of the scalar code (tau_branch_free(),
+// bilerp(); the build has -ffp-contract=off and these targets no FMA), so the values are bit-identical.
+
+// out[k] = tau_branch_free(max(t_us - t_latest(first + k), 0), true) for k in [0, n).
+[[gnu::target("avx2,avx512f,avx512dq,avx512vl")]] std::size_t raw_tau_avx512(
+    const std::int64_t* t_last, std::size_t first, std::size_t n, std::int64_t t_us, double inv_decay,
+    double steps, double limit, const float* table, float* out) noexcept {
+  const __m512i even = _mm512_setr_epi64(0, 2, 4, 6, 8, 10, 12, 14);
+  const __m512i odd = _mm512_setr_epi64(1, 3, 5, 7, 9, 11, 13, 15);
+  const __m512i vt = _mm512_set1_epi64(t_us), zero = _mm512_setzero_si512();
+  const __m512d vinv = _mm512_set1_pd(inv_decay), vsteps = _mm512_set1_pd(steps), vlimit = _mm512_set1_pd(limit);
+  const __m256 one = _mm256_set1_ps(1.0F);
+  std::size_t k = 0;
+  for (; k + 8 <= n; k += 8) {
+    const std::int64_t* p = t_last + 2 * (first + k);
+    const __m512i a = _mm512_loadu_si512(p), b = _mm512_loadu_si512(p + 8);
+    const __m512i latest = _mm512_max_epi64(_mm512_permutex2var_epi64(a, even, b), _mm512_permutex2var_epi64(a, odd, b));
+    const __m512i dt = _mm512_max_epi64(_mm512_sub_epi64(vt, latest), zero);
+    const __m512d x = _mm512_mul_pd(_mm512_mul_pd(_mm512_cvtepi64_pd(dt), vinv), vsteps);
+    // std::min(x, limit) = limit < x ? limit : x
+    const __m512d xc = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(vlimit, x, _CMP_LT_OQ), x, vlimit);
+    const __m256i ki = _mm512_cvttpd_epi32(xc);
+    const __m256 frac = _mm512_cvtpd_ps(_mm512_sub_pd(xc, _mm512_cvtepi32_pd(ki)));
+    const __m256 t0 = _mm256_i32gather_ps(table, ki, 4), t1 = _mm256_i32gather_ps(table + 1, ki, 4);
+    const __m256 value = _mm256_add_ps(t0, _mm256_mul_ps(frac, _mm256_sub_ps(t1, t0)));
+    const __m256 scale = _mm256_maskz_mov_ps(_mm512_cmp_pd_mask(x, vlimit, _CMP_LT_OQ), one);
+    _mm256_storeu_ps(out + k, _mm256_mul_ps(value, scale));
+  }
+  return k;
+}
+
+// dst[q] = bilerp of the cell of rect pixel q (cell[q] < 0: 0) for q in [0, n); `tau` is the raw tau
+// of raw pixels from `base` on, row stride rw. Returns how many pixels it did (a multiple of 8).
+[[gnu::target("avx2")]] int bilerp_avx2(const std::int32_t* cell, const float* fx, const float* fy, int n,
+                                        const float* tau, std::int32_t base, std::int32_t rw, float* dst) noexcept {
+  const __m256i vbase = _mm256_set1_epi32(base), minus_one = _mm256_set1_epi32(-1);
+  const __m256 zero = _mm256_setzero_ps();
+  int q = 0;
+  for (; q + 8 <= n; q += 8) {
+    const __m256i c = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(cell + q));
+    const __m256i valid = _mm256_cmpgt_epi32(c, minus_one);
+    const __m256 mask = _mm256_castsi256_ps(valid);
+    const __m256i off = _mm256_and_si256(_mm256_sub_epi32(c, vbase), valid);  // 0 where invalid
+    const __m256 t00 = _mm256_mask_i32gather_ps(zero, tau, off, mask, 4);
+    const __m256 t10 = _mm256_mask_i32gather_ps(zero, tau + 1, off, mask, 4);
+    const __m256 t01 = _mm256_mask_i32gather_ps(zero, tau + rw, off, mask, 4);
+    const __m256 t11 = _mm256_mask_i32gather_ps(zero, tau + rw + 1, off, mask, 4);
+    const __m256 vfx = _mm256_loadu_ps(fx + q), vfy = _mm256_loadu_ps(fy + q);
+    const __m256 top = _mm256_add_ps(t00, _mm256_mul_ps(vfx, _mm256_sub_ps(t10, t00)));
+    const __m256 bottom = _mm256_add_ps(t01, _mm256_mul_ps(vfx, _mm256_sub_ps(t11, t01)));
+    const __m256 value = _mm256_add_ps(top, _mm256_mul_ps(vfy, _mm256_sub_ps(bottom, top)));
+    _mm256_storeu_ps(dst + q, _mm256_blendv_ps(zero, value, mask));
+  }
+  return q;
+}
+
+#pragma GCC diagnostic pop
+
+bool cpu_has_avx512_tau() noexcept {
+  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("avx512f") &&
+         __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
+}
+#endif
 
 }  // namespace
 
@@ -219,12 +293,30 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
     const auto rw = static_cast<std::size_t>(raw_width_);
     const std::size_t base = static_cast<std::size_t>(lo) * rw;
     const std::size_t n = static_cast<std::size_t>(hi - lo + 1) * rw;
-    for (std::size_t k = 0; k < n; ++k) {
+    std::size_t k = 0;
+#if defined(ESVO_TAU_SIMD)
+    static const bool kAvx512 = cpu_has_avx512_tau();
+    static const bool kAvx2 = __builtin_cpu_supports("avx2");
+    if (kAvx512) {
+      k = raw_tau_avx512(maps.t_last_data(), base, n, t_us, inv_decay_, kExpSteps, kExpRange * kExpSteps,
+                         exp_table_.data(), raw_tau_.data());
+    }
+#endif
+    for (; k < n; ++k) {
       raw_tau_[k] = tau_branch_free(std::max<std::int64_t>(t_us - maps.t_latest(base + k), 0), true);
     }
     for (int v = ty * kTileH; v < v_end; ++v) {
       const std::size_t row = static_cast<std::size_t>(v) * static_cast<std::size_t>(w);
-      for (int u = tx * kTileW; u < u_end; ++u) {
+      int u = tx * kTileW;
+#if defined(ESVO_TAU_SIMD)
+      if (kAvx2) {
+        const std::size_t j0 = row + static_cast<std::size_t>(u);
+        u += bilerp_avx2(cell_index_.data() + j0, cell_fx_.data() + j0, cell_fy_.data() + j0, u_end - u,
+                         raw_tau_.data(), static_cast<std::int32_t>(base), static_cast<std::int32_t>(rw),
+                         dst + j0);
+      }
+#endif
+      for (; u < u_end; ++u) {
         const std::size_t j = row + static_cast<std::size_t>(u);
         const std::int32_t c = cell_index_[j];
         if (c < 0) {
@@ -238,6 +330,7 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
     return;
   }
   // tau() without branches (the pattern of old / recent / unmapped pixels is unpredictable).
+  // (Measured: an AVX-512 gather version of this loop was slower than this one with its prefetch.)
   for (int v = ty * kTileH; v < v_end; ++v) {
     const std::size_t row = static_cast<std::size_t>(v) * static_cast<std::size_t>(w);
     for (int u = tx * kTileW; u < u_end; ++u) {

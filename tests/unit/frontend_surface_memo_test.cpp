@@ -111,6 +111,45 @@ TEST_P(SurfaceMemo, ValuesAndWindowSumsAreThoseOfBlocks) {
   }
 }
 
+TEST(SurfaceMemoBilinear, ValuesAreThoseOfBlocks) {
+  // Bilinear sampling through a rectification with fractional raw positions (a rotation and a shifted
+  // principal point; some rectified pixels fall outside the raw image): the memo (vectorised where
+  // the CPU allows) holds bit for bit the values of block() (scalar tau() per pixel).
+  const SensorSize s{77, 43};
+  ArcStarDetector maps(s, 5'000);
+  random_maps(maps, 200'000, 12);
+  const CameraModel cam(s, {200.0, 200.0, s.width_px / 2.0, s.height_px / 2.0}, DistortionModel::None, {});
+  const RectificationLut lut(cam, SO3::exp(Vec3(0.004, -0.006, 0.02)), {201.0, 199.0, s.width_px / 2.0 + 0.37,
+                                                                      s.height_px / 2.0 - 0.21}, s);
+  for (const DescriptorSmoothing smoothing : {DescriptorSmoothing::None, DescriptorSmoothing::Box3}) {
+    TimeSurfaceConfig cfg;
+    cfg.decay_us = 30'000;
+    cfg.smoothing = smoothing;
+    cfg.sampling = TimeSurfaceSampling::Bilinear;
+    const RectifiedTimeSurface ts(lut, s, cfg);
+    const int m = ts.margin();
+    for (const std::int64_t t : {std::int64_t{150'000}, std::int64_t{210'000}, std::int64_t{2'000'000}}) {
+      const int u0 = m - kPatchRadius, v0 = m - kPatchRadius;
+      const int cols = s.width_px - 2 * u0, rows = s.height_px - 2 * v0;
+      std::vector<float> scratch, block;
+      ts.block(maps, t, u0, v0, cols, rows, &scratch, &block);
+      const SurfaceView sv = ts.values(maps, t, u0, v0, u0 + cols - 1, v0 + rows - 1);
+      int mismatches = 0, nonzero = 0;
+      for (int r = 0; r < rows; ++r) {
+        for (int q = 0; q < cols; ++q) {
+          const float want = block[static_cast<std::size_t>(r * cols + q)];
+          if (!same_bits(*sv.at(u0 + q, v0 + r), want)) ++mismatches;
+          nonzero += want != 0.0F ? 1 : 0;
+        }
+      }
+      EXPECT_EQ(mismatches, 0) << "t " << t;
+      if (t < 1'000'000) {
+        EXPECT_GT(nonzero, rows * cols / 2) << "t " << t;
+      }
+    }
+  }
+}
+
 TEST_P(SurfaceMemo, ForgetsOnNewEventsAndOtherTimes) {
   const SensorSize s{40, 30};
   ArcStarDetector maps(s, 5'000);

@@ -228,6 +228,8 @@ class ArcStarDetector {
     const std::int64_t b = t_last_[2 * pixel + 1];
     return a > b ? a : b;
   }
+  // The t_last map itself ([2 * pixel + polarity], 2 * width * height values): bulk readers.
+  [[nodiscard]] const std::int64_t* t_last_data() const noexcept { return t_last_.data(); }
   // Prefetches the map line t_latest(pixel) reads.
   void prefetch_latest(std::size_t pixel) const noexcept { prefetch_line(&t_last_[2 * pixel]); }
   [[nodiscard]] std::int64_t t_last(int x, int y, bool positive) const noexcept {
