@@ -159,29 +159,43 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
                                          ssd ? &prev_[j].raw_left : nullptr, &f.raw, config_.stereo.subpixel_method);
     if (!left) continue;
     ++result->stats.temporal_matches;
-    const auto right = match_dense_window(prev_[j].desc_right, predicted[j].right, radius, right_.surface, right_.maps,
-                                          t_us, config_.temporal.min_zncc, config_.stereo.subpixel, &scratch_, nullptr,
-                                          ssd ? &prev_[j].raw_right : nullptr, nullptr,
-                                          config_.stereo.subpixel_method);
-    if (!right) continue;
     f.pos = *left;
     f.uc = static_cast<int>(std::lround(left->x()));
     f.vc = static_cast<int>(std::lround(left->y()));
-    // The current stereo match is searched near the disparity of the two tracks (the whole row is
-    // ambiguous along edges parallel to it); the loop check then bounds its distance to R(t).
-    DisparityRange range = disparity_;
+    // The dedup only changes on accept (below), so a position it refuses now is refused at the end.
+    if (!selector_.admits(f.pos, /*bucketing=*/false)) continue;
+    auto track_right = [&] {
+      return match_dense_window(prev_[j].desc_right, predicted[j].right, radius, right_.surface, right_.maps, t_us,
+                                config_.temporal.min_zncc, config_.stereo.subpixel, &scratch_, nullptr,
+                                ssd ? &prev_[j].raw_right : nullptr, nullptr, config_.stereo.subpixel_method);
+    };
+    auto match_stereo = [&](const DisparityRange& range) {
+      return config_.stereo.mode == StereoMode::DenseRow
+                 ? match_dense_row(f, 0, right_.surface, right_.maps, t_us, range, config_.stereo, &scratch_)
+                 : match_corner_row(f, 0, right_features_, range, config_.stereo);
+    };
+    std::optional<Vec2> right;
+    std::optional<StereoFeature> stereo;
     if (config_.circular.local_disparity_px > 0.0) {
+      right = track_right();
+      if (!right) continue;
+      // The current stereo match is searched near the disparity of the two tracks (the whole row is
+      // ambiguous along edges parallel to it); the loop check then bounds its distance to R(t).
+      DisparityRange range = disparity_;
       const double d_track = f.pos.x() - right->x();
       range.min_px = std::max(range.min_px, d_track - config_.circular.local_disparity_px);
       range.max_px = std::min(range.max_px, d_track + config_.circular.local_disparity_px);
       if (range.min_px > range.max_px) continue;
+      stereo = match_stereo(range);
+    } else {
+      // Independent searches (pure functions of this frame's maps): the stereo match, which fails
+      // more often (measured ~20 % against ~3 %), first.
+      stereo = match_stereo(disparity_);
+      if (!stereo) continue;
+      right = track_right();
+      if (!right) continue;
     }
-    const std::optional<StereoFeature> stereo =
-        config_.stereo.mode == StereoMode::DenseRow
-            ? match_dense_row(f, 0, right_.surface, right_.maps, t_us, range, config_.stereo, &scratch_)
-            : match_corner_row(f, 0, right_features_, range, config_.stereo);
     if (!stereo || (stereo->right - *right).squaredNorm() > max_err2) continue;
-    if (!selector_.admits(f.pos, /*bucketing=*/false)) continue;
     selector_.accept(f.pos);
     QuadMatch q;
     q.prev_left = prev_[j].left;
