@@ -584,11 +584,46 @@ bool refine_lk_raw(const RawPatch& raw, const float* block, int cols, int rows, 
   return refine_lk_raw_strided(raw, block, cols, cols, rows, q0, r0, shift);
 }
 
+namespace {
+
+// The sub-pixel disparity of an integer dense row match (search bounds and winner in `p`).
+double dense_row_disparity(const Descriptor& desc, const DenseRowPending& p, double best, const SurfaceView& sv,
+                           const WindowScorer& scorer, const StereoMatchConfig& config) noexcept {
+  const int uc = p.uc, d_lo = p.d_lo, d_hi = p.d_hi, best_d = p.best_d, best_v = p.best_v;
+  const int u0 = uc - d_hi - kPatchRadius;
+  const int v0 = p.v_lo - kPatchRadius;
+  // The block of (smoothed) values covering every candidate window (LK's bounds).
+  const int cols = (d_hi - d_lo) + kPatchSide;
+  const int rows = (p.v_hi - p.v_lo) + kPatchSide;
+  double d_sub = best_d;
+  Vec2 shift;
+  const float* block = sv.at(u0, v0);
+  if (config.subpixel && config.subpixel_method == SubpixelMethod::Lk &&
+      refine_lk_strided(desc, block, sv.stride, cols, rows, (uc - best_d - kPatchRadius) - u0,
+                        (best_v - kPatchRadius) - v0, /*two_d=*/false, &shift)) {
+    d_sub = best_d - shift.x();  // the right window moved by +dx: disparity shrinks
+  } else if (config.subpixel && best_d > d_lo && best_d < d_hi) {
+    const double sm = scorer.score(uc - (best_d - 1), best_v), s0 = best, sp = scorer.score(uc - (best_d + 1), best_v);
+    const double denom = sm - 2.0 * s0 + sp;
+    if (denom < 0.0) d_sub = best_d + std::clamp(0.5 * (sm - sp) / denom, -0.5, 0.5);
+  }
+  return d_sub;
+}
+
+}  // namespace
+
+void refine_dense_row(StereoFeature* f, const DenseRowPending& p, const RectifiedTimeSurface& right_surface,
+                      const ArcStarDetector& right_maps, std::int64_t t_us, const StereoMatchConfig& config) {
+  const SurfaceView sv = right_surface.windows(right_maps, t_us, p.uc - p.d_hi, p.v_lo, p.uc - p.d_lo, p.v_hi);
+  const WindowScorer scorer(f->desc_left, sv);
+  f->right.x() = f->left.x() - dense_row_disparity(f->desc_left, p, f->score, sv, scorer, config);
+}
+
 std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint32_t left_index,
                                              const RectifiedTimeSurface& right_surface,
                                              const ArcStarDetector& right_maps, std::int64_t t_us,
                                              const DisparityRange& range, const StereoMatchConfig& config,
-                                             DenseRowScratch* scratch) {
+                                             DenseRowScratch* scratch, DenseRowPending* pending) {
   const SensorSize& rs = right_surface.rect_size();
   const int m = right_surface.margin();
   const int uc = left.uc, vc = left.vc;
@@ -602,11 +637,6 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
   const int v_lo = std::max(vc - dv_max, m);
   const int v_hi = std::min(vc + dv_max, rs.height_px - 1 - m);
   if (v_lo > v_hi) return std::nullopt;
-  // The block of (smoothed) values covering every candidate window (LK's bounds).
-  const int u0 = uc - d_hi - kPatchRadius;
-  const int v0 = v_lo - kPatchRadius;
-  const int cols = (d_hi - d_lo) + kPatchSide;
-  const int rows = (v_hi - v_lo) + kPatchSide;
   const SurfaceView sv = right_surface.windows(right_maps, t_us, uc - d_hi, v_lo, uc - d_lo, v_hi);
   const WindowScorer scorer(left.desc, sv);
   const int nd = d_hi - d_lo + 1;
@@ -645,18 +675,11 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
       if (second >= thr) return std::nullopt;
     }
   }
-  double d_sub = best_d;
-  Vec2 shift;
-  const float* block = sv.at(u0, v0);
-  if (config.subpixel && config.subpixel_method == SubpixelMethod::Lk &&
-      refine_lk_strided(left.desc, block, sv.stride, cols, rows, (uc - best_d - kPatchRadius) - u0,
-                        (best_v - kPatchRadius) - v0, /*two_d=*/false, &shift)) {
-    d_sub = best_d - shift.x();  // the right window moved by +dx: disparity shrinks
-  } else if (config.subpixel && best_d > d_lo && best_d < d_hi) {
-    const double sm = scorer.score(uc - (best_d - 1), best_v), s0 = best, sp = scorer.score(uc - (best_d + 1), best_v);
-    const double denom = sm - 2.0 * s0 + sp;
-    if (denom < 0.0) d_sub = best_d + std::clamp(0.5 * (sm - sp) / denom, -0.5, 0.5);
-  }
+  const DenseRowPending search{uc, vc, d_lo, d_hi, v_lo, v_hi, best_d, best_v};
+  // Without `pending`: the sub-pixel step now; with it: later, by refine_dense_row (integer disparity
+  // until then).
+  const double d_sub = pending != nullptr ? static_cast<double>(best_d)
+                                          : dense_row_disparity(left.desc, search, best, sv, scorer, config);
   StereoFeature f;
   f.left = left.pos;
   f.right = Vec2(left.pos.x() - d_sub, left.pos.y() + (best_v - vc));
@@ -668,6 +691,7 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
                          &f.raw_right)) {
     return std::nullopt;
   }
+  if (pending != nullptr) *pending = search;
   return f;
 }
 

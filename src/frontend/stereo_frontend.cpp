@@ -30,6 +30,7 @@ StereoFrontend::StereoFrontend(const StereoRig& rig, RectificationLut left_lut, 
 
 void StereoFrontend::process(CameraId camera, const EventChunk& chunk, std::size_t begin, std::size_t end) {
   ESVO_CHECK(begin <= end && end <= chunk.size()) << begin << ".." << end << " of " << chunk.size();
+  finish_reference();  // before the maps change
   Camera& c = cam(camera);
   if (camera == CameraId::Right && config_.stereo.mode == StereoMode::DenseRow) {
     // Dense row stereo reads only the right event maps, never its corners: no Arc* test there
@@ -79,7 +80,17 @@ std::uint32_t StereoFrontend::select_features(Camera& c, std::int64_t lo, std::i
   return in_window;
 }
 
+void StereoFrontend::finish_reference() {
+  if (!refine_pending_) return;
+  refine_pending_ = false;
+  ESVO_DCHECK(pending_.size() == prev_.size()) << pending_.size() << " vs " << prev_.size();
+  for (std::size_t k = 0; k < prev_.size(); ++k) {
+    refine_dense_row(&prev_[k], pending_[k], right_.surface, right_.maps, pending_t_us_, config_.stereo);
+  }
+}
+
 FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T_cur_prev) {
+  finish_reference();
   FrameResult result;
   const std::int64_t window = config_.features.corner_window_us;
   std::int64_t lo = std::numeric_limits<std::int64_t>::min();
@@ -96,15 +107,25 @@ FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T
     right_features_.clear();  // dense row stereo: no right corners are detected (corners_right = 0)
   }
 
+  // This frame's stereo features become the next reference unless the caller retains the old one
+  // (keyframe tracking: most frames). Only their number is needed now, so with dense temporal
+  // tracking (which, unlike circular_match, does not read them in this frame) their sub-pixel step
+  // waits until they are used (finish_reference(), at the same maps and time).
+  const bool defer = config_.stereo.mode == StereoMode::DenseRow && config_.temporal.mode == TemporalMode::Dense;
   cur_.clear();
+  pending_.clear();
   for (std::size_t i = 0; i < left_features_.size(); ++i) {
     const auto idx = static_cast<std::uint32_t>(i);
+    DenseRowPending pending;
     std::optional<StereoFeature> m =
         config_.stereo.mode == StereoMode::DenseRow
             ? match_dense_row(left_features_[i], idx, right_.surface, right_.maps, t_us, disparity_, config_.stereo,
-                              &scratch_)
+                              &scratch_, defer ? &pending : nullptr)
             : match_corner_row(left_features_[i], idx, right_features_, disparity_, config_.stereo);
-    if (m) cur_.push_back(*m);
+    if (m) {
+      cur_.push_back(*m);
+      if (defer) pending_.push_back(pending);
+    }
   }
   result.stats.stereo_matches = static_cast<std::uint32_t>(cur_.size());
 
@@ -122,6 +143,8 @@ FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T
 
   can_retain_ = have_prev_;
   std::swap(prev_, cur_);
+  refine_pending_ = defer;
+  pending_t_us_ = t_us;
   have_prev_ = true;
   have_frame_ = true;
   last_frame_us_ = t_us;
@@ -139,6 +162,7 @@ bool StereoFrontend::retain_reference() noexcept {
   if (!can_retain_) return false;
   std::swap(prev_, cur_);
   can_retain_ = false;
+  refine_pending_ = false;  // the old reference was finished before; the new frame is dropped
   return true;
 }
 

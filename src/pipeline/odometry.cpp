@@ -121,7 +121,10 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
     // Too few stereo features to serve as the first reference (the event maps are still filling):
     // no world yet, no estimate; the frontend keeps this frame only until the next one replaces it.
     ++frames_before_anchor_;
-    stage_ns_[static_cast<std::size_t>(Stage::Pose)] += clock_now() - t_pose;
+    const std::int64_t t_finish = clock_now();
+    stage_ns_[static_cast<std::size_t>(Stage::Pose)] += t_finish - t_pose;
+    frontend_->finish_reference();  // this frame is the reference until the next one
+    stage_ns_[static_cast<std::size_t>(Stage::Matching)] += clock_now() - t_finish;
     return;
   }
   bool promote = true;  // this frame becomes the next reference
@@ -188,7 +191,10 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
     T_last_ref_ = SE3();
     frames_since_ref_ = 0;
   }
-  stage_ns_[static_cast<std::size_t>(Stage::Pose)] += clock_now() - t_pose;
+  const std::int64_t t_finish = clock_now();
+  stage_ns_[static_cast<std::size_t>(Stage::Pose)] += t_finish - t_pose;
+  frontend_->finish_reference();  // the stereo features of a new reference (no-op if retained)
+  stage_ns_[static_cast<std::size_t>(Stage::Matching)] += clock_now() - t_finish;
   ++estimate_index_;
   rec.T_world_rect = T_world_rect_;
   out->push_back(std::move(rec));

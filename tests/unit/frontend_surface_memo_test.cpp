@@ -232,5 +232,84 @@ TEST(SurfaceMemo, DenseWindowIsTheFirstMaximumOverAllWindows) {
   EXPECT_GT(checked, 50);
 }
 
+TEST(SurfaceMemo, DenseRowUniquenessAndDeferredSubpixelKeepTheResult) {
+  // match_dense_row against a brute-force scan of every candidate (first maximum with d ascending,
+  // uniqueness = the best score more than 2 px from the winner stays below ratio * best), and the
+  // deferred sub-pixel step (pending + refine_dense_row) against the direct one, bit for bit.
+  const SensorSize s{90, 70};
+  ArcStarDetector left(s, 5'000), right(s, 5'000);
+  random_maps(left, 200'000, 31);
+  random_maps(right, 200'000, 32);
+  TimeSurfaceConfig cfg;
+  const RectificationLut lut = identity_lut(s);
+  const RectifiedTimeSurface ts_left(lut, s, cfg), ts_right(lut, s, cfg);
+  DenseRowScratch scratch;
+  const std::int64_t t = 200'000;
+  const DisparityRange range{2.0, 30.0};
+  int accepted = 0, unique_rejected = 0;
+  for (const double ratio : {0.9, 0.97}) {
+    for (const SubpixelMethod method : {SubpixelMethod::Lk, SubpixelMethod::Parabola}) {
+      StereoMatchConfig sc;
+      sc.min_zncc = 0.3;
+      sc.max_second_ratio = ratio;
+      sc.subpixel_method = method;
+      for (int v = 6; v < 64; v += 3) {
+        for (int u = 36; u < 84; u += 5) {
+          FeaturePoint f;
+          f.pos = Vec2(u, v);
+          f.uc = u;
+          f.vc = v;
+          if (!ts_left.descriptor(left, t, u, v, &f.desc, &f.raw)) continue;
+          const int m = ts_right.margin();
+          const int d_lo = 2, d_hi = std::min(30, u - m);
+          const int v_lo = std::max(v - 1, m), v_hi = std::min(v + 1, s.height_px - 1 - m);
+          const int u0 = u - d_hi - kPatchRadius, v0 = v_lo - kPatchRadius;
+          const int cols = d_hi - d_lo + kPatchSide, rows = v_hi - v_lo + kPatchSide;
+          std::vector<float> raw, block;
+          ts_right.block(right, t, u0, v0, cols, rows, &raw, &block);
+          auto score_at = [&](int d, int y) {
+            return reference_score(f.desc, block, cols, (u - d) - kPatchRadius - u0, y - kPatchRadius - v0);
+          };
+          double best = -std::numeric_limits<double>::infinity();
+          int best_d = 0;
+          for (int y = v_lo; y <= v_hi; ++y) {
+            for (int d = d_lo; d <= d_hi; ++d) {
+              if (score_at(d, y) > best) {
+                best = score_at(d, y);
+                best_d = d;
+              }
+            }
+          }
+          double second = -std::numeric_limits<double>::infinity();
+          for (int y = v_lo; y <= v_hi; ++y) {
+            for (int d = d_lo; d <= d_hi; ++d) {
+              if (std::abs(d - best_d) > 2) second = std::max(second, score_at(d, y));
+            }
+          }
+          const bool expect = best >= sc.min_zncc && second < ratio * best;
+          const auto direct = match_dense_row(f, 0, ts_right, right, t, range, sc, &scratch);
+          DenseRowPending pending;
+          auto deferred = match_dense_row(f, 0, ts_right, right, t, range, sc, &scratch, &pending);
+          ASSERT_EQ(direct.has_value(), expect) << u << "," << v << " best " << best << " second " << second;
+          ASSERT_EQ(deferred.has_value(), expect) << u << "," << v;
+          if (!expect) {
+            unique_rejected += best >= sc.min_zncc ? 1 : 0;
+            continue;
+          }
+          ++accepted;
+          EXPECT_EQ(pending.best_d, best_d);
+          refine_dense_row(&*deferred, pending, ts_right, right, t, sc);
+          EXPECT_TRUE(same_bits(deferred->right.x(), direct->right.x())) << u << "," << v;
+          EXPECT_TRUE(same_bits(deferred->right.y(), direct->right.y())) << u << "," << v;
+          EXPECT_TRUE(same_bits(deferred->score, direct->score));
+          EXPECT_EQ(deferred->desc_right, direct->desc_right);
+        }
+      }
+    }
+  }
+  EXPECT_GT(accepted, 20);
+  EXPECT_GT(unique_rejected, 20);
+}
+
 }  // namespace
 }  // namespace esvo::frontend

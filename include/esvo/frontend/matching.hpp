@@ -82,15 +82,28 @@ struct DenseRowScratch {
   std::vector<float> dots;  // descriptor . window dot products of one row of candidates
 };
 
+// The search bounds and integer winner of a dense row match, for a deferred sub-pixel step.
+struct DenseRowPending {
+  int uc = 0, vc = 0, d_lo = 0, d_hi = 0, v_lo = 0, v_hi = 0, best_d = 0, best_v = 0;
+};
+
 // Dense search of the right time surface along the rectified row(s) of `left` (|dv| <= max_row_diff
-// in whole pixels, integer disparities in `range`), best ZNCC >= min_zncc, sub-pixel by a parabola fit
-// through the neighbouring disparities when config.subpixel.
+// in whole pixels, integer disparities in `range`), best ZNCC >= min_zncc, sub-pixel (config.subpixel)
+// by LK or a parabola fit through the neighbouring disparities.
+// With `pending`, the sub-pixel step is left out (right.x at the integer disparity; whether a match is
+// found does not depend on it) and `pending` receives what refine_dense_row needs to do it later.
 [[nodiscard]] std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint32_t left_index,
                                                            const RectifiedTimeSurface& right_surface,
                                                            const ArcStarDetector& right_maps, std::int64_t t_us,
                                                            const DisparityRange& range,
                                                            const StereoMatchConfig& config,
-                                                           DenseRowScratch* scratch);
+                                                           DenseRowScratch* scratch,
+                                                           DenseRowPending* pending = nullptr);
+
+// The deferred sub-pixel step of a match_dense_row(..., &pending) result: `f` ends as match_dense_row
+// without `pending` would have returned it, provided the right maps and t_us are the same as then.
+void refine_dense_row(StereoFeature* f, const DenseRowPending& pending, const RectifiedTimeSurface& right_surface,
+                      const ArcStarDetector& right_maps, std::int64_t t_us, const StereoMatchConfig& config);
 
 // Corner-to-corner: the best right feature with |dv| <= max_row_diff and disparity in `range`.
 [[nodiscard]] std::optional<StereoFeature> match_corner_row(const FeaturePoint& left, std::uint32_t left_index,

@@ -55,9 +55,20 @@ class StereoFrontend {
   // No effect (returns false) if the last frame had no reference to keep.
   bool retain_reference() noexcept;
 
+  // With dense row stereo and dense temporal tracking, make_frame leaves out the sub-pixel step of
+  // its stereo features (only their number is needed unless the frame becomes the reference):
+  // finishes it for the current reference, at the maps and time of its make_frame. Callers may call
+  // it once the keyframe decision is taken (after retain_reference(), if any); process(),
+  // make_frame() and previous_features() call it themselves first, so results never depend on it.
+  void finish_reference();
+
   // Introspection (tests, diagnostics).
   [[nodiscard]] const ArcStarDetector& maps(CameraId camera) const noexcept { return cam(camera).maps; }
-  [[nodiscard]] const std::vector<StereoFeature>& previous_features() const noexcept { return prev_; }
+  // The reference frame's stereo features (finished first if their sub-pixel step is pending).
+  [[nodiscard]] const std::vector<StereoFeature>& previous_features() {
+    finish_reference();
+    return prev_;
+  }
   [[nodiscard]] const std::vector<FeaturePoint>& current_left_features() const noexcept { return left_features_; }
   [[nodiscard]] std::uint64_t dropped_corners() const noexcept { return dropped_corners_; }
   [[nodiscard]] std::size_t buffered_corners(CameraId camera) const noexcept { return cam(camera).corners.size(); }
@@ -92,6 +103,9 @@ class StereoFrontend {
   std::vector<FeaturePoint> right_features_;
   std::vector<StereoFeature> cur_;
   std::vector<StereoFeature> prev_;
+  std::vector<DenseRowPending> pending_;  // per feature of the frame last built, if deferred
+  bool refine_pending_ = false;           // prev_ awaits finish_reference()
+  std::int64_t pending_t_us_ = 0;
   bool have_prev_ = false;
   bool can_retain_ = false;  // the last make_frame replaced a reference (which cur_ now holds)
   bool have_frame_ = false;
