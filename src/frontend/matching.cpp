@@ -427,6 +427,10 @@ class WindowScorer {
 
 namespace {
 
+// Compiled twice, chosen at load time: for AVX-512 CPUs (x86-64-v4) and the baseline. The same C++
+// and -ffp-contract=off, no fast-math: GCC keeps every IEEE operation and its order whatever the
+// instruction set, so the results are bit-identical (only the instruction selection differs).
+[[gnu::target_clones("arch=x86-64-v4", "default")]]
 bool refine_lk_strided(const Descriptor& desc, const float* block, std::ptrdiff_t stride, int cols, int rows, int q0,
                        int r0, bool two_d, Vec2* shift) noexcept {
   if (q0 - 2 < 0 || q0 + kPatchSide + 2 > cols) return false;

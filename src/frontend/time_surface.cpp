@@ -377,6 +377,9 @@ void RectifiedTimeSurface::ensure_values(int tx, int ty) const {
 
 // Window statistics of the tile's centres (those whose 5x5 window lies inside the image): the mean
 // and the sum of squared deviations sum(x^2) - sum(x) * mean, as BlockScorer computed them.
+// Compiled for AVX-512 CPUs and the baseline (refine_lk_strided in matching.cpp: bit-identical
+// results): the sums vectorise over 8 window centres instead of 2.
+[[gnu::target_clones("arch=x86-64-v4", "default")]]
 void RectifiedTimeSurface::ensure_windows(int tx, int ty) const {
   const std::size_t tile = static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
   if (window_stamp_[tile] == frame_) return;
