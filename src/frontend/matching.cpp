@@ -198,10 +198,53 @@ void window_dots_sse(const float* d, const float* tl, std::ptrdiff_t stride, int
 }
 #endif
 
+#if defined(__GNUC__) && defined(__x86_64__)
+// 16 lanes where the CPU has AVX-512, the last vector of a row masked (its lanes past n load 0 and
+// are not stored; masked loads do not fault), so that no window is left to a scalar tail (rows of
+// 13 or 25 windows had 5 or 1 of them). Each lane: the scalar sequence of float operations.
+template <int kVectors>
+[[gnu::target("avx512f"), gnu::always_inline]] inline void window_dots_avx512_run(const float* d, const float* tl,
+                                                                                 std::ptrdiff_t stride, int n,
+                                                                                 float* out) noexcept {
+  __m512 acc[kVectors];
+  __mmask16 mask[kVectors];
+  for (int a = 0; a < kVectors; ++a) {
+    acc[a] = _mm512_setzero_ps();
+    const int lanes = std::min(16, n - 16 * a);
+    mask[a] = lanes >= 16 ? static_cast<__mmask16>(0xFFFF) : static_cast<__mmask16>((1U << lanes) - 1U);
+  }
+  for (int r = 0; r < kPatchSide; ++r) {
+    const float* row = tl + r * stride;
+    for (int q = 0; q < kPatchSide; ++q) {
+      const __m512 dq = _mm512_set1_ps(d[r * kPatchSide + q]);
+      for (int a = 0; a < kVectors; ++a) {
+        acc[a] = _mm512_add_ps(acc[a], _mm512_mul_ps(dq, _mm512_maskz_loadu_ps(mask[a], row + q + 16 * a)));
+      }
+    }
+  }
+  for (int a = 0; a < kVectors; ++a) _mm512_mask_storeu_ps(out + 16 * a, mask[a], acc[a]);
+}
+
+[[gnu::target("avx512f")]] void window_dots_avx512(const float* d, const float* tl, std::ptrdiff_t stride, int n,
+                                                   float* out) noexcept {
+  int k = 0;
+  for (; n - k > 48; k += 64) window_dots_avx512_run<4>(d, tl + k, stride, n - k, out + k);
+  const int rest = n - k;
+  if (rest > 32) {
+    window_dots_avx512_run<3>(d, tl + k, stride, rest, out + k);
+  } else if (rest > 16) {
+    window_dots_avx512_run<2>(d, tl + k, stride, rest, out + k);
+  } else if (rest > 0) {
+    window_dots_avx512_run<1>(d, tl + k, stride, rest, out + k);
+  }
+}
+#endif
+
 using WindowDotsFn = void (*)(const float*, const float*, std::ptrdiff_t, int, float*) noexcept;
 
 WindowDotsFn window_dots_kernel() noexcept {
 #if defined(__GNUC__) && defined(__x86_64__)
+  if (__builtin_cpu_supports("avx512f")) return window_dots_avx512;
   if (__builtin_cpu_supports("avx")) return window_dots_avx;
 #endif
   return window_dots_sse;
