@@ -203,7 +203,6 @@ RectifiedTimeSurface::RectifiedTimeSurface(const RectificationLut& lut, SensorSi
     // Raw rows read by each row of tiles (cells: rows r and r + 1), so that ensure_tau computes the
     // raw tau of those rows once instead of four times per rectified pixel.
     cell_rows_.assign(static_cast<std::size_t>(tiles_y_), {raw_size.height_px, -1});
-    int span = 0;
     for (int ty = 0; ty < tiles_y_; ++ty) {
       auto& [lo, hi] = cell_rows_[static_cast<std::size_t>(ty)];
       for (int v = ty * kTileH; v < std::min(h, (ty + 1) * kTileH); ++v) {
@@ -214,9 +213,11 @@ RectifiedTimeSurface::RectifiedTimeSurface(const RectificationLut& lut, SensorSi
           hi = std::max(hi, c / raw_width_ + 1);
         }
       }
-      span = std::max(span, hi - lo + 1);
     }
-    raw_tau_.assign(static_cast<std::size_t>(span) * static_cast<std::size_t>(raw_width_), 0.0F);
+    // The raw tau of the whole raw image, computed row by row when first needed in a frame (rows
+    // of tiles share raw rows).
+    raw_tau_.assign(static_cast<std::size_t>(raw_size.height_px) * static_cast<std::size_t>(raw_width_), 0.0F);
+    raw_row_stamp_.assign(static_cast<std::size_t>(raw_size.height_px), 0U);
   }
 }
 
@@ -266,6 +267,7 @@ void RectifiedTimeSurface::begin_frame(const ArcStarDetector& maps, std::int64_t
     std::fill(tau_stamp_.begin(), tau_stamp_.end(), 0U);
     std::fill(value_stamp_.begin(), value_stamp_.end(), 0U);
     std::fill(window_stamp_.begin(), window_stamp_.end(), 0U);
+    std::fill(raw_row_stamp_.begin(), raw_row_stamp_.end(), 0U);
     frame_ = 1;
   }
 }
@@ -291,19 +293,33 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
       return;
     }
     const auto rw = static_cast<std::size_t>(raw_width_);
-    const std::size_t base = static_cast<std::size_t>(lo) * rw;
-    const std::size_t n = static_cast<std::size_t>(hi - lo + 1) * rw;
-    std::size_t k = 0;
+    constexpr std::size_t base = 0;  // raw_tau_ holds the whole raw image
 #if defined(ESVO_TAU_SIMD)
     static const bool kAvx512 = cpu_has_avx512_tau();
     static const bool kAvx2 = __builtin_cpu_supports("avx2");
-    if (kAvx512) {
-      k = raw_tau_avx512(maps.t_last_data(), base, n, t_us, inv_decay_, kExpSteps, kExpRange * kExpSteps,
-                         exp_table_.data(), raw_tau_.data());
-    }
 #endif
-    for (; k < n; ++k) {
-      raw_tau_[k] = tau_branch_free(std::max<std::int64_t>(t_us - maps.t_latest(base + k), 0), true);
+    for (int r = lo; r <= hi;) {
+      if (raw_row_stamp_[static_cast<std::size_t>(r)] == frame_) {
+        ++r;
+        continue;
+      }
+      int r_end = r;  // the run of rows [r, r_end] not yet computed in this frame
+      while (r_end + 1 <= hi && raw_row_stamp_[static_cast<std::size_t>(r_end + 1)] != frame_) ++r_end;
+      for (int q = r; q <= r_end; ++q) raw_row_stamp_[static_cast<std::size_t>(q)] = frame_;
+      const std::size_t first = static_cast<std::size_t>(r) * rw;
+      const std::size_t n = static_cast<std::size_t>(r_end - r + 1) * rw;
+      float* out = raw_tau_.data() + first;
+      std::size_t k = 0;
+#if defined(ESVO_TAU_SIMD)
+      if (kAvx512) {
+        k = raw_tau_avx512(maps.t_last_data(), first, n, t_us, inv_decay_, kExpSteps, kExpRange * kExpSteps,
+                           exp_table_.data(), out);
+      }
+#endif
+      for (; k < n; ++k) {
+        out[k] = tau_branch_free(std::max<std::int64_t>(t_us - maps.t_latest(first + k), 0), true);
+      }
+      r = r_end + 1;
     }
     for (int v = ty * kTileH; v < v_end; ++v) {
       const std::size_t row = static_cast<std::size_t>(v) * static_cast<std::size_t>(w);

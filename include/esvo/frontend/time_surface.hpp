@@ -108,7 +108,8 @@ class RectifiedTimeSurface {
   std::vector<float> cell_fx_, cell_fy_;
   int raw_width_ = 0;
   std::vector<std::pair<int, int>> cell_rows_;  // per row of tiles: raw rows [lo, hi] its cells read
-  mutable std::vector<float> raw_tau_;          // tau of those raw rows (scratch of ensure_tau)
+  mutable std::vector<float> raw_tau_;          // raw tau per raw pixel (bilinear; rows valid per stamp)
+  mutable std::vector<std::uint32_t> raw_row_stamp_;  // per raw row: the frame_ its raw_tau_ is for
   std::vector<float> exp_table_;          // exp(-k / kExpSteps)
   // Memo of tau per rectified pixel for one (maps, maps generation, t) — overlapping searches of one
   // frame sample each pixel once. stamp_[pixel] == stamp_now_ marks a valid entry.
