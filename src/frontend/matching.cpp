@@ -198,10 +198,53 @@ void window_dots_sse(const float* d, const float* tl, std::ptrdiff_t stride, int
 }
 #endif
 
+#if defined(__GNUC__) && defined(__x86_64__)
+// 16 lanes where the CPU has AVX-512, the last vector of a row masked (its lanes past n load 0 and
+// are not stored; masked loads do not fault), so that no window is left to a scalar tail (rows of
+// 13 or 25 windows had 5 or 1 of them). Each lane: the scalar sequence of float operations.
+template <int kVectors>
+[[gnu::target("avx512f"), gnu::always_inline]] inline void window_dots_avx512_run(const float* d, const float* tl,
+                                                                                 std::ptrdiff_t stride, int n,
+                                                                                 float* out) noexcept {
+  __m512 acc[kVectors];
+  __mmask16 mask[kVectors];
+  for (int a = 0; a < kVectors; ++a) {
+    acc[a] = _mm512_setzero_ps();
+    const int lanes = std::min(16, n - 16 * a);
+    mask[a] = lanes >= 16 ? static_cast<__mmask16>(0xFFFF) : static_cast<__mmask16>((1U << lanes) - 1U);
+  }
+  for (int r = 0; r < kPatchSide; ++r) {
+    const float* row = tl + r * stride;
+    for (int q = 0; q < kPatchSide; ++q) {
+      const __m512 dq = _mm512_set1_ps(d[r * kPatchSide + q]);
+      for (int a = 0; a < kVectors; ++a) {
+        acc[a] = _mm512_add_ps(acc[a], _mm512_mul_ps(dq, _mm512_maskz_loadu_ps(mask[a], row + q + 16 * a)));
+      }
+    }
+  }
+  for (int a = 0; a < kVectors; ++a) _mm512_mask_storeu_ps(out + 16 * a, mask[a], acc[a]);
+}
+
+[[gnu::target("avx512f")]] void window_dots_avx512(const float* d, const float* tl, std::ptrdiff_t stride, int n,
+                                                   float* out) noexcept {
+  int k = 0;
+  for (; n - k > 48; k += 64) window_dots_avx512_run<4>(d, tl + k, stride, n - k, out + k);
+  const int rest = n - k;
+  if (rest > 32) {
+    window_dots_avx512_run<3>(d, tl + k, stride, rest, out + k);
+  } else if (rest > 16) {
+    window_dots_avx512_run<2>(d, tl + k, stride, rest, out + k);
+  } else if (rest > 0) {
+    window_dots_avx512_run<1>(d, tl + k, stride, rest, out + k);
+  }
+}
+#endif
+
 using WindowDotsFn = void (*)(const float*, const float*, std::ptrdiff_t, int, float*) noexcept;
 
 WindowDotsFn window_dots_kernel() noexcept {
 #if defined(__GNUC__) && defined(__x86_64__)
+  if (__builtin_cpu_supports("avx512f")) return window_dots_avx512;
   if (__builtin_cpu_supports("avx")) return window_dots_avx;
 #endif
   return window_dots_sse;
@@ -375,6 +418,46 @@ class WindowScorer {
       offer(dots[q], u_lo + q, v, best, bu, bv);
     }
   }
+  // Whether a window centred at (u, v), u in [u_lo, u_hi] outside [skip_lo, skip_hi], has
+  // score(dots[u - u_lo], u, v) >= thr, for thr > 0. The branch-free candidate test (with the bound
+  // thr^2 (1 - 1e-12), as in offer()) only rules out windows whose score is below thr; the others
+  // are scored exactly, so the answer is that of scoring every window.
+  [[nodiscard]] bool any_at_least(const float* dots, int u_lo, int u_hi, int v, double thr, int skip_lo,
+                                  int skip_hi) const noexcept {
+    const int n = u_hi - u_lo + 1;
+    if (n > kMaxRowWindows) {
+      for (int k = 0; k < n; ++k) {
+        const int u = u_lo + k;
+        if (u >= skip_lo && u <= skip_hi) continue;
+        if (score(dots[k], u, v) >= thr) return true;
+      }
+      return false;
+    }
+    const double* mean = sv_.mean + sv_.index(u_lo, v);
+    const double* ss = sv_.ss + sv_.index(u_lo, v);
+    const double bb = thr * thr * (1.0 - 1e-12);
+    const double dsum = dsum_;
+    std::array<std::uint8_t, kMaxRowWindows / 4> group{};
+    bool kept = false;
+    static const RowCandidatesFn candidates = row_candidates_kernel();
+    int k = candidates(dots, mean, ss, bb, dsum, n, group.data(), &kept);
+    for (; k < n; ++k) {
+      const double num = static_cast<double>(dots[k]) - mean[k] * dsum;
+      const bool c = (ss[k] > kFlatSs) & (num > 0.0) & (num * num > bb * ss[k]);
+      group[static_cast<std::size_t>(k / 4)] |= static_cast<std::uint8_t>(c ? 1 << (k % 4) : 0);
+      kept = kept || c;
+    }
+    if (!kept) return false;
+    for (int g = 0; g < (n + 3) / 4; ++g) {
+      for (unsigned bits = group[static_cast<std::size_t>(g)]; bits != 0; bits &= bits - 1) {
+        const int q = 4 * g + __builtin_ctz(bits);
+        const int u = u_lo + q;
+        if (u >= skip_lo && u <= skip_hi) continue;
+        if (score(dots[q], u, v) >= thr) return true;
+      }
+    }
+    return false;
+  }
 
  private:
   static constexpr int kMaxRowWindows = 256;
@@ -387,6 +470,10 @@ class WindowScorer {
 
 namespace {
 
+// Compiled twice, chosen at load time: for AVX-512 CPUs (x86-64-v4) and the baseline. The same C++
+// and -ffp-contract=off, no fast-math: GCC keeps every IEEE operation and its order whatever the
+// instruction set, so the results are bit-identical (only the instruction selection differs).
+[[gnu::target_clones("arch=x86-64-v4", "default")]]
 bool refine_lk_strided(const Descriptor& desc, const float* block, std::ptrdiff_t stride, int cols, int rows, int q0,
                        int r0, bool two_d, Vec2* shift) noexcept {
   if (q0 - 2 < 0 || q0 + kPatchSide + 2 > cols) return false;
@@ -544,11 +631,46 @@ bool refine_lk_raw(const RawPatch& raw, const float* block, int cols, int rows, 
   return refine_lk_raw_strided(raw, block, cols, cols, rows, q0, r0, shift);
 }
 
+namespace {
+
+// The sub-pixel disparity of an integer dense row match (search bounds and winner in `p`).
+double dense_row_disparity(const Descriptor& desc, const DenseRowPending& p, double best, const SurfaceView& sv,
+                           const WindowScorer& scorer, const StereoMatchConfig& config) noexcept {
+  const int uc = p.uc, d_lo = p.d_lo, d_hi = p.d_hi, best_d = p.best_d, best_v = p.best_v;
+  const int u0 = uc - d_hi - kPatchRadius;
+  const int v0 = p.v_lo - kPatchRadius;
+  // The block of (smoothed) values covering every candidate window (LK's bounds).
+  const int cols = (d_hi - d_lo) + kPatchSide;
+  const int rows = (p.v_hi - p.v_lo) + kPatchSide;
+  double d_sub = best_d;
+  Vec2 shift;
+  const float* block = sv.at(u0, v0);
+  if (config.subpixel && config.subpixel_method == SubpixelMethod::Lk &&
+      refine_lk_strided(desc, block, sv.stride, cols, rows, (uc - best_d - kPatchRadius) - u0,
+                        (best_v - kPatchRadius) - v0, /*two_d=*/false, &shift)) {
+    d_sub = best_d - shift.x();  // the right window moved by +dx: disparity shrinks
+  } else if (config.subpixel && best_d > d_lo && best_d < d_hi) {
+    const double sm = scorer.score(uc - (best_d - 1), best_v), s0 = best, sp = scorer.score(uc - (best_d + 1), best_v);
+    const double denom = sm - 2.0 * s0 + sp;
+    if (denom < 0.0) d_sub = best_d + std::clamp(0.5 * (sm - sp) / denom, -0.5, 0.5);
+  }
+  return d_sub;
+}
+
+}  // namespace
+
+void refine_dense_row(StereoFeature* f, const DenseRowPending& p, const RectifiedTimeSurface& right_surface,
+                      const ArcStarDetector& right_maps, std::int64_t t_us, const StereoMatchConfig& config) {
+  const SurfaceView sv = right_surface.windows(right_maps, t_us, p.uc - p.d_hi, p.v_lo, p.uc - p.d_lo, p.v_hi);
+  const WindowScorer scorer(f->desc_left, sv);
+  f->right.x() = f->left.x() - dense_row_disparity(f->desc_left, p, f->score, sv, scorer, config);
+}
+
 std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint32_t left_index,
                                              const RectifiedTimeSurface& right_surface,
                                              const ArcStarDetector& right_maps, std::int64_t t_us,
                                              const DisparityRange& range, const StereoMatchConfig& config,
-                                             DenseRowScratch* scratch) {
+                                             DenseRowScratch* scratch, DenseRowPending* pending) {
   const SensorSize& rs = right_surface.rect_size();
   const int m = right_surface.margin();
   const int uc = left.uc, vc = left.vc;
@@ -562,19 +684,16 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
   const int v_lo = std::max(vc - dv_max, m);
   const int v_hi = std::min(vc + dv_max, rs.height_px - 1 - m);
   if (v_lo > v_hi) return std::nullopt;
-  // The block of (smoothed) values covering every candidate window (LK's bounds).
-  const int u0 = uc - d_hi - kPatchRadius;
-  const int v0 = v_lo - kPatchRadius;
-  const int cols = (d_hi - d_lo) + kPatchSide;
-  const int rows = (v_hi - v_lo) + kPatchSide;
   const SurfaceView sv = right_surface.windows(right_maps, t_us, uc - d_hi, v_lo, uc - d_lo, v_hi);
   const WindowScorer scorer(left.desc, sv);
   const int nd = d_hi - d_lo + 1;
-  scratch->dots.resize(static_cast<std::size_t>(nd));
-  float* dots = scratch->dots.data();  // dots[u - (uc - d_hi)]
+  scratch->dots.resize(static_cast<std::size_t>(nd) * static_cast<std::size_t>(v_hi - v_lo + 1));
+  // dots of row v: dots + (v - v_lo) * nd, [u - (uc - d_hi)]
+  auto row_dots = [&](int v) { return scratch->dots.data() + static_cast<std::ptrdiff_t>(v - v_lo) * nd; };
   double best = -std::numeric_limits<double>::infinity();
   int best_u = 0, best_v = 0;
   for (int v = v_lo; v <= v_hi; ++v) {
+    float* dots = row_dots(v);
     scorer.dots(v, uc - d_hi, uc - d_lo, dots);
     // d ascending = u descending
     scorer.offer_row(dots, uc - d_hi, uc - d_lo, v, /*descending=*/true, &best, &best_u, &best_v);
@@ -583,28 +702,31 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
   const int best_d = uc - best_u;
   if (config.max_second_ratio < 1.0) {
     // Uniqueness: the best score more than 2 px away from the winner (every row), computed only here
-    // (the scan above skips windows that cannot win).
-    double second = -std::numeric_limits<double>::infinity();
-    for (int v = v_lo; v <= v_hi; ++v) {
-      for (int d = d_lo; d <= d_hi; ++d) {
-        if (std::abs(d - best_d) <= 2) continue;
-        second = std::max(second, scorer.score(uc - d, v));
+    // (the scan above skips windows that cannot win): rejected if it reaches ratio * best.
+    const double thr = config.max_second_ratio * best;
+    if (thr > 0.0) {
+      // Only whether some window reaches thr matters (the dot products of the scan, kept per row).
+      for (int v = v_lo; v <= v_hi; ++v) {
+        if (scorer.any_at_least(row_dots(v), uc - d_hi, uc - d_lo, v, thr, best_u - 2, best_u + 2)) {
+          return std::nullopt;
+        }
       }
+    } else {
+      double second = -std::numeric_limits<double>::infinity();
+      for (int v = v_lo; v <= v_hi; ++v) {
+        for (int d = d_lo; d <= d_hi; ++d) {
+          if (std::abs(d - best_d) <= 2) continue;
+          second = std::max(second, scorer.score(uc - d, v));
+        }
+      }
+      if (second >= thr) return std::nullopt;
     }
-    if (second >= config.max_second_ratio * best) return std::nullopt;
   }
-  double d_sub = best_d;
-  Vec2 shift;
-  const float* block = sv.at(u0, v0);
-  if (config.subpixel && config.subpixel_method == SubpixelMethod::Lk &&
-      refine_lk_strided(left.desc, block, sv.stride, cols, rows, (uc - best_d - kPatchRadius) - u0,
-                        (best_v - kPatchRadius) - v0, /*two_d=*/false, &shift)) {
-    d_sub = best_d - shift.x();  // the right window moved by +dx: disparity shrinks
-  } else if (config.subpixel && best_d > d_lo && best_d < d_hi) {
-    const double sm = scorer.score(uc - (best_d - 1), best_v), s0 = best, sp = scorer.score(uc - (best_d + 1), best_v);
-    const double denom = sm - 2.0 * s0 + sp;
-    if (denom < 0.0) d_sub = best_d + std::clamp(0.5 * (sm - sp) / denom, -0.5, 0.5);
-  }
+  const DenseRowPending search{uc, vc, d_lo, d_hi, v_lo, v_hi, best_d, best_v};
+  // Without `pending`: the sub-pixel step now; with it: later, by refine_dense_row (integer disparity
+  // until then).
+  const double d_sub = pending != nullptr ? static_cast<double>(best_d)
+                                          : dense_row_disparity(left.desc, search, best, sv, scorer, config);
   StereoFeature f;
   f.left = left.pos;
   f.right = Vec2(left.pos.x() - d_sub, left.pos.y() + (best_v - vc));
@@ -616,6 +738,7 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
                          &f.raw_right)) {
     return std::nullopt;
   }
+  if (pending != nullptr) *pending = search;
   return f;
 }
 

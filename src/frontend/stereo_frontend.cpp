@@ -30,7 +30,14 @@ StereoFrontend::StereoFrontend(const StereoRig& rig, RectificationLut left_lut, 
 
 void StereoFrontend::process(CameraId camera, const EventChunk& chunk, std::size_t begin, std::size_t end) {
   ESVO_CHECK(begin <= end && end <= chunk.size()) << begin << ".." << end << " of " << chunk.size();
+  finish_reference();  // before the maps change
   Camera& c = cam(camera);
+  if (camera == CameraId::Right && config_.stereo.mode == StereoMode::DenseRow) {
+    // Dense row stereo reads only the right event maps, never its corners: no Arc* test there
+    // (the maps are updated exactly as with it; corners_right is then 0).
+    c.maps.update_range(chunk, begin, end);
+    return;
+  }
   const auto cap = static_cast<std::size_t>(config_.features.max_buffered_corners);
   c.maps.process_range(chunk, begin, end, [&](std::size_t i) {
     if (c.corners.size() >= cap) {
@@ -73,7 +80,17 @@ std::uint32_t StereoFrontend::select_features(Camera& c, std::int64_t lo, std::i
   return in_window;
 }
 
+void StereoFrontend::finish_reference() {
+  if (!refine_pending_) return;
+  refine_pending_ = false;
+  ESVO_DCHECK(pending_.size() == prev_.size()) << pending_.size() << " vs " << prev_.size();
+  for (std::size_t k = 0; k < prev_.size(); ++k) {
+    refine_dense_row(&prev_[k], pending_[k], right_.surface, right_.maps, pending_t_us_, config_.stereo);
+  }
+}
+
 FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T_cur_prev) {
+  finish_reference();
   FrameResult result;
   const std::int64_t window = config_.features.corner_window_us;
   std::int64_t lo = std::numeric_limits<std::int64_t>::min();
@@ -87,24 +104,28 @@ FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T
   if (config_.stereo.mode == StereoMode::Corners) {
     result.stats.corners_right = select_features(right_, lo, t_us, /*bucketing=*/false, &right_features_);
   } else {
-    right_features_.clear();
-    for (std::size_t k = right_.corners.size(); k-- > 0;) {
-      const std::int64_t t = right_.corners[k].t_us;
-      if (t >= t_us) continue;
-      if (t < lo) break;
-      ++result.stats.corners_right;
-    }
+    right_features_.clear();  // dense row stereo: no right corners are detected (corners_right = 0)
   }
 
+  // This frame's stereo features become the next reference unless the caller retains the old one
+  // (keyframe tracking: most frames). Only their number is needed now, so with dense temporal
+  // tracking (which, unlike circular_match, does not read them in this frame) their sub-pixel step
+  // waits until they are used (finish_reference(), at the same maps and time).
+  const bool defer = config_.stereo.mode == StereoMode::DenseRow && config_.temporal.mode == TemporalMode::Dense;
   cur_.clear();
+  pending_.clear();
   for (std::size_t i = 0; i < left_features_.size(); ++i) {
     const auto idx = static_cast<std::uint32_t>(i);
+    DenseRowPending pending;
     std::optional<StereoFeature> m =
         config_.stereo.mode == StereoMode::DenseRow
             ? match_dense_row(left_features_[i], idx, right_.surface, right_.maps, t_us, disparity_, config_.stereo,
-                              &scratch_)
+                              &scratch_, defer ? &pending : nullptr)
             : match_corner_row(left_features_[i], idx, right_features_, disparity_, config_.stereo);
-    if (m) cur_.push_back(*m);
+    if (m) {
+      cur_.push_back(*m);
+      if (defer) pending_.push_back(pending);
+    }
   }
   result.stats.stereo_matches = static_cast<std::uint32_t>(cur_.size());
 
@@ -122,6 +143,8 @@ FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T
 
   can_retain_ = have_prev_;
   std::swap(prev_, cur_);
+  refine_pending_ = defer;
+  pending_t_us_ = t_us;
   have_prev_ = true;
   have_frame_ = true;
   last_frame_us_ = t_us;
@@ -139,6 +162,7 @@ bool StereoFrontend::retain_reference() noexcept {
   if (!can_retain_) return false;
   std::swap(prev_, cur_);
   can_retain_ = false;
+  refine_pending_ = false;  // the old reference was finished before; the new frame is dropped
   return true;
 }
 
@@ -159,29 +183,43 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
                                          ssd ? &prev_[j].raw_left : nullptr, &f.raw, config_.stereo.subpixel_method);
     if (!left) continue;
     ++result->stats.temporal_matches;
-    const auto right = match_dense_window(prev_[j].desc_right, predicted[j].right, radius, right_.surface, right_.maps,
-                                          t_us, config_.temporal.min_zncc, config_.stereo.subpixel, &scratch_, nullptr,
-                                          ssd ? &prev_[j].raw_right : nullptr, nullptr,
-                                          config_.stereo.subpixel_method);
-    if (!right) continue;
     f.pos = *left;
     f.uc = static_cast<int>(std::lround(left->x()));
     f.vc = static_cast<int>(std::lround(left->y()));
-    // The current stereo match is searched near the disparity of the two tracks (the whole row is
-    // ambiguous along edges parallel to it); the loop check then bounds its distance to R(t).
-    DisparityRange range = disparity_;
+    // The dedup only changes on accept (below), so a position it refuses now is refused at the end.
+    if (!selector_.admits(f.pos, /*bucketing=*/false)) continue;
+    auto track_right = [&] {
+      return match_dense_window(prev_[j].desc_right, predicted[j].right, radius, right_.surface, right_.maps, t_us,
+                                config_.temporal.min_zncc, config_.stereo.subpixel, &scratch_, nullptr,
+                                ssd ? &prev_[j].raw_right : nullptr, nullptr, config_.stereo.subpixel_method);
+    };
+    auto match_stereo = [&](const DisparityRange& range) {
+      return config_.stereo.mode == StereoMode::DenseRow
+                 ? match_dense_row(f, 0, right_.surface, right_.maps, t_us, range, config_.stereo, &scratch_)
+                 : match_corner_row(f, 0, right_features_, range, config_.stereo);
+    };
+    std::optional<Vec2> right;
+    std::optional<StereoFeature> stereo;
     if (config_.circular.local_disparity_px > 0.0) {
+      right = track_right();
+      if (!right) continue;
+      // The current stereo match is searched near the disparity of the two tracks (the whole row is
+      // ambiguous along edges parallel to it); the loop check then bounds its distance to R(t).
+      DisparityRange range = disparity_;
       const double d_track = f.pos.x() - right->x();
       range.min_px = std::max(range.min_px, d_track - config_.circular.local_disparity_px);
       range.max_px = std::min(range.max_px, d_track + config_.circular.local_disparity_px);
       if (range.min_px > range.max_px) continue;
+      stereo = match_stereo(range);
+    } else {
+      // Independent searches (pure functions of this frame's maps): the stereo match, which fails
+      // more often (measured ~20 % against ~3 %), first.
+      stereo = match_stereo(disparity_);
+      if (!stereo) continue;
+      right = track_right();
+      if (!right) continue;
     }
-    const std::optional<StereoFeature> stereo =
-        config_.stereo.mode == StereoMode::DenseRow
-            ? match_dense_row(f, 0, right_.surface, right_.maps, t_us, range, config_.stereo, &scratch_)
-            : match_corner_row(f, 0, right_features_, range, config_.stereo);
     if (!stereo || (stereo->right - *right).squaredNorm() > max_err2) continue;
-    if (!selector_.admits(f.pos, /*bucketing=*/false)) continue;
     selector_.accept(f.pos);
     QuadMatch q;
     q.prev_left = prev_[j].left;

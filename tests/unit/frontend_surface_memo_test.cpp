@@ -111,6 +111,45 @@ TEST_P(SurfaceMemo, ValuesAndWindowSumsAreThoseOfBlocks) {
   }
 }
 
+TEST(SurfaceMemoBilinear, ValuesAreThoseOfBlocks) {
+  // Bilinear sampling through a rectification with fractional raw positions (a rotation and a shifted
+  // principal point; some rectified pixels fall outside the raw image): the memo (vectorised where
+  // the CPU allows) holds bit for bit the values of block() (scalar tau() per pixel).
+  const SensorSize s{77, 43};
+  ArcStarDetector maps(s, 5'000);
+  random_maps(maps, 200'000, 12);
+  const CameraModel cam(s, {200.0, 200.0, s.width_px / 2.0, s.height_px / 2.0}, DistortionModel::None, {});
+  const RectificationLut lut(cam, SO3::exp(Vec3(0.004, -0.006, 0.02)), {201.0, 199.0, s.width_px / 2.0 + 0.37,
+                                                                      s.height_px / 2.0 - 0.21}, s);
+  for (const DescriptorSmoothing smoothing : {DescriptorSmoothing::None, DescriptorSmoothing::Box3}) {
+    TimeSurfaceConfig cfg;
+    cfg.decay_us = 30'000;
+    cfg.smoothing = smoothing;
+    cfg.sampling = TimeSurfaceSampling::Bilinear;
+    const RectifiedTimeSurface ts(lut, s, cfg);
+    const int m = ts.margin();
+    for (const std::int64_t t : {std::int64_t{150'000}, std::int64_t{210'000}, std::int64_t{2'000'000}}) {
+      const int u0 = m - kPatchRadius, v0 = m - kPatchRadius;
+      const int cols = s.width_px - 2 * u0, rows = s.height_px - 2 * v0;
+      std::vector<float> scratch, block;
+      ts.block(maps, t, u0, v0, cols, rows, &scratch, &block);
+      const SurfaceView sv = ts.values(maps, t, u0, v0, u0 + cols - 1, v0 + rows - 1);
+      int mismatches = 0, nonzero = 0;
+      for (int r = 0; r < rows; ++r) {
+        for (int q = 0; q < cols; ++q) {
+          const float want = block[static_cast<std::size_t>(r * cols + q)];
+          if (!same_bits(*sv.at(u0 + q, v0 + r), want)) ++mismatches;
+          nonzero += want != 0.0F ? 1 : 0;
+        }
+      }
+      EXPECT_EQ(mismatches, 0) << "t " << t;
+      if (t < 1'000'000) {
+        EXPECT_GT(nonzero, rows * cols / 2) << "t " << t;
+      }
+    }
+  }
+}
+
 TEST_P(SurfaceMemo, ForgetsOnNewEventsAndOtherTimes) {
   const SensorSize s{40, 30};
   ArcStarDetector maps(s, 5'000);
@@ -191,6 +230,85 @@ TEST(SurfaceMemo, DenseWindowIsTheFirstMaximumOverAllWindows) {
     }
   }
   EXPECT_GT(checked, 50);
+}
+
+TEST(SurfaceMemo, DenseRowUniquenessAndDeferredSubpixelKeepTheResult) {
+  // match_dense_row against a brute-force scan of every candidate (first maximum with d ascending,
+  // uniqueness = the best score more than 2 px from the winner stays below ratio * best), and the
+  // deferred sub-pixel step (pending + refine_dense_row) against the direct one, bit for bit.
+  const SensorSize s{90, 70};
+  ArcStarDetector left(s, 5'000), right(s, 5'000);
+  random_maps(left, 200'000, 31);
+  random_maps(right, 200'000, 32);
+  TimeSurfaceConfig cfg;
+  const RectificationLut lut = identity_lut(s);
+  const RectifiedTimeSurface ts_left(lut, s, cfg), ts_right(lut, s, cfg);
+  DenseRowScratch scratch;
+  const std::int64_t t = 200'000;
+  const DisparityRange range{2.0, 30.0};
+  int accepted = 0, unique_rejected = 0;
+  for (const double ratio : {0.9, 0.97}) {
+    for (const SubpixelMethod method : {SubpixelMethod::Lk, SubpixelMethod::Parabola}) {
+      StereoMatchConfig sc;
+      sc.min_zncc = 0.3;
+      sc.max_second_ratio = ratio;
+      sc.subpixel_method = method;
+      for (int v = 6; v < 64; v += 3) {
+        for (int u = 36; u < 84; u += 5) {
+          FeaturePoint f;
+          f.pos = Vec2(u, v);
+          f.uc = u;
+          f.vc = v;
+          if (!ts_left.descriptor(left, t, u, v, &f.desc, &f.raw)) continue;
+          const int m = ts_right.margin();
+          const int d_lo = 2, d_hi = std::min(30, u - m);
+          const int v_lo = std::max(v - 1, m), v_hi = std::min(v + 1, s.height_px - 1 - m);
+          const int u0 = u - d_hi - kPatchRadius, v0 = v_lo - kPatchRadius;
+          const int cols = d_hi - d_lo + kPatchSide, rows = v_hi - v_lo + kPatchSide;
+          std::vector<float> raw, block;
+          ts_right.block(right, t, u0, v0, cols, rows, &raw, &block);
+          auto score_at = [&](int d, int y) {
+            return reference_score(f.desc, block, cols, (u - d) - kPatchRadius - u0, y - kPatchRadius - v0);
+          };
+          double best = -std::numeric_limits<double>::infinity();
+          int best_d = 0;
+          for (int y = v_lo; y <= v_hi; ++y) {
+            for (int d = d_lo; d <= d_hi; ++d) {
+              if (score_at(d, y) > best) {
+                best = score_at(d, y);
+                best_d = d;
+              }
+            }
+          }
+          double second = -std::numeric_limits<double>::infinity();
+          for (int y = v_lo; y <= v_hi; ++y) {
+            for (int d = d_lo; d <= d_hi; ++d) {
+              if (std::abs(d - best_d) > 2) second = std::max(second, score_at(d, y));
+            }
+          }
+          const bool expect = best >= sc.min_zncc && second < ratio * best;
+          const auto direct = match_dense_row(f, 0, ts_right, right, t, range, sc, &scratch);
+          DenseRowPending pending;
+          auto deferred = match_dense_row(f, 0, ts_right, right, t, range, sc, &scratch, &pending);
+          ASSERT_EQ(direct.has_value(), expect) << u << "," << v << " best " << best << " second " << second;
+          ASSERT_EQ(deferred.has_value(), expect) << u << "," << v;
+          if (!expect) {
+            unique_rejected += best >= sc.min_zncc ? 1 : 0;
+            continue;
+          }
+          ++accepted;
+          EXPECT_EQ(pending.best_d, best_d);
+          refine_dense_row(&*deferred, pending, ts_right, right, t, sc);
+          EXPECT_TRUE(same_bits(deferred->right.x(), direct->right.x())) << u << "," << v;
+          EXPECT_TRUE(same_bits(deferred->right.y(), direct->right.y())) << u << "," << v;
+          EXPECT_TRUE(same_bits(deferred->score, direct->score));
+          EXPECT_EQ(deferred->desc_right, direct->desc_right);
+        }
+      }
+    }
+  }
+  EXPECT_GT(accepted, 20);
+  EXPECT_GT(unique_rejected, 20);
 }
 
 }  // namespace
