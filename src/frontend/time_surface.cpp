@@ -59,6 +59,27 @@ inline float bilerp(float t00, float t10, float t01, float t11, float fx, float 
   return k;
 }
 
+// out[k] = tau_branch_free(ages[k], true) for k in [0, n) (ages >= 0); returns how many it did.
+[[gnu::target("avx2,avx512f,avx512dq,avx512vl")]] std::size_t tau_of_ages_avx512(
+    const std::int64_t* ages, std::size_t n, double inv_decay, double steps, double limit, const float* table,
+    float* out) noexcept {
+  const __m512d vinv = _mm512_set1_pd(inv_decay), vsteps = _mm512_set1_pd(steps), vlimit = _mm512_set1_pd(limit);
+  const __m256 one = _mm256_set1_ps(1.0F);
+  std::size_t k = 0;
+  for (; k + 8 <= n; k += 8) {
+    const __m512i dt = _mm512_loadu_si512(ages + k);
+    const __m512d x = _mm512_mul_pd(_mm512_mul_pd(_mm512_cvtepi64_pd(dt), vinv), vsteps);
+    const __m512d xc = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(vlimit, x, _CMP_LT_OQ), x, vlimit);
+    const __m256i ki = _mm512_cvttpd_epi32(xc);
+    const __m256 frac = _mm512_cvtpd_ps(_mm512_sub_pd(xc, _mm512_cvtepi32_pd(ki)));
+    const __m256 t0 = _mm256_i32gather_ps(table, ki, 4), t1 = _mm256_i32gather_ps(table + 1, ki, 4);
+    const __m256 value = _mm256_add_ps(t0, _mm256_mul_ps(frac, _mm256_sub_ps(t1, t0)));
+    const __m256 scale = _mm256_maskz_mov_ps(_mm512_cmp_pd_mask(x, vlimit, _CMP_LT_OQ), one);
+    _mm256_storeu_ps(out + k, _mm256_mul_ps(value, scale));
+  }
+  return k;
+}
+
 // dst[q] = bilerp of the cell of rect pixel q (cell[q] < 0: 0) for q in [0, n); `tau` is the raw tau
 // of raw pixels from `base` on, row stride rw. Returns how many pixels it did (a multiple of 8).
 [[gnu::target("avx2")]] int bilerp_avx2(const std::int32_t* cell, const float* fx, const float* fy, int n,
@@ -346,10 +367,42 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
     return;
   }
   // tau() without branches (the pattern of old / recent / unmapped pixels is unpredictable).
-  // (Measured: an AVX-512 gather version of this loop was slower than this one with its prefetch.)
+  // The map reads stay scalar with their prefetch (an AVX-512 gather version was slower); with
+  // AVX-512 the ages go through a buffer and the arithmetic runs in vector lanes. An unmapped pixel
+  // gets an age beyond the table instead of valid = false: both give exactly +0 (value * 0).
+#if defined(ESVO_TAU_SIMD)
+  static const bool kAvx512 = cpu_has_avx512_tau();
+  constexpr std::int64_t kNever = std::int64_t{1} << 62;  // x = kNever / decay * 256 >= the table's range
+  constexpr int kChunk = 64;
+  std::int64_t ages[kChunk];
+#endif
   for (int v = ty * kTileH; v < v_end; ++v) {
     const std::size_t row = static_cast<std::size_t>(v) * static_cast<std::size_t>(w);
-    for (int u = tx * kTileW; u < u_end; ++u) {
+    int u = tx * kTileW;
+#if defined(ESVO_TAU_SIMD)
+    if (kAvx512 && static_cast<double>(kNever) * inv_decay_ * kExpSteps >= kExpRange * kExpSteps) {
+      while (u < u_end) {
+        const int n = std::min(kChunk, u_end - u);
+        const std::size_t j0 = row + static_cast<std::size_t>(u);
+        for (int q = 0; q < n; ++q) {
+          const std::size_t j = j0 + static_cast<std::size_t>(q);
+          if (j + prefetch_ahead < raw_index_.size()) {
+            const std::int32_t ahead = raw_index_[j + prefetch_ahead];
+            maps.prefetch_latest(static_cast<std::size_t>(ahead >= 0 ? ahead : 0));
+          }
+          const std::int32_t i = raw_index_[j];
+          const std::int64_t tl = maps.t_latest(static_cast<std::size_t>(i >= 0 ? i : 0));
+          ages[q] = i >= 0 ? std::max<std::int64_t>(t_us - tl, 0) : kNever;
+        }
+        const int done = static_cast<int>(tau_of_ages_avx512(ages, static_cast<std::size_t>(n), inv_decay_, kExpSteps,
+                                                             kExpRange * kExpSteps, exp_table_.data(), dst + j0));
+        for (int q = done; q < n; ++q) dst[j0 + static_cast<std::size_t>(q)] = tau_branch_free(ages[q], true);
+        u += n;
+      }
+      continue;
+    }
+#endif
+    for (; u < u_end; ++u) {
       const std::size_t j = row + static_cast<std::size_t>(u);
       if (j + prefetch_ahead < raw_index_.size()) {
         const std::int32_t ahead = raw_index_[j + prefetch_ahead];
