@@ -182,6 +182,7 @@ class ArcStarDetector {
     }
   }
   static constexpr std::size_t kPrefetchDistance = 8;
+  static constexpr std::size_t kUpdatePrefetchDistance = 32;
 
   // The map updates of process() without the corner test (for a camera whose corners nobody uses):
   // t_last, and t_ref through the filter, end exactly as after process() on the same events (same
@@ -208,8 +209,8 @@ class ArcStarDetector {
     const std::uint16_t* ys = chunk.y.data();
     const std::int8_t* ps = chunk.polarity.data();
     for (std::size_t i = begin; i < end; ++i) {
-      if (i + kPrefetchDistance < end) {
-        const std::size_t a = i + kPrefetchDistance;
+      if (i + kUpdatePrefetchDistance < end) {
+        const std::size_t a = i + kUpdatePrefetchDistance;
         if (xs[a] < width_ && ys[a] < height_) {
           const std::size_t pixel = flat(xs[a], ys[a]);
           prefetch_line(&t_last_[2 * pixel]);
