@@ -270,15 +270,25 @@ double joint_cost(std::span<const StereoPoint> points, const std::vector<Vec3>& 
 }
 
 // The Gauss-Newton step of the joint problem: δ (motion) and ΔX_i, by the Schur complement.
+// Per-point blocks of one step, kept across the iterations of one refinement (no allocation per step).
+struct JointWorkspace {
+  std::vector<Mat3> HXX_inv;                         // H_XX^-1
+  std::vector<Eigen::Matrix<double, 6, 3>> HpX;      // H_δX
+  std::vector<Vec3> bX;                              // b_X
+};
+
 bool joint_step(std::span<const StereoPoint> points, const std::vector<Vec3>& X, const RectifiedStereoCamera& camera,
-                const Mat3& R, const Vec3& t, Vec6* delta, std::vector<Vec3>* dX) {
+                const Mat3& R, const Vec3& t, JointWorkspace* ws, Vec6* delta, std::vector<Vec3>* dX) {
   Mat6 S = Mat6::Zero();
   Vec6 g = Vec6::Zero();
   const std::size_t n = points.size();
   // Per point: H_XX^-1, H_pX, b_X (kept for the back-substitution).
-  std::vector<Mat3> HXX_inv(n);
-  std::vector<Eigen::Matrix<double, 6, 3>> HpX(n);
-  std::vector<Vec3> bX(n);
+  ws->HXX_inv.resize(n);
+  ws->HpX.resize(n);
+  ws->bX.resize(n);
+  std::vector<Mat3>& HXX_inv = ws->HXX_inv;
+  std::vector<Eigen::Matrix<double, 6, 3>>& HpX = ws->HpX;
+  std::vector<Vec3>& bX = ws->bX;
   StereoProjection prev;
   StereoProjection cur;
   for (std::size_t i = 0; i < n; ++i) {
@@ -327,6 +337,7 @@ SolverResult refine_joint(std::span<const StereoPoint> points, const RectifiedSt
   result.cost = cost;
   if (!std::isfinite(cost)) return result;
 
+  JointWorkspace ws;
   std::vector<Vec3> dX;
   std::vector<Vec3> X_new(points.size());
   Mat3 R_new;
@@ -335,7 +346,7 @@ SolverResult refine_joint(std::span<const StereoPoint> points, const RectifiedSt
   std::uint32_t iterations = 0;
   for (int it = 0; it < max_iterations; ++it) {
     Vec6 delta;
-    if (!joint_step(points, X, camera, R, t, &delta, &dX)) return result;
+    if (!joint_step(points, X, camera, R, t, &ws, &delta, &dX)) return result;
     ++iterations;
     const bool small = delta.norm() < convergence_step;
     bool accepted = false;
