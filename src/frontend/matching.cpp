@@ -633,6 +633,13 @@ bool refine_lk_raw(const RawPatch& raw, const float* block, int cols, int rows, 
 
 namespace {
 
+// The first point c + s i (i integer) at or above lo.
+int grid_start(int c, int lo, int s) noexcept {
+  const int diff = lo - c;
+  const int i = diff >= 0 ? (diff + s - 1) / s : -((-diff) / s);
+  return c + s * i;
+}
+
 // The sub-pixel disparity of an integer dense row match (search bounds and winner in `p`).
 double dense_row_disparity(const Descriptor& desc, const DenseRowPending& p, double best, const SurfaceView& sv,
                            const WindowScorer& scorer, const StereoMatchConfig& config) noexcept {
@@ -692,11 +699,28 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
   auto row_dots = [&](int v) { return scratch->dots.data() + static_cast<std::ptrdiff_t>(v - v_lo) * nd; };
   double best = -std::numeric_limits<double>::infinity();
   int best_u = 0, best_v = 0;
+  const int step = std::max(1, config.search_stride);
   for (int v = v_lo; v <= v_hi; ++v) {
     float* dots = row_dots(v);
     scorer.dots(v, uc - d_hi, uc - d_lo, dots);
     // d ascending = u descending
-    scorer.offer_row(dots, uc - d_hi, uc - d_lo, v, /*descending=*/true, &best, &best_u, &best_v);
+    if (step == 1) scorer.offer_row(dots, uc - d_hi, uc - d_lo, v, /*descending=*/true, &best, &best_u, &best_v);
+  }
+  if (step > 1) {
+    // Approximate: the disparities d_lo, d_lo + step, ... (every row, d ascending), then the
+    // full-resolution neighbourhood +-(step - 1) of their best (every row) decides.
+    int cbu = uc - d_lo, cbv = v_lo;
+    for (int v = v_lo; v <= v_hi; ++v) {
+      const float* dots = row_dots(v);
+      for (int d = d_lo; d <= d_hi; d += step) scorer.offer(dots[d_hi - d], uc - d, v, &best, &cbu, &cbv);
+    }
+    best = -std::numeric_limits<double>::infinity();
+    const int cd = uc - cbu;
+    const int fd_lo = std::max(d_lo, cd - (step - 1)), fd_hi = std::min(d_hi, cd + (step - 1));
+    for (int v = v_lo; v <= v_hi; ++v) {
+      scorer.offer_row(row_dots(v) + (d_hi - fd_hi), uc - fd_hi, uc - fd_lo, v, /*descending=*/true, &best, &best_u,
+                       &best_v);
+    }
   }
   if (!(best >= config.min_zncc)) return std::nullopt;
   const int best_d = uc - best_u;
@@ -746,7 +770,7 @@ std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& cente
                                        const RectifiedTimeSurface& surface, const ArcStarDetector& maps,
                                        std::int64_t t_us, double min_zncc, bool subpixel, DenseRowScratch* scratch,
                                        Descriptor* out_desc, const RawPatch* ssd_raw, RawPatch* out_raw,
-                                       SubpixelMethod method) {
+                                       SubpixelMethod method, int stride) {
   if (!center.allFinite()) return std::nullopt;
   const SensorSize& rs = surface.rect_size();
   const int m = surface.margin();
@@ -763,7 +787,58 @@ std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& cente
   const WindowScorer scorer(desc, sv);
   double best = -std::numeric_limits<double>::infinity();
   int bu = 0, bv = 0;
-  if (ssd_raw != nullptr) {
+  const int step = std::min(stride, std::max(radius_px, 1));
+  if (step > 1) {
+    // Approximate: the grid of step `step` through (cu, cv), then the full-resolution neighbourhood
+    // +-(step - 1) of its best (or, if the clipped window holds no grid point, of the clamped centre).
+    const int gu = grid_start(cu, u_lo, step), gv = grid_start(cv, v_lo, step);
+    int cbu = std::clamp(cu, u_lo, u_hi), cbv = std::clamp(cv, v_lo, v_hi);
+    scratch->dots.resize(static_cast<std::size_t>(u_hi - u_lo + 1));
+    float* dots = scratch->dots.data();
+    if (gu <= u_hi && gv <= v_hi) {
+      const int gu_last = gu + step * ((u_hi - gu) / step);
+      for (int v = gv; v <= v_hi; v += step) {
+        if (ssd_raw != nullptr) {
+          for (int u = gu; u <= u_hi; u += step) {
+            const double s = window_neg_ssd(*ssd_raw, sv.at(u - kPatchRadius, v - kPatchRadius), sv.stride);
+            if (s > best) {
+              best = s;
+              cbu = u;
+              cbv = v;
+            }
+          }
+        } else {
+          scorer.dots(v, gu, gu_last, dots);
+          for (int u = gu; u <= u_hi; u += step) scorer.offer(dots[u - gu], u, v, &best, &cbu, &cbv);
+        }
+      }
+    }
+    best = -std::numeric_limits<double>::infinity();
+    const int nu_lo = std::max(u_lo, cbu - (step - 1)), nu_hi = std::min(u_hi, cbu + (step - 1));
+    const int nv_lo = std::max(v_lo, cbv - (step - 1)), nv_hi = std::min(v_hi, cbv + (step - 1));
+    for (int v = nv_lo; v <= nv_hi; ++v) {
+      if (ssd_raw != nullptr) {
+        for (int u = nu_lo; u <= nu_hi; ++u) {
+          const double s = window_neg_ssd(*ssd_raw, sv.at(u - kPatchRadius, v - kPatchRadius), sv.stride);
+          if (s > best) {
+            best = s;
+            bu = u;
+            bv = v;
+          }
+        }
+      } else {
+        scorer.dots(v, nu_lo, nu_hi, dots);
+        scorer.offer_row(dots, nu_lo, nu_hi, v, /*descending=*/false, &best, &bu, &bv);
+      }
+    }
+    if (ssd_raw != nullptr) {
+      if (!(window_score(desc, sv.at(bu - kPatchRadius, bv - kPatchRadius), sv.stride) >= min_zncc)) {
+        return std::nullopt;
+      }
+    } else if (!(best >= min_zncc)) {
+      return std::nullopt;
+    }
+  } else if (ssd_raw != nullptr) {
     for (int v = v_lo; v <= v_hi; ++v) {
       for (int u = u_lo; u <= u_hi; ++u) {
         const double s = window_neg_ssd(*ssd_raw, sv.at(u - kPatchRadius, v - kPatchRadius), sv.stride);

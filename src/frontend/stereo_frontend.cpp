@@ -180,7 +180,8 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
     const bool ssd = config_.temporal.score == TemporalScore::Ssd;
     const auto left = match_dense_window(prev_[j].desc_left, predicted[j].left, radius, left_.surface, left_.maps, t_us,
                                          config_.temporal.min_zncc, config_.stereo.subpixel, &scratch_, &f.desc,
-                                         ssd ? &prev_[j].raw_left : nullptr, &f.raw, config_.stereo.subpixel_method);
+                                         ssd ? &prev_[j].raw_left : nullptr, &f.raw, config_.stereo.subpixel_method,
+                                         config_.temporal.search_stride);
     if (!left) continue;
     ++result->stats.temporal_matches;
     f.pos = *left;
@@ -191,7 +192,8 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
     auto track_right = [&] {
       return match_dense_window(prev_[j].desc_right, predicted[j].right, radius, right_.surface, right_.maps, t_us,
                                 config_.temporal.min_zncc, config_.stereo.subpixel, &scratch_, nullptr,
-                                ssd ? &prev_[j].raw_right : nullptr, nullptr, config_.stereo.subpixel_method);
+                                ssd ? &prev_[j].raw_right : nullptr, nullptr, config_.stereo.subpixel_method,
+                                config_.temporal.search_stride);
     };
     auto match_stereo = [&](const DisparityRange& range) {
       return config_.stereo.mode == StereoMode::DenseRow

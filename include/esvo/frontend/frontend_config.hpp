@@ -64,6 +64,11 @@ struct StereoMatchConfig {
   // below this fraction of the winner's (1 = off). Edges along the rows match at many disparities,
   // and the wrong ones are mostly too large (the true ones sit at the near end of the range).
   double max_second_ratio = 1.0;
+  // dense_row, approximate speed option (1 = exact search): the disparities are first scored on the
+  // grid d_lo, d_lo + s, ... (every row), then the full-resolution neighbourhood +-(s - 1) of the best
+  // (every row) decides. The uniqueness test stays on every disparity's score (their dot products are
+  // computed for the whole row anyway), more than 2 px from the winner.
+  int search_stride = 1;
   bool operator==(const StereoMatchConfig&) const = default;
 };
 
@@ -80,6 +85,10 @@ struct TemporalMatchConfig {
   TemporalScore score = TemporalScore::Zncc;  // dense mode: what picks the best position
   double search_radius_px = 6.0;  // around the constant-velocity prediction
   double min_zncc = 0.8;
+  // dense mode, approximate speed option (1 = exact search): the window is first scored on the grid
+  // of step s through the (rounded) prediction, then the full-resolution neighbourhood +-(s - 1) in u
+  // and v of the best grid position decides. A stride above the radius acts as the radius (clamped).
+  int search_stride = 1;
   bool operator==(const TemporalMatchConfig&) const = default;
 };
 
@@ -137,6 +146,10 @@ void visit_fields(V& v, StereoMatchConfig& c) {
   v.field("max_second_ratio", c.max_second_ratio,
           "dense_row: reject if the best score more than 2 px away reaches this fraction of the best (1 = off)",
           config::in_range(0.0, 1.0));
+  v.field("search_stride", c.search_stride,
+          "dense_row, approximate when > 1: score every s-th disparity, then the +-(s-1) neighbourhood of the best "
+          "(1 = exact)",
+          config::in_range(1, 16));
 }
 template <class V>
 void visit_fields(V& v, TemporalMatchConfig& c) {
@@ -146,6 +159,10 @@ void visit_fields(V& v, TemporalMatchConfig& c) {
                 "dense mode: best position by zncc, or by ssd of the raw patches (zncc must still pass min_zncc)");
   v.field("search_radius_px", c.search_radius_px, "radius around the predicted position [px]", config::greater_than(0.0));
   v.field("min_zncc", c.min_zncc, "minimum normalised ZNCC", config::in_range(-1.0, 1.0));
+  v.field("search_stride", c.search_stride,
+          "dense mode, approximate when > 1: score the window on a grid of step s, then the +-(s-1) neighbourhood "
+          "of the best (1 = exact; clamped to the radius)",
+          config::in_range(1, 16));
 }
 template <class V>
 void visit_fields(V& v, CircularMatchConfig& c) {
