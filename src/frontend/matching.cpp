@@ -475,13 +475,13 @@ namespace {
 // instruction set, so the results are bit-identical (only the instruction selection differs).
 [[gnu::target_clones("arch=x86-64-v4", "default")]]
 bool refine_lk_strided(const Descriptor& desc, const float* block, std::ptrdiff_t stride, int cols, int rows, int q0,
-                       int r0, bool two_d, Vec2* shift) noexcept {
+                       int r0, bool two_d, Vec2* shift, int max_iterations = kLkMaxIterations) noexcept {
   if (q0 - 2 < 0 || q0 + kPatchSide + 2 > cols) return false;
   if (two_d && (r0 - 2 < 0 || r0 + kPatchSide + 2 > rows)) return false;
   if (!two_d && (r0 < 0 || r0 + kPatchSide > rows)) return false;
   auto at = [&](int q, int r) { return static_cast<double>(block[r * stride + q]); };
   double px = 0.0, py = 0.0;
-  for (int it = 0; it < 6; ++it) {
+  for (int it = 0; it < max_iterations; ++it) {
     const int ix = static_cast<int>(std::floor(px)), iy = static_cast<int>(std::floor(py));
     const double fx = px - ix, fy = py - iy;
     // Samples and gradients on the 5x5 grid shifted by (px, py): bilinear value, analytic
@@ -588,11 +588,11 @@ bool refine_lk_strided(const Descriptor& desc, const float* block, std::ptrdiff_
 }
 
 bool refine_lk_raw_strided(const RawPatch& raw, const float* block, std::ptrdiff_t stride, int cols, int rows, int q0,
-                           int r0, Vec2* shift) noexcept {
+                           int r0, Vec2* shift, int max_iterations = kLkMaxIterations) noexcept {
   if (q0 - 2 < 0 || q0 + kPatchSide + 2 > cols || r0 - 2 < 0 || r0 + kPatchSide + 2 > rows) return false;
   auto at = [&](int q, int r) { return static_cast<double>(block[r * stride + q]); };
   double px = 0.0, py = 0.0;
-  for (int it = 0; it < 6; ++it) {
+  for (int it = 0; it < max_iterations; ++it) {
     const int ix = static_cast<int>(std::floor(px)), iy = static_cast<int>(std::floor(py));
     const double fx = px - ix, fy = py - iy;
     Eigen::Matrix2d H = Eigen::Matrix2d::Zero();
@@ -654,7 +654,7 @@ double dense_row_disparity(const Descriptor& desc, const DenseRowPending& p, dou
   const float* block = sv.at(u0, v0);
   if (config.subpixel && config.subpixel_method == SubpixelMethod::Lk &&
       refine_lk_strided(desc, block, sv.stride, cols, rows, (uc - best_d - kPatchRadius) - u0,
-                        (best_v - kPatchRadius) - v0, /*two_d=*/false, &shift)) {
+                        (best_v - kPatchRadius) - v0, /*two_d=*/false, &shift, config.lk_max_iterations)) {
     d_sub = best_d - shift.x();  // the right window moved by +dx: disparity shrinks
   } else if (config.subpixel && best_d > d_lo && best_d < d_hi) {
     const double sm = scorer.score(uc - (best_d - 1), best_v), s0 = best, sp = scorer.score(uc - (best_d + 1), best_v);
@@ -770,7 +770,7 @@ std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& cente
                                        const RectifiedTimeSurface& surface, const ArcStarDetector& maps,
                                        std::int64_t t_us, double min_zncc, bool subpixel, DenseRowScratch* scratch,
                                        Descriptor* out_desc, const RawPatch* ssd_raw, RawPatch* out_raw,
-                                       SubpixelMethod method, int stride) {
+                                       SubpixelMethod method, int stride, int lk_max_iterations) {
   if (!center.allFinite()) return std::nullopt;
   const SensorSize& rs = surface.rect_size();
   const int m = surface.margin();
@@ -874,8 +874,10 @@ std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& cente
   const int bq0 = bu - kPatchRadius - u0, br0 = bv - kPatchRadius - v0;
   if (subpixel && method == SubpixelMethod::Lk &&
       (ssd_raw != nullptr
-           ? refine_lk_raw_strided(*ssd_raw, sv.at(u0, v0), sv.stride, cols, rows, bq0, br0, &shift)
-           : refine_lk_strided(desc, sv.at(u0, v0), sv.stride, cols, rows, bq0, br0, /*two_d=*/true, &shift))) {
+           ? refine_lk_raw_strided(*ssd_raw, sv.at(u0, v0), sv.stride, cols, rows, bq0, br0, &shift,
+                                   lk_max_iterations)
+           : refine_lk_strided(desc, sv.at(u0, v0), sv.stride, cols, rows, bq0, br0, /*two_d=*/true, &shift,
+                               lk_max_iterations))) {
     pos += shift;
   } else if (subpixel) {
     if (bu > u_lo && bu < u_hi) pos.x() += refine(at(bu - 1, bv), best, at(bu + 1, bv));

@@ -181,7 +181,7 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
     const auto left = match_dense_window(prev_[j].desc_left, predicted[j].left, radius, left_.surface, left_.maps, t_us,
                                          config_.temporal.min_zncc, config_.stereo.subpixel, &scratch_, &f.desc,
                                          ssd ? &prev_[j].raw_left : nullptr, &f.raw, config_.stereo.subpixel_method,
-                                         config_.temporal.search_stride);
+                                         config_.temporal.search_stride, config_.stereo.lk_max_iterations);
     if (!left) continue;
     ++result->stats.temporal_matches;
     f.pos = *left;
@@ -193,7 +193,7 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
       return match_dense_window(prev_[j].desc_right, predicted[j].right, radius, right_.surface, right_.maps, t_us,
                                 config_.temporal.min_zncc, config_.stereo.subpixel, &scratch_, nullptr,
                                 ssd ? &prev_[j].raw_right : nullptr, nullptr, config_.stereo.subpixel_method,
-                                config_.temporal.search_stride);
+                                config_.temporal.search_stride, config_.stereo.lk_max_iterations);
     };
     auto match_stereo = [&](const DisparityRange& range) {
       return config_.stereo.mode == StereoMode::DenseRow

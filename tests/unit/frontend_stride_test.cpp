@@ -228,6 +228,11 @@ TEST(StrideConfig, DefaultsAreExactAndOutOfRangeValuesAreConfigErrors) {
   EXPECT_EQ(config::parse_struct<TemporalMatchConfig>(config::Json::parse(R"({"search_stride": 3})"), "t.json")
                 .search_stride,
             3);
+  EXPECT_EQ(StereoMatchConfig{}.lk_max_iterations, kLkMaxIterations);
+  for (const char* bad : {R"({"lk_max_iterations": 0})", R"({"lk_max_iterations": 51})"}) {
+    EXPECT_THROW((void)config::parse_struct<StereoMatchConfig>(config::Json::parse(bad), "s.json"), ConfigError)
+        << bad;
+  }
   for (const char* bad : {R"({"search_stride": 0})", R"({"search_stride": -2})", R"({"search_stride": 17})",
                           R"({"search_stride": 1.5})"}) {
     EXPECT_THROW((void)config::parse_struct<TemporalMatchConfig>(config::Json::parse(bad), "t.json"), ConfigError)

@@ -49,6 +49,9 @@ enum class StereoMode { DenseRow, Corners };
 inline constexpr config::EnumNames<StereoMode, 2> kStereoModeNames{{
     {"dense_row", StereoMode::DenseRow}, {"corners", StereoMode::Corners}}};
 
+// Gauss-Newton steps of the LK sub-pixel refinement at most (it also stops on a step under 1e-3 px).
+inline constexpr int kLkMaxIterations = 6;
+
 struct StereoMatchConfig {
   StereoMode mode = StereoMode::DenseRow;
   double min_depth_m = 0.5;
@@ -60,6 +63,9 @@ struct StereoMatchConfig {
   // a parabola through the neighbouring scores, or Gauss-Newton (Lucas-Kanade with gain and offset)
   // of the descriptor on the bilinearly interpolated time surface (less biased towards integers).
   SubpixelMethod subpixel_method = SubpixelMethod::Lk;
+  // lk: Gauss-Newton steps at most, in the stereo and temporal searches (each also stops on a step
+  // under 1e-3 px). Fewer: faster, the shift of a slowly converging refinement ends earlier.
+  int lk_max_iterations = kLkMaxIterations;
   // dense_row uniqueness: the best score away from the winner (|d - d_best| > 2 px, any row) must stay
   // below this fraction of the winner's (1 = off). Edges along the rows match at many disparities,
   // and the wrong ones are mostly too large (the true ones sit at the near end of the range).
@@ -143,6 +149,9 @@ void visit_fields(V& v, StereoMatchConfig& c) {
   v.field("subpixel", c.subpixel, "dense searches: sub-pixel refinement of the best integer position");
   v.enumeration("subpixel_method", c.subpixel_method, kSubpixelMethodNames,
                 "parabola: fit through the neighbouring scores; lk: Gauss-Newton on the interpolated time surface");
+  v.field("lk_max_iterations", c.lk_max_iterations,
+          "lk: Gauss-Newton steps at most (stereo and temporal searches; also stops on a step < 1e-3 px)",
+          config::in_range(1, 50));
   v.field("max_second_ratio", c.max_second_ratio,
           "dense_row: reject if the best score more than 2 px away reaches this fraction of the best (1 = off)",
           config::in_range(0.0, 1.0));

@@ -120,13 +120,15 @@ void refine_dense_row(StereoFeature* f, const DenseRowPending& pending, const Re
 // With `stride` s > 1 (approximate, faster): the positions (cu + s i, cv + s j) of the window are
 // scored first, then the full-resolution neighbourhood +-(s - 1) in u and v of their best decides
 // (ties: the first in raster order); s is clamped to radius_px. Everything after is as with s = 1.
+// `lk_max_iterations`: the Gauss-Newton steps of the LK refinement at most (it also stops on a step
+// under 1e-3 px).
 [[nodiscard]] std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& center, int radius_px,
                                                      const RectifiedTimeSurface& surface, const ArcStarDetector& maps,
                                                      std::int64_t t_us, double min_zncc, bool subpixel,
                                                      DenseRowScratch* scratch, Descriptor* out_desc = nullptr,
                                                      const RawPatch* ssd_raw = nullptr, RawPatch* out_raw = nullptr,
                                                      SubpixelMethod method = SubpixelMethod::Parabola,
-                                                     int stride = 1);
+                                                     int stride = 1, int lk_max_iterations = kLkMaxIterations);
 
 // Lucas-Kanade refinement: the shift (dx, dy) of the 5x5 window whose top-left sample is (q0, r0) in
 // `block` (cols x rows) minimising sum_i (a * I(x_i + shift) + b - desc_i)^2 with I bilinear, by
