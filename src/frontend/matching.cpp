@@ -418,6 +418,40 @@ class WindowScorer {
       offer(dots[q], u_lo + q, v, best, bu, bv);
     }
   }
+  // offer_row() for the grid centres u_lo + first + k step only (dots of the whole row [u_lo, u_hi]):
+  // the same branch-free candidate test against the best at the start of the row, then the grid
+  // windows that pass are offered in increasing u (or decreasing with `descending`).
+  void offer_row_grid(const float* dots, int u_lo, int u_hi, int v, int first, int step, bool descending,
+                      double* best, int* bu, int* bv) const {
+    const int n = u_hi - u_lo + 1;
+    if (first >= n) return;
+    const int last = first + step * ((n - 1 - first) / step);
+    const double b = *best;
+    if (!(b > 0.0) || n > kMaxRowWindows) {
+      for (int q = descending ? last : first; descending ? q >= first : q <= last; q += descending ? -step : step) {
+        offer(dots[q], u_lo + q, v, best, bu, bv);
+      }
+      return;
+    }
+    const double* mean = sv_.mean + sv_.index(u_lo, v);
+    const double* ss = sv_.ss + sv_.index(u_lo, v);
+    const double bb = b * b * (1.0 - 1e-12);
+    const double dsum = dsum_;
+    std::array<std::uint8_t, kMaxRowWindows / 4> group{};
+    bool kept = false;
+    static const RowCandidatesFn candidates = row_candidates_kernel();
+    int k = candidates(dots, mean, ss, bb, dsum, n, group.data(), &kept);
+    for (; k < n; ++k) {
+      const double num = static_cast<double>(dots[k]) - mean[k] * dsum;
+      const bool c = (ss[k] > kFlatSs) & (num > 0.0) & (num * num > bb * ss[k]);
+      group[static_cast<std::size_t>(k / 4)] |= static_cast<std::uint8_t>(c ? 1 << (k % 4) : 0);
+      kept = kept || c;
+    }
+    if (!kept) return;
+    for (int q = descending ? last : first; descending ? q >= first : q <= last; q += descending ? -step : step) {
+      if ((group[static_cast<std::size_t>(q / 4)] >> (q % 4) & 1) != 0) offer(dots[q], u_lo + q, v, best, bu, bv);
+    }
+  }
   // Whether a window centred at (u, v), u in [u_lo, u_hi] outside [skip_lo, skip_hi], has
   // score(dots[u - u_lo], u, v) >= thr, for thr > 0. The branch-free candidate test (with the bound
   // thr^2 (1 - 1e-12), as in offer()) only rules out windows whose score is below thr; the others
@@ -710,9 +744,10 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
     // Approximate: the disparities d_lo, d_lo + step, ... (every row, d ascending), then the
     // full-resolution neighbourhood +-(step - 1) of their best (every row) decides.
     int cbu = uc - d_lo, cbv = v_lo;
+    // u = uc - d for d = d_lo + i step, i.e. the grid q = (d_hi - d_lo) % step + k step of the row.
     for (int v = v_lo; v <= v_hi; ++v) {
-      const float* dots = row_dots(v);
-      for (int d = d_lo; d <= d_hi; d += step) scorer.offer(dots[d_hi - d], uc - d, v, &best, &cbu, &cbv);
+      scorer.offer_row_grid(row_dots(v), uc - d_hi, uc - d_lo, v, (d_hi - d_lo) % step, step, /*descending=*/true,
+                            &best, &cbu, &cbv);
     }
     best = -std::numeric_limits<double>::infinity();
     const int cd = uc - cbu;
@@ -809,7 +844,7 @@ std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& cente
           }
         } else {
           scorer.dots(v, gu, gu_last, dots);
-          for (int u = gu; u <= u_hi; u += step) scorer.offer(dots[u - gu], u, v, &best, &cbu, &cbv);
+          scorer.offer_row_grid(dots, gu, gu_last, v, 0, step, /*descending=*/false, &best, &cbu, &cbv);
         }
       }
     }
