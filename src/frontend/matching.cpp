@@ -373,6 +373,26 @@ class WindowScorer {
       *bv = v;
     }
   }
+  // The branch-free candidate test of the row's windows u_lo .. u_lo + n - 1 (n <= kMaxRowWindows)
+  // against a score `b` > 0: bit k of group[k / 4] set iff window k may reach b (bound b^2 (1 - 1e-12),
+  // as in offer()). Four windows per step in double lanes (the same IEEE operations as the scalar
+  // tail). `group` must be zeroed; returns whether any bit is set.
+  bool candidate_mask(const float* dots, int u_lo, int v, int n, double b, std::uint8_t* group) const noexcept {
+    const double* mean = sv_.mean + sv_.index(u_lo, v);
+    const double* ss = sv_.ss + sv_.index(u_lo, v);
+    const double bb = b * b * (1.0 - 1e-12);
+    const double dsum = dsum_;
+    bool kept = false;
+    static const RowCandidatesFn candidates = row_candidates_kernel();
+    int k = candidates(dots, mean, ss, bb, dsum, n, group, &kept);
+    for (; k < n; ++k) {
+      const double num = static_cast<double>(dots[k]) - mean[k] * dsum;
+      const bool c = (ss[k] > kFlatSs) & (num > 0.0) & (num * num > bb * ss[k]);
+      group[static_cast<std::size_t>(k / 4)] |= static_cast<std::uint8_t>(c ? 1 << (k % 4) : 0);
+      kept = kept || c;
+    }
+    return kept;
+  }
   // offer() for the centres (u, v), u in [u_lo, u_hi], dots[u - u_lo], in increasing u (or decreasing
   // with `descending`). A window that cannot beat the best at the start of the row cannot beat the
   // running best either, so a row without a window that passes the (branch-free) test against that
@@ -388,27 +408,10 @@ class WindowScorer {
       }
       return;
     }
-    const double* mean = sv_.mean + sv_.index(u_lo, v);
-    const double* ss = sv_.ss + sv_.index(u_lo, v);
-    const double bb = b * b * (1.0 - 1e-12);
-    const double dsum = dsum_;
-    // The candidates of the row: four windows per step in double lanes (the same IEEE operations as
-    // the scalar expression), one bit each; only those are offered, in order (few once the best is
-    // high). Rows longer than kMaxRowWindows are offered whole.
+    // The candidates of the row (candidate_mask); only those are offered, in order (few once the best
+    // is high). Rows longer than kMaxRowWindows are offered whole.
     std::array<std::uint8_t, kMaxRowWindows / 4> group{};
-    int k = 0;
-    bool kept = false;
-    if (n <= kMaxRowWindows) {
-      static const RowCandidatesFn candidates = row_candidates_kernel();
-      k = candidates(dots, mean, ss, bb, dsum, n, group.data(), &kept);
-      for (; k < n; ++k) {
-        const double num = static_cast<double>(dots[k]) - mean[k] * dsum;
-        const bool c = (ss[k] > kFlatSs) & (num > 0.0) & (num * num > bb * ss[k]);
-        group[static_cast<std::size_t>(k / 4)] |= static_cast<std::uint8_t>(c ? 1 << (k % 4) : 0);
-        kept = kept || c;
-      }
-      if (!kept) return;
-    }
+    if (n <= kMaxRowWindows && !candidate_mask(dots, u_lo, v, n, b, group.data())) return;
     for (int j = 0; j < n; ++j) {
       const int q = descending ? n - 1 - j : j;
       if (n <= kMaxRowWindows && (group[static_cast<std::size_t>(q / 4)] >> (q % 4) & 1) == 0) {
@@ -433,21 +436,8 @@ class WindowScorer {
       }
       return;
     }
-    const double* mean = sv_.mean + sv_.index(u_lo, v);
-    const double* ss = sv_.ss + sv_.index(u_lo, v);
-    const double bb = b * b * (1.0 - 1e-12);
-    const double dsum = dsum_;
     std::array<std::uint8_t, kMaxRowWindows / 4> group{};
-    bool kept = false;
-    static const RowCandidatesFn candidates = row_candidates_kernel();
-    int k = candidates(dots, mean, ss, bb, dsum, n, group.data(), &kept);
-    for (; k < n; ++k) {
-      const double num = static_cast<double>(dots[k]) - mean[k] * dsum;
-      const bool c = (ss[k] > kFlatSs) & (num > 0.0) & (num * num > bb * ss[k]);
-      group[static_cast<std::size_t>(k / 4)] |= static_cast<std::uint8_t>(c ? 1 << (k % 4) : 0);
-      kept = kept || c;
-    }
-    if (!kept) return;
+    if (!candidate_mask(dots, u_lo, v, n, b, group.data())) return;
     for (int q = descending ? last : first; descending ? q >= first : q <= last; q += descending ? -step : step) {
       if ((group[static_cast<std::size_t>(q / 4)] >> (q % 4) & 1) != 0) offer(dots[q], u_lo + q, v, best, bu, bv);
     }
@@ -467,21 +457,8 @@ class WindowScorer {
       }
       return false;
     }
-    const double* mean = sv_.mean + sv_.index(u_lo, v);
-    const double* ss = sv_.ss + sv_.index(u_lo, v);
-    const double bb = thr * thr * (1.0 - 1e-12);
-    const double dsum = dsum_;
     std::array<std::uint8_t, kMaxRowWindows / 4> group{};
-    bool kept = false;
-    static const RowCandidatesFn candidates = row_candidates_kernel();
-    int k = candidates(dots, mean, ss, bb, dsum, n, group.data(), &kept);
-    for (; k < n; ++k) {
-      const double num = static_cast<double>(dots[k]) - mean[k] * dsum;
-      const bool c = (ss[k] > kFlatSs) & (num > 0.0) & (num * num > bb * ss[k]);
-      group[static_cast<std::size_t>(k / 4)] |= static_cast<std::uint8_t>(c ? 1 << (k % 4) : 0);
-      kept = kept || c;
-    }
-    if (!kept) return false;
+    if (!candidate_mask(dots, u_lo, v, n, thr, group.data())) return false;
     for (int g = 0; g < (n + 3) / 4; ++g) {
       for (unsigned bits = group[static_cast<std::size_t>(g)]; bits != 0; bits &= bits - 1) {
         const int q = 4 * g + __builtin_ctz(bits);
