@@ -136,18 +136,9 @@ class ArcStarDetector {
         static_cast<unsigned>(y) >= static_cast<unsigned>(height_)) {
       throw_out_of_range(x, y);
     }
-    const std::size_t pixel = static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) +
-                              static_cast<std::size_t>(x);
-    const int p = positive ? 1 : 0;
-    ++generation_;
-    std::int64_t* last = &t_last_[2 * pixel];
-    const std::int64_t mine = last[p];
-    const std::int64_t other = last[1 - p];
-    last[p] = t;
-    // Filter: only the first event of a burst (or after a polarity change) reaches t_ref.
-    if (!(t > mine + filter_ticks_ || other > mine)) return false;
-    std::int64_t* ref = t_ref_[p].data() + pixel;
-    *ref = t;
+    // Filter (in update()): only the first event of a burst (or after a polarity change) reaches t_ref.
+    if (!update(t, x, y, positive)) return false;
+    const std::int64_t* ref = t_ref_[positive ? 1 : 0].data() + flat(x, y);
     if (x < kArcStarBorderPx || x >= width_ - kArcStarBorderPx || y < kArcStarBorderPx ||
         y >= height_ - kArcStarBorderPx) {
       return false;
@@ -184,10 +175,10 @@ class ArcStarDetector {
   static constexpr std::size_t kPrefetchDistance = 8;
   static constexpr std::size_t kUpdatePrefetchDistance = 32;
 
-  // The map updates of process() without the corner test (for a camera whose corners nobody uses):
-  // t_last, and t_ref through the filter, end exactly as after process() on the same events (same
-  // generation too); only no corner is reported. Same DataError for an event outside the sensor.
-  void update(std::int64_t t, int x, int y, bool positive) {
+  // The map updates of process() without the corner test (process() starts with it; also for a
+  // camera whose corners nobody uses): t_last, and t_ref through the filter. Returns whether the
+  // event passed the filter (t_ref written). Same DataError for an event outside the sensor.
+  bool update(std::int64_t t, int x, int y, bool positive) {
     if (static_cast<unsigned>(x) >= static_cast<unsigned>(width_) ||
         static_cast<unsigned>(y) >= static_cast<unsigned>(height_)) {
       throw_out_of_range(x, y);
@@ -199,7 +190,9 @@ class ArcStarDetector {
     const std::int64_t mine = last[p];
     const std::int64_t other = last[1 - p];
     last[p] = t;
-    if (t > mine + filter_ticks_ || other > mine) t_ref_[p][pixel] = t;
+    if (!(t > mine + filter_ticks_ || other > mine)) return false;
+    t_ref_[p][pixel] = t;
+    return true;
   }
   // update() on events [begin, end) of `chunk` in order (the map lines prefetched ahead, as in
   // process_range()).
