@@ -481,12 +481,49 @@ class WindowScorer {
 
 namespace {
 
+// x with H x = b for the symmetric positive semi-definite 4x4 H given by its upper triangle (row
+// major: 00 01 02 03 11 12 13 22 23 33): an LDL^T factorisation without pivoting, unrolled. A pivot
+// that is not above 1e-12 times its diagonal entry (a direction the data do not constrain) gets a
+// zero step, as a pseudo-inverse would.
+inline void solve_normal4(const std::array<double, 10>& h, const std::array<double, 4>& b,
+                          std::array<double, 4>* x) noexcept {
+  const double a[4][4] = {{h[0], h[1], h[2], h[3]}, {h[1], h[4], h[5], h[6]}, {h[2], h[5], h[7], h[8]},
+                          {h[3], h[6], h[8], h[9]}};
+  double l[4][4] = {};
+  double d[4] = {};
+  double inv_d[4] = {};
+  for (int j = 0; j < 4; ++j) {
+    double dj = a[j][j];
+    for (int k = 0; k < j; ++k) dj -= l[j][k] * l[j][k] * d[k];
+    d[j] = dj;
+    const bool valid = dj > 1e-12 * std::abs(a[j][j]) && dj > 0.0;
+    inv_d[j] = valid ? 1.0 / dj : 0.0;
+    for (int i = j + 1; i < 4; ++i) {
+      double v = a[i][j];
+      for (int k = 0; k < j; ++k) v -= l[i][k] * l[j][k] * d[k];
+      l[i][j] = v * inv_d[j];
+    }
+  }
+  double y[4];
+  for (int i = 0; i < 4; ++i) {
+    double v = b[static_cast<std::size_t>(i)];
+    for (int k = 0; k < i; ++k) v -= l[i][k] * y[k];
+    y[i] = v;
+  }
+  for (int i = 3; i >= 0; --i) {
+    double v = y[i] * inv_d[i];
+    for (int k = i + 1; k < 4; ++k) v -= l[k][i] * (*x)[static_cast<std::size_t>(k)];
+    (*x)[static_cast<std::size_t>(i)] = v;
+  }
+}
+
 // Compiled twice, chosen at load time: for AVX-512 CPUs (x86-64-v4) and the baseline. The same C++
 // and -ffp-contract=off, no fast-math: GCC keeps every IEEE operation and its order whatever the
 // instruction set, so the results are bit-identical (only the instruction selection differs).
 [[gnu::target_clones("arch=x86-64-v4", "default")]]
 bool refine_lk_strided(const Descriptor& desc, const float* block, std::ptrdiff_t stride, int cols, int rows, int q0,
-                       int r0, bool two_d, Vec2* shift, int max_iterations = kLkMaxIterations) noexcept {
+                       int r0, bool two_d, Vec2* shift, int max_iterations = kLkMaxIterations,
+                       double min_step_px = kLkMinStepPx) noexcept {
   if (q0 - 2 < 0 || q0 + kPatchSide + 2 > cols) return false;
   if (two_d && (r0 - 2 < 0 || r0 + kPatchSide + 2 > rows)) return false;
   if (!two_d && (r0 < 0 || r0 + kPatchSide > rows)) return false;
@@ -580,26 +617,23 @@ bool refine_lk_strided(const Descriptor& desc, const float* block, std::ptrdiff_
         g1 += j1 * res;
       }
     }
-    Eigen::Matrix4d H;
-    H << h00, h01, h02, h03,  //
-        h01, h11, h12, h13,   //
-        h02, h12, h22, h23,   //
-        h03, h13, h23, h33;
-    const Eigen::Vector4d g(g0, g1, g2, g3);
-    if (!two_d) H(1, 1) = 1.0;
-    const Eigen::Vector4d delta = H.ldlt().solve(-g);
-    if (!delta.allFinite()) return false;
-    px += delta(0);
-    py += two_d ? delta(1) : 0.0;
+    if (!two_d) h11 = 1.0;
+    const std::array<double, 10> H{h00, h01, h02, h03, h11, h12, h13, h22, h23, h33};
+    std::array<double, 4> delta{};
+    solve_normal4(H, {-g0, -g1, -g2, -g3}, &delta);
+    if (!std::isfinite(delta[0]) || !std::isfinite(delta[1])) return false;
+    px += delta[0];
+    py += two_d ? delta[1] : 0.0;
     if (std::abs(px) > 1.0 || std::abs(py) > 1.0) return false;
-    if (std::abs(delta(0)) + std::abs(delta(1)) < 1e-3) break;
+    if (std::abs(delta[0]) + std::abs(delta[1]) < min_step_px) break;
   }
   *shift = Vec2(px, py);
   return true;
 }
 
 bool refine_lk_raw_strided(const RawPatch& raw, const float* block, std::ptrdiff_t stride, int cols, int rows, int q0,
-                           int r0, Vec2* shift, int max_iterations = kLkMaxIterations) noexcept {
+                           int r0, Vec2* shift, int max_iterations = kLkMaxIterations,
+                           double min_step_px = kLkMinStepPx) noexcept {
   if (q0 - 2 < 0 || q0 + kPatchSide + 2 > cols || r0 - 2 < 0 || r0 + kPatchSide + 2 > rows) return false;
   auto at = [&](int q, int r) { return static_cast<double>(block[r * stride + q]); };
   double px = 0.0, py = 0.0;
@@ -625,7 +659,7 @@ bool refine_lk_raw_strided(const RawPatch& raw, const float* block, std::ptrdiff
     px += delta(0);
     py += delta(1);
     if (std::abs(px) > 1.0 || std::abs(py) > 1.0) return false;
-    if (std::abs(delta(0)) + std::abs(delta(1)) < 1e-3) break;
+    if (std::abs(delta(0)) + std::abs(delta(1)) < min_step_px) break;
   }
   *shift = Vec2(px, py);
   return true;
@@ -651,8 +685,13 @@ int grid_start(int c, int lo, int s) noexcept {
   return c + s * i;
 }
 
+// The search bounds and integer winner of a dense row match.
+struct DenseRowSearch {
+  int uc = 0, vc = 0, d_lo = 0, d_hi = 0, v_lo = 0, v_hi = 0, best_d = 0, best_v = 0;
+};
+
 // The sub-pixel disparity of an integer dense row match (search bounds and winner in `p`).
-double dense_row_disparity(const Descriptor& desc, const DenseRowPending& p, double best, const SurfaceView& sv,
+double dense_row_disparity(const Descriptor& desc, const DenseRowSearch& p, double best, const SurfaceView& sv,
                            const WindowScorer& scorer, const StereoMatchConfig& config) noexcept {
   const int uc = p.uc, d_lo = p.d_lo, d_hi = p.d_hi, best_d = p.best_d, best_v = p.best_v;
   const int u0 = uc - d_hi - kPatchRadius;
@@ -665,7 +704,8 @@ double dense_row_disparity(const Descriptor& desc, const DenseRowPending& p, dou
   const float* block = sv.at(u0, v0);
   if (config.subpixel && config.subpixel_method == SubpixelMethod::Lk &&
       refine_lk_strided(desc, block, sv.stride, cols, rows, (uc - best_d - kPatchRadius) - u0,
-                        (best_v - kPatchRadius) - v0, /*two_d=*/false, &shift, config.lk_max_iterations)) {
+                        (best_v - kPatchRadius) - v0, /*two_d=*/false, &shift, config.lk_max_iterations,
+                        config.lk_min_step_px)) {
     d_sub = best_d - shift.x();  // the right window moved by +dx: disparity shrinks
   } else if (config.subpixel && best_d > d_lo && best_d < d_hi) {
     const double sm = scorer.score(uc - (best_d - 1), best_v), s0 = best, sp = scorer.score(uc - (best_d + 1), best_v);
@@ -677,18 +717,11 @@ double dense_row_disparity(const Descriptor& desc, const DenseRowPending& p, dou
 
 }  // namespace
 
-void refine_dense_row(StereoFeature* f, const DenseRowPending& p, const RectifiedTimeSurface& right_surface,
-                      const ArcStarDetector& right_maps, std::int64_t t_us, const StereoMatchConfig& config) {
-  const SurfaceView sv = right_surface.windows(right_maps, t_us, p.uc - p.d_hi, p.v_lo, p.uc - p.d_lo, p.v_hi);
-  const WindowScorer scorer(f->desc_left, sv);
-  f->right.x() = f->left.x() - dense_row_disparity(f->desc_left, p, f->score, sv, scorer, config);
-}
-
 std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint32_t left_index,
                                              const RectifiedTimeSurface& right_surface,
                                              const ArcStarDetector& right_maps, std::int64_t t_us,
                                              const DisparityRange& range, const StereoMatchConfig& config,
-                                             DenseRowScratch* scratch, DenseRowPending* pending) {
+                                             DenseRowScratch* scratch) {
   const SensorSize& rs = right_surface.rect_size();
   const int m = right_surface.margin();
   const int uc = left.uc, vc = left.vc;
@@ -758,11 +791,8 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
       if (second >= thr) return std::nullopt;
     }
   }
-  const DenseRowPending search{uc, vc, d_lo, d_hi, v_lo, v_hi, best_d, best_v};
-  // Without `pending`: the sub-pixel step now; with it: later, by refine_dense_row (integer disparity
-  // until then).
-  const double d_sub = pending != nullptr ? static_cast<double>(best_d)
-                                          : dense_row_disparity(left.desc, search, best, sv, scorer, config);
+  const DenseRowSearch search{uc, vc, d_lo, d_hi, v_lo, v_hi, best_d, best_v};
+  const double d_sub = dense_row_disparity(left.desc, search, best, sv, scorer, config);
   StereoFeature f;
   f.left = left.pos;
   f.right = Vec2(left.pos.x() - d_sub, left.pos.y() + (best_v - vc));
@@ -774,32 +804,42 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
                          &f.raw_right)) {
     return std::nullopt;
   }
-  if (pending != nullptr) *pending = search;
   return f;
 }
 
-std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& center, int radius_px,
-                                       const RectifiedTimeSurface& surface, const ArcStarDetector& maps,
-                                       std::int64_t t_us, double min_zncc, bool subpixel, DenseRowScratch* scratch,
-                                       Descriptor* out_desc, const RawPatch* ssd_raw, RawPatch* out_raw,
-                                       SubpixelMethod method, int stride, int lk_max_iterations) {
-  if (!center.allFinite()) return std::nullopt;
-  const SensorSize& rs = surface.rect_size();
-  const int m = surface.margin();
-  const double cu_d = std::round(center.x()), cv_d = std::round(center.y());
-  if (cu_d < -1e6 || cu_d > 1e6 || cv_d < -1e6 || cv_d > 1e6) return std::nullopt;
-  const int cu = static_cast<int>(cu_d), cv = static_cast<int>(cv_d);
-  const int u_lo = std::max(cu - radius_px, m), u_hi = std::min(cu + radius_px, rs.width_px - 1 - m);
-  const int v_lo = std::max(cv - radius_px, m), v_hi = std::min(cv + radius_px, rs.height_px - 1 - m);
-  if (u_lo > u_hi || v_lo > v_hi) return std::nullopt;
-  const int u0 = u_lo - kPatchRadius, v0 = v_lo - kPatchRadius;
-  const int cols = (u_hi - u_lo) + kPatchSide, rows = (v_hi - v_lo) + kPatchSide;
+namespace {
+
+// Inclusive bounds of window centres.
+struct WindowBounds {
+  int u_lo = 0, u_hi = -1, v_lo = 0, v_hi = -1;
+  [[nodiscard]] bool empty() const noexcept { return u_lo > u_hi || v_lo > v_hi; }
+};
+
+// The square of half-side r around (cu, cv), clipped to the centres whose window fits the image.
+WindowBounds clipped_square(int cu, int cv, int r, const SensorSize& rs, int m) noexcept {
+  return {std::max(cu - r, m), std::min(cu + r, rs.width_px - 1 - m), std::max(cv - r, m),
+          std::min(cv + r, rs.height_px - 1 - m)};
+}
+
+// The dense search of match_dense_window over the centres `S`, reading the surface through a view of
+// the centres `V` (S within V; the sub-pixel step may read V beyond S). With `beyond` (a square that
+// contains S): empty, before any sub-pixel step, also when the best lies on a side of S that `beyond`
+// extends past.
+std::optional<Vec2> search_window(const Descriptor& desc, int cu, int cv, const WindowBounds& S,
+                                  const WindowBounds& V, const RectifiedTimeSurface& surface,
+                                  const ArcStarDetector& maps, std::int64_t t_us, const DenseWindowOptions& o,
+                                  DenseRowScratch* scratch, Descriptor* out_desc, const RawPatch* ssd_raw,
+                                  RawPatch* out_raw, const WindowBounds* beyond = nullptr) {
+  const int u_lo = S.u_lo, u_hi = S.u_hi, v_lo = S.v_lo, v_hi = S.v_hi;
+  const double min_zncc = o.min_zncc;
+  const int u0 = V.u_lo - kPatchRadius, v0 = V.v_lo - kPatchRadius;
+  const int cols = (V.u_hi - V.u_lo) + kPatchSide, rows = (V.v_hi - V.v_lo) + kPatchSide;
   const SurfaceView sv = ssd_raw != nullptr ? surface.values(maps, t_us, u0, v0, u0 + cols - 1, v0 + rows - 1)
-                                            : surface.windows(maps, t_us, u_lo, v_lo, u_hi, v_hi);
+                                            : surface.windows(maps, t_us, V.u_lo, V.v_lo, V.u_hi, V.v_hi);
   const WindowScorer scorer(desc, sv);
   double best = -std::numeric_limits<double>::infinity();
   int bu = 0, bv = 0;
-  const int step = std::min(stride, std::max(radius_px, 1));
+  const int step = std::min(o.stride, std::max(o.radius_px, 1));
   if (step > 1) {
     // Approximate: the grid of step `step` through (cu, cv), then the full-resolution neighbourhood
     // +-(step - 1) of its best (or, if the clipped window holds no grid point, of the clamped centre).
@@ -881,28 +921,62 @@ std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& cente
     const double denom = sm - 2.0 * s0 + sp;
     return denom < 0.0 ? std::clamp(0.5 * (sm - sp) / denom, -0.5, 0.5) : 0.0;
   };
+  if (beyond != nullptr && !((bu > u_lo || u_lo == beyond->u_lo) && (bu < u_hi || u_hi == beyond->u_hi) &&
+                             (bv > v_lo || v_lo == beyond->v_lo) && (bv < v_hi || v_hi == beyond->v_hi))) {
+    return std::nullopt;
+  }
   Vec2 pos(bu, bv);
   Vec2 shift;
   const int bq0 = bu - kPatchRadius - u0, br0 = bv - kPatchRadius - v0;
-  if (subpixel && method == SubpixelMethod::Lk &&
+  if (o.subpixel && o.method == SubpixelMethod::Lk &&
       (ssd_raw != nullptr
            ? refine_lk_raw_strided(*ssd_raw, sv.at(u0, v0), sv.stride, cols, rows, bq0, br0, &shift,
-                                   lk_max_iterations)
+                                   o.lk_max_iterations, o.lk_min_step_px)
            : refine_lk_strided(desc, sv.at(u0, v0), sv.stride, cols, rows, bq0, br0, /*two_d=*/true, &shift,
-                               lk_max_iterations))) {
+                               o.lk_max_iterations, o.lk_min_step_px))) {
     pos += shift;
-  } else if (subpixel) {
+  } else if (o.subpixel) {
     if (bu > u_lo && bu < u_hi) pos.x() += refine(at(bu - 1, bv), best, at(bu + 1, bv));
     if (bv > v_lo && bv < v_hi) pos.y() += refine(at(bu, bv - 1), best, at(bu, bv + 1));
   }
   // The descriptor at the rounded refined position (the centre a caller derives from it).
-  const int du = std::clamp(static_cast<int>(std::lround(pos.x())), u_lo, u_hi);
-  const int dv = std::clamp(static_cast<int>(std::lround(pos.y())), v_lo, v_hi);
+  const int du = std::clamp(static_cast<int>(std::lround(pos.x())), V.u_lo, V.u_hi);
+  const int dv = std::clamp(static_cast<int>(std::lround(pos.y())), V.v_lo, V.v_hi);
   if (out_desc != nullptr &&
       !window_descriptor(sv.at(du - kPatchRadius, dv - kPatchRadius), sv.stride, out_desc, out_raw)) {
     return std::nullopt;
   }
   return pos;
+}
+
+}  // namespace
+
+std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& center, const RectifiedTimeSurface& surface,
+                                       const ArcStarDetector& maps, std::int64_t t_us, const DenseWindowOptions& o,
+                                       DenseRowScratch* scratch, Descriptor* out_desc, const RawPatch* ssd_raw,
+                                       RawPatch* out_raw) {
+  if (!center.allFinite()) return std::nullopt;
+  const SensorSize& rs = surface.rect_size();
+  const int m = surface.margin();
+  const double cu_d = std::round(center.x()), cv_d = std::round(center.y());
+  if (cu_d < -1e6 || cu_d > 1e6 || cv_d < -1e6 || cv_d > 1e6) return std::nullopt;
+  const int cu = static_cast<int>(cu_d), cv = static_cast<int>(cv_d);
+  const WindowBounds full = clipped_square(cu, cv, o.radius_px, rs, m);
+  if (full.empty()) return std::nullopt;
+  if (o.near_radius_px > 0 && o.near_radius_px < o.radius_px) {
+    // Near the prediction first. Its best stands unless it lies on a side of the near square that the
+    // full square extends beyond (the peak may lie outside) or nothing reached min_zncc: then the
+    // full square decides. The view reaches 2 px beyond the near square (within the full one), so
+    // that LK has the samples it would read in the full one.
+    const WindowBounds near = clipped_square(cu, cv, o.near_radius_px, rs, m);
+    if (!near.empty()) {
+      const WindowBounds view = clipped_square(cu, cv, std::min(o.near_radius_px + 2, o.radius_px), rs, m);
+      std::optional<Vec2> pos =
+          search_window(desc, cu, cv, near, view, surface, maps, t_us, o, scratch, out_desc, ssd_raw, out_raw, &full);
+      if (pos) return pos;
+    }
+  }
+  return search_window(desc, cu, cv, full, full, surface, maps, t_us, o, scratch, out_desc, ssd_raw, out_raw);
 }
 
 std::optional<StereoFeature> match_corner_row(const FeaturePoint& left, std::uint32_t left_index,

@@ -80,13 +80,18 @@ std::uint32_t StereoFrontend::select_features(Camera& c, std::int64_t lo, std::i
   return in_window;
 }
 
-void StereoFrontend::finish_reference() {
-  if (!refine_pending_) return;
-  refine_pending_ = false;
-  ESVO_DCHECK(pending_.size() == prev_.size()) << pending_.size() << " vs " << prev_.size();
-  for (std::size_t k = 0; k < prev_.size(); ++k) {
-    refine_dense_row(&prev_[k], pending_[k], right_.surface, right_.maps, pending_t_us_, config_.stereo);
+std::uint32_t StereoFrontend::finish_reference() {
+  if (reference_pending_) {
+    reference_pending_ = false;
+    prev_.clear();
+    for (std::size_t i = 0; i < left_features_.size(); ++i) {
+      std::optional<StereoFeature> m = match_dense_row(left_features_[i], static_cast<std::uint32_t>(i), right_.surface,
+                                                       right_.maps, reference_t_us_, disparity_, config_.stereo,
+                                                       &scratch_);
+      if (m) prev_.push_back(*m);
+    }
   }
+  return static_cast<std::uint32_t>(prev_.size());
 }
 
 FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T_cur_prev) {
@@ -108,26 +113,23 @@ FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T
   }
 
   // This frame's stereo features become the next reference unless the caller retains the old one
-  // (keyframe tracking: most frames). Only their number is needed now, so with dense temporal
-  // tracking (which, unlike circular_match, does not read them in this frame) their sub-pixel step
-  // waits until they are used (finish_reference(), at the same maps and time).
-  const bool defer = config_.stereo.mode == StereoMode::DenseRow && config_.temporal.mode == TemporalMode::Dense;
+  // (keyframe tracking: most frames). Dense temporal tracking does not read them in this frame, so
+  // with dense row stereo they are matched only once the frame is known to become the reference
+  // (finish_reference(), at the same maps and time); circular_match needs them now.
+  const bool lazy = config_.stereo.mode == StereoMode::DenseRow && config_.temporal.mode == TemporalMode::Dense;
   cur_.clear();
-  pending_.clear();
-  for (std::size_t i = 0; i < left_features_.size(); ++i) {
-    const auto idx = static_cast<std::uint32_t>(i);
-    DenseRowPending pending;
-    std::optional<StereoFeature> m =
-        config_.stereo.mode == StereoMode::DenseRow
-            ? match_dense_row(left_features_[i], idx, right_.surface, right_.maps, t_us, disparity_, config_.stereo,
-                              &scratch_, defer ? &pending : nullptr)
-            : match_corner_row(left_features_[i], idx, right_features_, disparity_, config_.stereo);
-    if (m) {
-      cur_.push_back(*m);
-      if (defer) pending_.push_back(pending);
+  if (!lazy) {
+    for (std::size_t i = 0; i < left_features_.size(); ++i) {
+      const auto idx = static_cast<std::uint32_t>(i);
+      std::optional<StereoFeature> m =
+          config_.stereo.mode == StereoMode::DenseRow
+              ? match_dense_row(left_features_[i], idx, right_.surface, right_.maps, t_us, disparity_, config_.stereo,
+                                &scratch_)
+              : match_corner_row(left_features_[i], idx, right_features_, disparity_, config_.stereo);
+      if (m) cur_.push_back(*m);
     }
+    result.stats.stereo_matches = static_cast<std::uint32_t>(cur_.size());
   }
-  result.stats.stereo_matches = static_cast<std::uint32_t>(cur_.size());
 
   if (have_prev_) {
     const std::vector<PredictedFeature> predicted = predict_features(prev_, rect_cam_, predicted_T_cur_prev);
@@ -142,9 +144,13 @@ FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T
   result.stats.circular_matches = static_cast<std::uint32_t>(result.quads.size());
 
   can_retain_ = have_prev_;
-  std::swap(prev_, cur_);
-  refine_pending_ = defer;
-  pending_t_us_ = t_us;
+  result.stats.reference_deferred = lazy;
+  if (lazy) {
+    reference_pending_ = true;  // prev_ (the old reference) is replaced by finish_reference()
+    reference_t_us_ = t_us;
+  } else {
+    std::swap(prev_, cur_);
+  }
   have_prev_ = true;
   have_frame_ = true;
   last_frame_us_ = t_us;
@@ -160,9 +166,12 @@ FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T
 
 bool StereoFrontend::retain_reference() noexcept {
   if (!can_retain_) return false;
-  std::swap(prev_, cur_);
   can_retain_ = false;
-  refine_pending_ = false;  // the old reference was finished before; the new frame is dropped
+  if (reference_pending_) {
+    reference_pending_ = false;  // the frame is dropped; prev_ still holds the old reference
+  } else {
+    std::swap(prev_, cur_);
+  }
   return true;
 }
 
@@ -171,17 +180,23 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
   // Loop per previous stereo feature j: L(t-dt) -> L(t) and R(t-dt) -> R(t) by dense search of the
   // current time surfaces around the predictions; L(t) -> R(t) by the stereo matcher from the tracked
   // left position; kept if that stereo partner lands within max_loop_error_px of the tracked R(t).
-  const int radius = static_cast<int>(std::ceil(config_.temporal.search_radius_px));
+  DenseWindowOptions window;
+  window.radius_px = static_cast<int>(std::ceil(config_.temporal.search_radius_px));
+  window.near_radius_px = static_cast<int>(std::ceil(config_.temporal.near_radius_px));
+  window.min_zncc = config_.temporal.min_zncc;
+  window.subpixel = config_.stereo.subpixel;
+  window.method = config_.stereo.subpixel_method;
+  window.stride = config_.temporal.search_stride;
+  window.lk_max_iterations = config_.stereo.lk_max_iterations;
+  window.lk_min_step_px = config_.stereo.lk_min_step_px;
   const double max_err2 = config_.circular.max_loop_error_px * config_.circular.max_loop_error_px;
   selector_.clear();  // dedup of the tracked positions (1 px): the first (lowest j) wins
   for (std::size_t j = 0; j < prev_.size(); ++j) {
     if (!predicted[j].valid) continue;
     FeaturePoint f;
     const bool ssd = config_.temporal.score == TemporalScore::Ssd;
-    const auto left = match_dense_window(prev_[j].desc_left, predicted[j].left, radius, left_.surface, left_.maps, t_us,
-                                         config_.temporal.min_zncc, config_.stereo.subpixel, &scratch_, &f.desc,
-                                         ssd ? &prev_[j].raw_left : nullptr, &f.raw, config_.stereo.subpixel_method,
-                                         config_.temporal.search_stride, config_.stereo.lk_max_iterations);
+    const auto left = match_dense_window(prev_[j].desc_left, predicted[j].left, left_.surface, left_.maps, t_us,
+                                         window, &scratch_, &f.desc, ssd ? &prev_[j].raw_left : nullptr, &f.raw);
     if (!left) continue;
     ++result->stats.temporal_matches;
     f.pos = *left;
@@ -190,10 +205,8 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
     // The dedup only changes on accept (below), so a position it refuses now is refused at the end.
     if (!selector_.admits(f.pos, /*bucketing=*/false)) continue;
     auto track_right = [&] {
-      return match_dense_window(prev_[j].desc_right, predicted[j].right, radius, right_.surface, right_.maps, t_us,
-                                config_.temporal.min_zncc, config_.stereo.subpixel, &scratch_, nullptr,
-                                ssd ? &prev_[j].raw_right : nullptr, nullptr, config_.stereo.subpixel_method,
-                                config_.temporal.search_stride, config_.stereo.lk_max_iterations);
+      return match_dense_window(prev_[j].desc_right, predicted[j].right, right_.surface, right_.maps, t_us, window,
+                                &scratch_, nullptr, ssd ? &prev_[j].raw_right : nullptr, nullptr);
     };
     auto match_stereo = [&](const DisparityRange& range) {
       return config_.stereo.mode == StereoMode::DenseRow
@@ -213,11 +226,13 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
       range.max_px = std::min(range.max_px, d_track + config_.circular.local_disparity_px);
       if (range.min_px > range.max_px) continue;
       stereo = match_stereo(range);
+      if (stereo) ++result->stats.tracked_stereo_matches;
     } else {
       // Independent searches (pure functions of this frame's maps): the stereo match, which fails
       // more often (measured ~20 % against ~3 %), first.
       stereo = match_stereo(disparity_);
       if (!stereo) continue;
+      ++result->stats.tracked_stereo_matches;
       right = track_right();
       if (!right) continue;
     }

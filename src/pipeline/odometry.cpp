@@ -109,23 +109,25 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
   const SE3 prior = step_prior * T_last_ref_;
   const std::int64_t t_match = clock_now();
   const frontend::FrameResult frame = frontend_->make_frame(t_us, &prior);
-  const std::int64_t t_pose = clock_now();
+  std::int64_t t_pose = clock_now();
   stage_ns_[static_cast<std::size_t>(Stage::Matching)] += t_pose - t_match;
   rec.corners_left = frame.stats.corners_left;
   rec.corners_right = frame.stats.corners_right;
-  rec.stereo_matches = frame.stats.stereo_matches;
   rec.temporal_matches = frame.stats.temporal_matches;
   rec.circular_matches = frame.stats.circular_matches;
 
-  if (!anchored_ && frame.stats.stereo_matches < static_cast<std::uint32_t>(config_.anchor_min_stereo)) {
-    // Too few stereo features to serve as the first reference (the event maps are still filling):
-    // no world yet, no estimate; the frontend keeps this frame only until the next one replaces it.
-    ++frames_before_anchor_;
-    const std::int64_t t_finish = clock_now();
-    stage_ns_[static_cast<std::size_t>(Stage::Pose)] += t_finish - t_pose;
-    frontend_->finish_reference();  // this frame is the reference until the next one
-    stage_ns_[static_cast<std::size_t>(Stage::Matching)] += clock_now() - t_finish;
-    return;
+  if (!anchored_) {
+    // The first frame anchors the world if it has enough stereo features to serve as the first
+    // reference (the event maps are still filling); else no world yet, no estimate: the frontend
+    // keeps this frame only until the next one replaces it.
+    const std::uint32_t reference_stereo = frontend_->finish_reference();
+    const std::int64_t t_checked = clock_now();
+    stage_ns_[static_cast<std::size_t>(Stage::Matching)] += t_checked - t_pose;
+    t_pose = t_checked;
+    if (reference_stereo < static_cast<std::uint32_t>(config_.anchor_min_stereo)) {
+      ++frames_before_anchor_;
+      return;
+    }
   }
   bool promote = true;  // this frame becomes the next reference
   if (!anchored_ || quiet) {
@@ -186,14 +188,21 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
   }
   if (!promote && frontend_->retain_reference()) {
     ++frames_since_ref_;
+    rec.reference = false;
   } else {
     T_world_ref_ = T_world_rect_;
     T_last_ref_ = SE3();
     frames_since_ref_ = 0;
+    rec.reference = true;
   }
   const std::int64_t t_finish = clock_now();
   stage_ns_[static_cast<std::size_t>(Stage::Pose)] += t_finish - t_pose;
-  frontend_->finish_reference();  // the stereo features of a new reference (no-op if retained)
+  // A new reference: its stereo features (matched now if deferred); a frame that only tracked: the
+  // stereo matches it made (its tracked features' with deferred matching, else its own features').
+  const std::uint32_t reference_stereo = frontend_->finish_reference();
+  rec.stereo_matches = rec.reference ? reference_stereo
+                                     : (frame.stats.reference_deferred ? frame.stats.tracked_stereo_matches
+                                                                       : frame.stats.stereo_matches);
   stage_ns_[static_cast<std::size_t>(Stage::Matching)] += clock_now() - t_finish;
   ++estimate_index_;
   rec.T_world_rect = T_world_rect_;

@@ -48,6 +48,7 @@ OrderedJson estimate_to_json(const EstimateRecord& r) {
   OrderedJson j;
   j["t_us"] = r.t_us;
   j["status"] = r.status;
+  j["reference"] = r.reference;
   j["left_events"] = r.left_events;
   j["corners_left"] = r.corners_left;
   j["corners_right"] = r.corners_right;

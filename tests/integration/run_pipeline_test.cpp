@@ -101,8 +101,9 @@ TEST(RunPipeline, MvsecWritesExactlyTheDocumentedFiles) {
   int n = 0;
   while (std::getline(lines, line)) {
     const Json e = Json::parse(line);
-    for (const char* k : {"t_us", "status", "corners_left", "corners_right", "stereo_matches", "temporal_matches",
-                          "circular_matches", "ransac_hypotheses", "inliers", "samples", "rmse_px", "gn_iterations"}) {
+    for (const char* k : {"t_us", "status", "reference", "corners_left", "corners_right", "stereo_matches",
+                          "temporal_matches", "circular_matches", "ransac_hypotheses", "inliers", "samples", "rmse_px",
+                          "gn_iterations"}) {
       ASSERT_TRUE(e.contains(k)) << k;
     }
     ++n;

@@ -267,30 +267,69 @@ TEST(DenseWindow, FindsAShiftedPatch) {
   const RectificationLut lut = identity_lut(s);
   RectifiedTimeSurface ts(lut, s, tcfg);
   DenseRowScratch scratch;
+  const DenseWindowOptions search6{.radius_px = 6, .min_zncc = 0.8, .subpixel = true};
   int found = 0;
   for (int v = 20; v < 60; v += 9) {
     for (int u = 20; u < 80; u += 11) {
       Descriptor d{};
       RawPatch raw{};
       ASSERT_TRUE(ts.descriptor(before, 40'100, u, v, &d, &raw));
-      const auto p = match_dense_window(d, Vec2(u + 1.0, v - 1.0), 6, ts, after, 40'100, 0.8, true, &scratch);
+      const auto p = match_dense_window(d, Vec2(u + 1.0, v - 1.0), ts, after, 40'100, search6, &scratch);
       if (!p) continue;
       ++found;
       EXPECT_NEAR(p->x(), u + 4.0, 0.5);
       EXPECT_NEAR(p->y(), v - 3.0, 0.5);
-      const auto by_ssd = match_dense_window(d, Vec2(u + 1.0, v - 1.0), 6, ts, after, 40'100, 0.8, true, &scratch,
+      const auto by_ssd = match_dense_window(d, Vec2(u + 1.0, v - 1.0), ts, after, 40'100, search6, &scratch,
                                              nullptr, &raw);
       ASSERT_TRUE(by_ssd.has_value());
       EXPECT_NEAR(by_ssd->x(), u + 4.0, 0.5);
       EXPECT_NEAR(by_ssd->y(), v - 3.0, 0.5);
       // Outside the search window: not found at the true offset.
-      const auto q = match_dense_window(d, Vec2(u - 6.0, v + 6.0), 3, ts, after, 40'100, 0.8, true, &scratch);
+      const auto q = match_dense_window(d, Vec2(u - 6.0, v + 6.0), ts, after, 40'100,
+                                      {.radius_px = 3, .min_zncc = 0.8, .subpixel = true}, &scratch);
       if (q) {
         EXPECT_GT((*q - Vec2(u + 4.0, v - 3.0)).norm(), 2.0);
       }
     }
   }
   EXPECT_GE(found, 25);
+}
+
+// The near-first search (near_radius_px) gives the full search's result when the match lies inside
+// the near square, and falls back to the full square when the match lies on or beyond its border.
+TEST(DenseWindow, NearFirstSearchFallsBackToTheFullSquare) {
+  const SensorSize s{100, 80};
+  const TimeImage img(s.width_px, s.height_px, 3, 40'000, 8);
+  ArcStarDetector before(s, 50'000), after(s, 50'000);
+  paint(before, img, 0, 0, 0);
+  paint(after, img, -4, 3, 0);  // content moved by (+4, -3): (3, -2) from the prediction below
+  TimeSurfaceConfig tcfg;
+  const RectificationLut lut = identity_lut(s);
+  RectifiedTimeSurface ts(lut, s, tcfg);
+  DenseRowScratch scratch;
+  int compared = 0;
+  for (int v = 20; v < 60; v += 9) {
+    for (int u = 20; u < 80; u += 11) {
+      Descriptor d{};
+      ASSERT_TRUE(ts.descriptor(before, 40'100, u, v, &d, nullptr));
+      const Vec2 predicted(u + 1.0, v - 1.0);
+      DenseWindowOptions full{.radius_px = 6, .min_zncc = 0.8, .subpixel = true, .method = SubpixelMethod::Lk};
+      const auto want = match_dense_window(d, predicted, ts, after, 40'100, full, &scratch);
+      if (!want || (*want - Vec2(u + 4.0, v - 3.0)).norm() > 0.5) continue;
+      for (const int near : {1, 2, 3, 4, 5}) {
+        DenseWindowOptions o = full;
+        o.near_radius_px = near;
+        Descriptor got_desc{}, want_desc{};
+        const auto got = match_dense_window(d, predicted, ts, after, 40'100, o, &scratch, &got_desc);
+        (void)match_dense_window(d, predicted, ts, after, 40'100, full, &scratch, &want_desc);
+        ASSERT_TRUE(got.has_value()) << u << "," << v << " near " << near;
+        EXPECT_EQ(*got, *want) << u << "," << v << " near " << near;
+        EXPECT_EQ(got_desc, want_desc);
+        ++compared;
+      }
+    }
+  }
+  EXPECT_GE(compared, 5 * 20);
 }
 
 TEST(CornerStereo, RowAndDisparityGates) {

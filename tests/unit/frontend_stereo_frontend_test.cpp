@@ -91,7 +91,10 @@ TEST(StereoFrontend, StereoMatchesAtTheKnownDisparity) {
     EXPECT_GT(s.corners_left, 50u);
     EXPECT_GT(s.features_left, 30u);
     EXPECT_LE(s.features_left, s.corners_left);
-    ASSERT_GT(s.stereo_matches, 20u) << "mode " << static_cast<int>(mode);
+    // Dense row stereo with dense tracking matches a frame's features only once it is the reference.
+    EXPECT_EQ(s.reference_deferred, mode == StereoMode::DenseRow);
+    EXPECT_EQ(s.stereo_matches, s.reference_deferred ? 0u : static_cast<std::uint32_t>(run.first_stereo.size()));
+    ASSERT_GT(run.first_stereo.size(), 20u) << "mode " << static_cast<int>(mode);
     int good = 0;
     for (const StereoFeature& f : run.first_stereo) {
       if (std::abs(f.disparity_px() - kDisparity) <= 0.5 && std::abs(f.right.y() - f.left.y()) <= 0.5) ++good;
@@ -158,6 +161,41 @@ TEST(StereoFrontend, CornerBufferIsCapped) {
   const StreamRun run = run_frames(1, cfg);  // run_frames checks the cap after every frame
   EXPECT_GT(run.frames[0].stats.corners_left, 0u);
   EXPECT_LE(run.frames[0].stats.corners_left, 40u);
+}
+
+// Deferred reference matching: calling finish_reference() right after each make_frame (as the
+// pipeline does) or leaving it to the next process() / make_frame gives the same frames.
+TEST(StereoFrontend, DeferredReferenceDoesNotDependOnWhenItIsFinished) {
+  FrontendConfig cfg;
+  const StereoRig rig = test_rig();
+  StereoFrontend eager(rig, lut_of(rig, true), lut_of(rig, false), cfg);
+  StereoFrontend lazy(rig, lut_of(rig, true), lut_of(rig, false), cfg);
+  const Pattern pattern(17, 40'000);
+  for (int k = 0; k < 3; ++k) {
+    const std::int64_t t0 = k * 100'000;
+    const EventChunk left = stream(pattern, 3 * k, 2 * k, 0, t0);
+    const EventChunk right = stream(pattern, 3 * k, 2 * k, kDisparity, t0);
+    std::vector<FrameResult> frames;
+    for (StereoFrontend* fe : {&eager, &lazy}) {
+      fe->process(CameraId::Left, left, 0, left.size());
+      fe->process(CameraId::Right, right, 0, right.size());
+      frames.push_back(fe->make_frame(t0 + 40'100, nullptr));
+    }
+    const std::uint32_t reference_stereo = eager.finish_reference();
+    EXPECT_GT(reference_stereo, 20u);
+    EXPECT_EQ(eager.finish_reference(), reference_stereo);  // once only
+    ASSERT_EQ(frames[0].quads.size(), frames[1].quads.size()) << k;
+    for (std::size_t i = 0; i < frames[0].quads.size(); ++i) {
+      EXPECT_EQ(frames[0].quads[i].cur_left, frames[1].quads[i].cur_left);
+      EXPECT_EQ(frames[0].quads[i].cur_right, frames[1].quads[i].cur_right);
+      EXPECT_EQ(frames[0].quads[i].prev_right, frames[1].quads[i].prev_right);
+    }
+    if (k > 0) {
+      EXPECT_GT(frames[0].quads.size(), 10u);
+      EXPECT_EQ(frames[0].stats.tracked_stereo_matches, frames[1].stats.tracked_stereo_matches);
+      EXPECT_GE(frames[0].stats.tracked_stereo_matches, frames[0].quads.size());
+    }
+  }
 }
 
 // Keyframe-style tracking: after retain_reference() the next frame is matched against the older

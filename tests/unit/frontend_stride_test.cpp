@@ -114,8 +114,9 @@ TEST(DenseWindowStride, MatchesTheBruteForceDefinitionOnRandomSurfaces) {
       const int cu = static_cast<int>(rng.uniform_index(64)), cv = static_cast<int>(rng.uniform_index(48));
       for (const int stride : {1, 2, 3}) {
         const Best ref = reference_window(d, cu, cv, 6, stride, tb, b, t);
-        const auto p = match_dense_window(d, Vec2(cu, cv), 6, tb, b, t, -1.0, /*subpixel=*/false, &scratch, nullptr,
-                                          nullptr, nullptr, SubpixelMethod::Parabola, stride);
+        const auto p = match_dense_window(d, Vec2(cu, cv), tb, b, t,
+                                          {.radius_px = 6, .min_zncc = -1.0, .subpixel = false, .stride = stride},
+                                          &scratch);
         if (!std::isfinite(ref.score)) {
           EXPECT_FALSE(p.has_value());
           continue;
@@ -151,8 +152,9 @@ TEST(DenseWindowStride, FindsTheKnownShiftOnASmoothSurface) {
       Descriptor d{};
       ASSERT_TRUE(tb.descriptor(before, 40'100, u, v, &d));
       for (const int stride : {1, 2, 3}) {
-        const auto p = match_dense_window(d, Vec2(u, v), 6, ta, after, 40'100, 0.8, /*subpixel=*/false, &scratch,
-                                          nullptr, nullptr, nullptr, SubpixelMethod::Parabola, stride);
+        const auto p = match_dense_window(d, Vec2(u, v), ta, after, 40'100,
+                                          {.radius_px = 6, .min_zncc = 0.8, .subpixel = false, .stride = stride},
+                                          &scratch);
         ASSERT_TRUE(p.has_value()) << u << "," << v << " stride " << stride;
         ++found;
         EXPECT_EQ(p->x(), u + sx) << "stride " << stride;
@@ -176,10 +178,12 @@ TEST(DenseWindowStride, AStrideAboveTheRadiusActsAsTheRadius) {
   for (int u = 12; u < 52; u += 7) {
     Descriptor d{};
     ASSERT_TRUE(ta.descriptor(a, 40'100, u, 24, &d));
-    const auto p3 = match_dense_window(d, Vec2(u, 24), 3, tb, b, 40'100, -1.0, true, &scratch, nullptr, nullptr,
-                                       nullptr, SubpixelMethod::Lk, 3);
-    const auto p16 = match_dense_window(d, Vec2(u, 24), 3, tb, b, 40'100, -1.0, true, &scratch, nullptr, nullptr,
-                                        nullptr, SubpixelMethod::Lk, 16);
+    const auto p3 = match_dense_window(
+        d, Vec2(u, 24), tb, b, 40'100,
+        {.radius_px = 3, .min_zncc = -1.0, .subpixel = true, .method = SubpixelMethod::Lk, .stride = 3}, &scratch);
+    const auto p16 = match_dense_window(
+        d, Vec2(u, 24), tb, b, 40'100,
+        {.radius_px = 3, .min_zncc = -1.0, .subpixel = true, .method = SubpixelMethod::Lk, .stride = 16}, &scratch);
     ASSERT_EQ(p3.has_value(), p16.has_value());
     if (p3) {
       EXPECT_EQ(*p3, *p16);

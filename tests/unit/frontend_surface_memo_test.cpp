@@ -223,7 +223,8 @@ TEST(SurfaceMemo, DenseWindowIsTheFirstMaximumOverAllWindows) {
         }
       }
       // min_zncc below every score: the integer position must be the brute-force one.
-      const auto p = match_dense_window(d, Vec2(u, v), radius, ts_after, after, t, -2.0, /*subpixel=*/false, &scratch);
+      const auto p = match_dense_window(d, Vec2(u, v), ts_after, after, t,
+                                        {.radius_px = radius, .min_zncc = -2.0, .subpixel = false}, &scratch);
       ASSERT_TRUE(p.has_value());
       EXPECT_EQ(*p, Vec2(bu, bv)) << u << "," << v;
       ++checked;
@@ -232,10 +233,9 @@ TEST(SurfaceMemo, DenseWindowIsTheFirstMaximumOverAllWindows) {
   EXPECT_GT(checked, 50);
 }
 
-TEST(SurfaceMemo, DenseRowUniquenessAndDeferredSubpixelKeepTheResult) {
+TEST(SurfaceMemo, DenseRowUniquenessKeepsTheResult) {
   // match_dense_row against a brute-force scan of every candidate (first maximum with d ascending,
-  // uniqueness = the best score more than 2 px from the winner stays below ratio * best), and the
-  // deferred sub-pixel step (pending + refine_dense_row) against the direct one, bit for bit.
+  // uniqueness = the best score more than 2 px from the winner stays below ratio * best).
   const SensorSize s{90, 70};
   ArcStarDetector left(s, 5'000), right(s, 5'000);
   random_maps(left, 200'000, 31);
@@ -288,21 +288,16 @@ TEST(SurfaceMemo, DenseRowUniquenessAndDeferredSubpixelKeepTheResult) {
           }
           const bool expect = best >= sc.min_zncc && second < ratio * best;
           const auto direct = match_dense_row(f, 0, ts_right, right, t, range, sc, &scratch);
-          DenseRowPending pending;
-          auto deferred = match_dense_row(f, 0, ts_right, right, t, range, sc, &scratch, &pending);
           ASSERT_EQ(direct.has_value(), expect) << u << "," << v << " best " << best << " second " << second;
-          ASSERT_EQ(deferred.has_value(), expect) << u << "," << v;
           if (!expect) {
             unique_rejected += best >= sc.min_zncc ? 1 : 0;
             continue;
           }
           ++accepted;
-          EXPECT_EQ(pending.best_d, best_d);
-          refine_dense_row(&*deferred, pending, ts_right, right, t, sc);
-          EXPECT_TRUE(same_bits(deferred->right.x(), direct->right.x())) << u << "," << v;
-          EXPECT_TRUE(same_bits(deferred->right.y(), direct->right.y())) << u << "," << v;
-          EXPECT_TRUE(same_bits(deferred->score, direct->score));
-          EXPECT_EQ(deferred->desc_right, direct->desc_right);
+          EXPECT_NEAR(direct->score, best, 1e-6);
+          // The sub-pixel step moves the integer winner by less than a pixel (parabola: half a pixel).
+          EXPECT_LE(std::abs(direct->disparity_px() - best_d), method == SubpixelMethod::Lk ? 1.0 : 0.5)
+              << u << "," << v;
         }
       }
     }

@@ -49,8 +49,10 @@ enum class StereoMode { DenseRow, Corners };
 inline constexpr config::EnumNames<StereoMode, 2> kStereoModeNames{{
     {"dense_row", StereoMode::DenseRow}, {"corners", StereoMode::Corners}}};
 
-// Gauss-Newton steps of the LK sub-pixel refinement at most (it also stops on a step under 1e-3 px).
+// Gauss-Newton steps of the LK sub-pixel refinement at most, and the step (|dx| + |dy|) under which
+// it stops.
 inline constexpr int kLkMaxIterations = 6;
+inline constexpr double kLkMinStepPx = 1e-3;
 
 struct StereoMatchConfig {
   StereoMode mode = StereoMode::DenseRow;
@@ -63,9 +65,11 @@ struct StereoMatchConfig {
   // a parabola through the neighbouring scores, or Gauss-Newton (Lucas-Kanade with gain and offset)
   // of the descriptor on the bilinearly interpolated time surface (less biased towards integers).
   SubpixelMethod subpixel_method = SubpixelMethod::Lk;
-  // lk: Gauss-Newton steps at most, in the stereo and temporal searches (each also stops on a step
-  // under 1e-3 px). Fewer: faster, the shift of a slowly converging refinement ends earlier.
+  // lk: Gauss-Newton steps at most, in the stereo and temporal searches, each also stopping on a
+  // step |dx| + |dy| under lk_min_step_px. Fewer / larger: faster, a slowly converging refinement
+  // ends earlier.
   int lk_max_iterations = kLkMaxIterations;
+  double lk_min_step_px = kLkMinStepPx;
   // dense_row uniqueness: the best score away from the winner (|d - d_best| > 2 px, any row) must stay
   // below this fraction of the winner's (1 = off). Edges along the rows match at many disparities,
   // and the wrong ones are mostly too large (the true ones sit at the near end of the range).
@@ -95,6 +99,10 @@ struct TemporalMatchConfig {
   // of step s through the (rounded) prediction, then the full-resolution neighbourhood +-(s - 1) in u
   // and v of the best grid position decides. A stride above the radius acts as the radius (clamped).
   int search_stride = 1;
+  // dense mode, approximate speed option (0 = off, the full search): the square of this half-side
+  // around the prediction is searched first; the full radius only when its best lies on its border
+  // or nothing in it reaches min_zncc (a good prediction then costs (2 r_near + 1)^2 windows).
+  double near_radius_px = 0.0;
   bool operator==(const TemporalMatchConfig&) const = default;
 };
 
@@ -150,8 +158,10 @@ void visit_fields(V& v, StereoMatchConfig& c) {
   v.enumeration("subpixel_method", c.subpixel_method, kSubpixelMethodNames,
                 "parabola: fit through the neighbouring scores; lk: Gauss-Newton on the interpolated time surface");
   v.field("lk_max_iterations", c.lk_max_iterations,
-          "lk: Gauss-Newton steps at most (stereo and temporal searches; also stops on a step < 1e-3 px)",
+          "lk: Gauss-Newton steps at most (stereo and temporal searches; also stops on a step < lk_min_step_px)",
           config::in_range(1, 50));
+  v.field("lk_min_step_px", c.lk_min_step_px, "lk: stop on a step |dx| + |dy| below this [px]",
+          config::in_range(0.0, 0.5));
   v.field("max_second_ratio", c.max_second_ratio,
           "dense_row: reject if the best score more than 2 px away reaches this fraction of the best (1 = off)",
           config::in_range(0.0, 1.0));
@@ -172,6 +182,11 @@ void visit_fields(V& v, TemporalMatchConfig& c) {
           "dense mode, approximate when > 1: score the window on a grid of step s, then the +-(s-1) neighbourhood "
           "of the best (1 = exact; clamped to the radius)",
           config::in_range(1, 16));
+  v.field("near_radius_px", c.near_radius_px,
+          "dense mode, approximate when > 0: search this radius around the prediction first and the full radius "
+          "only if its best lies on its border or nothing reaches min_zncc (0 = off; ceil, must stay below "
+          "search_radius_px to matter)",
+          config::in_range(0.0, 64.0));
 }
 template <class V>
 void visit_fields(V& v, CircularMatchConfig& c) {

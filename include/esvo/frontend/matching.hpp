@@ -82,28 +82,15 @@ struct DenseRowScratch {
   std::vector<float> dots;  // descriptor . window dot products of one row of candidates
 };
 
-// The search bounds and integer winner of a dense row match, for a deferred sub-pixel step.
-struct DenseRowPending {
-  int uc = 0, vc = 0, d_lo = 0, d_hi = 0, v_lo = 0, v_hi = 0, best_d = 0, best_v = 0;
-};
-
 // Dense search of the right time surface along the rectified row(s) of `left` (|dv| <= max_row_diff
 // in whole pixels, integer disparities in `range`), best ZNCC >= min_zncc, sub-pixel (config.subpixel)
 // by LK or a parabola fit through the neighbouring disparities.
-// With `pending`, the sub-pixel step is left out (right.x at the integer disparity; whether a match is
-// found does not depend on it) and `pending` receives what refine_dense_row needs to do it later.
 [[nodiscard]] std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint32_t left_index,
                                                            const RectifiedTimeSurface& right_surface,
                                                            const ArcStarDetector& right_maps, std::int64_t t_us,
                                                            const DisparityRange& range,
                                                            const StereoMatchConfig& config,
-                                                           DenseRowScratch* scratch,
-                                                           DenseRowPending* pending = nullptr);
-
-// The deferred sub-pixel step of a match_dense_row(..., &pending) result: `f` ends as match_dense_row
-// without `pending` would have returned it, provided the right maps and t_us are the same as then.
-void refine_dense_row(StereoFeature* f, const DenseRowPending& pending, const RectifiedTimeSurface& right_surface,
-                      const ArcStarDetector& right_maps, std::int64_t t_us, const StereoMatchConfig& config);
+                                                           DenseRowScratch* scratch);
 
 // Corner-to-corner: the best right feature with |dv| <= max_row_diff and disparity in `range`.
 [[nodiscard]] std::optional<StereoFeature> match_corner_row(const FeaturePoint& left, std::uint32_t left_index,
@@ -111,24 +98,36 @@ void refine_dense_row(StereoFeature* f, const DenseRowPending& pending, const Re
                                                             const DisparityRange& range,
                                                             const StereoMatchConfig& config);
 
-// Dense 2D search: the position in the square window of half-side `radius_px` around `center` whose
-// time-surface patch has the best ZNCC with `desc` (>= min_zncc), sub-pixel by parabola fits in x and y
-// when `subpixel`. `out_desc` / `out_raw` (optional) receive the patch at the best integer position.
+// How match_dense_window searches.
+struct DenseWindowOptions {
+  int radius_px = 6;  // half-side of the square of centres around the (rounded) prediction
+  // > 0 and < radius_px (approximate, faster): the square of this half-side is searched first; its
+  // best stands unless it lies on a side of it that the full square extends beyond, or nothing in it
+  // reaches min_zncc: then the full square decides as without it. 0 = the full square only.
+  int near_radius_px = 0;
+  double min_zncc = 0.8;
+  bool subpixel = false;
+  SubpixelMethod method = SubpixelMethod::Parabola;
+  // > 1 (approximate, faster): the positions (cu + s i, cv + s j) are scored first, then the
+  // full-resolution neighbourhood +-(s - 1) in u and v of their best decides (ties: the first in
+  // raster order); s is clamped to radius_px. Everything after is as with s = 1.
+  int stride = 1;
+  int lk_max_iterations = kLkMaxIterations;  // LK steps at most
+  double lk_min_step_px = kLkMinStepPx;      // LK stops on a step |dx| + |dy| below this
+};
+
+// Dense 2D search: the position among the centres around `center` (DenseWindowOptions) whose
+// time-surface patch has the best ZNCC with `desc` (>= min_zncc), sub-pixel when `subpixel` (LK, or
+// parabola fits in x and y). `out_desc` / `out_raw` (optional) receive the patch at the best integer
+// position.
 // With `ssd_raw` given, the best position is the one of least SSD to that raw patch instead (ZNCC's
 // affine invariance makes the static, merely decayed part of a patch match at zero motion; SSD does
 // not), and the ZNCC there must still reach min_zncc.
-// With `stride` s > 1 (approximate, faster): the positions (cu + s i, cv + s j) of the window are
-// scored first, then the full-resolution neighbourhood +-(s - 1) in u and v of their best decides
-// (ties: the first in raster order); s is clamped to radius_px. Everything after is as with s = 1.
-// `lk_max_iterations`: the Gauss-Newton steps of the LK refinement at most (it also stops on a step
-// under 1e-3 px).
-[[nodiscard]] std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& center, int radius_px,
+[[nodiscard]] std::optional<Vec2> match_dense_window(const Descriptor& desc, const Vec2& center,
                                                      const RectifiedTimeSurface& surface, const ArcStarDetector& maps,
-                                                     std::int64_t t_us, double min_zncc, bool subpixel,
+                                                     std::int64_t t_us, const DenseWindowOptions& options,
                                                      DenseRowScratch* scratch, Descriptor* out_desc = nullptr,
-                                                     const RawPatch* ssd_raw = nullptr, RawPatch* out_raw = nullptr,
-                                                     SubpixelMethod method = SubpixelMethod::Parabola,
-                                                     int stride = 1, int lk_max_iterations = kLkMaxIterations);
+                                                     const RawPatch* ssd_raw = nullptr, RawPatch* out_raw = nullptr);
 
 // Lucas-Kanade refinement: the shift (dx, dy) of the 5x5 window whose top-left sample is (q0, r0) in
 // `block` (cols x rows) minimising sum_i (a * I(x_i + shift) + b - desc_i)^2 with I bilinear, by

@@ -22,9 +22,14 @@ namespace esvo::frontend {
 // corners_left / corners_right: the Arc* corners of each camera in the frame's corner window. With
 // stereo.mode = dense_row the right camera's Arc* test is not run (its corners are never used; its
 // event maps are updated all the same), so corners_right is 0 there.
+// stereo_matches: the frame's left features with a stereo match; with reference_deferred (dense row
+// stereo and dense temporal tracking) they are matched only if the frame becomes the reference
+// (StereoFrontend::finish_reference() returns the number), and stereo_matches is 0.
+// tracked_stereo_matches: dense temporal tracking, the tracked left positions with a stereo match.
 struct FrameStats {
   std::uint32_t corners_left = 0, corners_right = 0, features_left = 0, stereo_matches = 0,
-                temporal_matches = 0, circular_matches = 0;
+                tracked_stereo_matches = 0, temporal_matches = 0, circular_matches = 0;
+  bool reference_deferred = false;
 };
 
 struct FrameResult {
@@ -44,9 +49,9 @@ class StereoFrontend {
 
   // Builds the frame at estimate time t_us (all events with t < t_us have been processed): selects
   // the features (corners in [previous frame, t_us) or [t_us - corner_window, t_us), newest first,
-  // dedup, bucketing), computes descriptors, stereo-matches, temporally matches against the previous
-  // frame (predicted motion T_cur_prev if given, else identity), circular check. Keeps this frame's
-  // stereo matches as the previous frame for the next call.
+  // dedup, bucketing), computes descriptors, temporally matches the reference frame's stereo
+  // features (predicted motion T_cur_prev if given, else identity), circular check. This frame's
+  // stereo matches become the reference for the next call (see finish_reference()).
   FrameResult make_frame(std::int64_t t_us, const SE3* predicted_T_cur_prev);
 
   // Keyframe-style tracking: undoes the promotion done by the last make_frame, so that the next
@@ -55,16 +60,16 @@ class StereoFrontend {
   // No effect (returns false) if the last frame had no reference to keep.
   bool retain_reference() noexcept;
 
-  // With dense row stereo and dense temporal tracking, make_frame leaves out the sub-pixel step of
-  // its stereo features (only their number is needed unless the frame becomes the reference):
-  // finishes it for the current reference, at the maps and time of its make_frame. Callers may call
-  // it once the keyframe decision is taken (after retain_reference(), if any); process(),
-  // make_frame() and previous_features() call it themselves first, so results never depend on it.
-  void finish_reference();
+  // The number of stereo features of the reference. With FrameStats::reference_deferred, make_frame
+  // leaves the stereo matching of its features out (they are needed only if the frame becomes the
+  // reference) and this matches them, at the maps and time of that make_frame. Callers call it once
+  // the keyframe decision is taken (after retain_reference(), if any); process(), make_frame() and
+  // previous_features() call it themselves first, so results never depend on it.
+  std::uint32_t finish_reference();
 
   // Introspection (tests, diagnostics).
   [[nodiscard]] const ArcStarDetector& maps(CameraId camera) const noexcept { return cam(camera).maps; }
-  // The reference frame's stereo features (finished first if their sub-pixel step is pending).
+  // The reference frame's stereo features (matched first if deferred).
   [[nodiscard]] const std::vector<StereoFeature>& previous_features() {
     finish_reference();
     return prev_;
@@ -103,11 +108,10 @@ class StereoFrontend {
   std::vector<FeaturePoint> right_features_;
   std::vector<StereoFeature> cur_;
   std::vector<StereoFeature> prev_;
-  std::vector<DenseRowPending> pending_;  // per feature of the frame last built, if deferred
-  bool refine_pending_ = false;           // prev_ awaits finish_reference()
-  std::int64_t pending_t_us_ = 0;
+  bool reference_pending_ = false;  // prev_ is to be replaced by the stereo matches of left_features_
+  std::int64_t reference_t_us_ = 0;
   bool have_prev_ = false;
-  bool can_retain_ = false;  // the last make_frame replaced a reference (which cur_ now holds)
+  bool can_retain_ = false;  // the last make_frame replaced a reference (which cur_ now holds, if not deferred)
   bool have_frame_ = false;
   std::int64_t last_frame_us_ = 0;
   std::uint64_t dropped_corners_ = 0;

@@ -52,9 +52,12 @@ struct EstimateRecord {
   std::int64_t t_us = 0;
   EstimateKind kind = EstimateKind::Held;
   std::string status;                  // "ok", "held", "failed:<reason>"
+  bool reference = false;              // this frame is the reference of the next estimates
   std::uint32_t left_events = 0;       // left events since the previous estimate
   std::uint32_t corners_left = 0;
   std::uint32_t corners_right = 0;     // 0 with stereo.mode dense_row (no right Arc*, FrameStats)
+  // A reference frame: the stereo matches of its own left features; a frame that only tracked the
+  // reference (keyframe tracking): those it made (FrameStats: tracked, or its own when not deferred).
   std::uint32_t stereo_matches = 0;
   std::uint32_t temporal_matches = 0;
   std::uint32_t circular_matches = 0;
