@@ -517,6 +517,13 @@ inline void solve_normal4(const std::array<double, 10>& h, const std::array<doub
   }
 }
 
+// LK's per-sample arrays: the 25 samples padded to kLkLanes (7 vectors of 4 doubles) with zeros.
+using DoubleX4 = double __attribute__((vector_size(32)));
+constexpr int kLkLanes = 28;
+constexpr int kLkVectors = kLkLanes / 4;
+
+[[gnu::always_inline]] inline double lane_sum(DoubleX4 v) noexcept { return (v[0] + v[1]) + (v[2] + v[3]); }
+
 // Compiled twice, chosen at load time: for AVX-512 CPUs (x86-64-v4) and the baseline. The same C++
 // and -ffp-contract=off, no fast-math: GCC keeps every IEEE operation and its order whatever the
 // instruction set, so the results are bit-identical (only the instruction selection differs).
@@ -527,100 +534,95 @@ bool refine_lk_strided(const Descriptor& desc, const float* block, std::ptrdiff_
   if (q0 - 2 < 0 || q0 + kPatchSide + 2 > cols) return false;
   if (two_d && (r0 - 2 < 0 || r0 + kPatchSide + 2 > rows)) return false;
   if (!two_d && (r0 < 0 || r0 + kPatchSide > rows)) return false;
-  auto at = [&](int q, int r) { return static_cast<double>(block[r * stride + q]); };
+  // The descriptor and a mask of the real samples, padded.
+  alignas(32) double d[kLkLanes] = {};
+  alignas(32) double mask[kLkLanes] = {};
+  for (int k = 0; k < kPatchSize; ++k) {
+    d[k] = static_cast<double>(desc[static_cast<std::size_t>(k)]);
+    mask[k] = 1.0;
+  }
+  DoubleX4 sum_d_v{};
+  for (int v = 0; v < kLkVectors; ++v) {
+    DoubleX4 x;
+    std::memcpy(&x, d + 4 * v, sizeof x);
+    sum_d_v += x;
+  }
+  const double sum_d = lane_sum(sum_d_v);
   double px = 0.0, py = 0.0;
   for (int it = 0; it < max_iterations; ++it) {
     const int ix = static_cast<int>(std::floor(px)), iy = static_cast<int>(std::floor(py));
     const double fx = px - ix, fy = py - iy;
+    const double ofx = 1 - fx, ofy = 1 - fy;
     // Samples and gradients on the 5x5 grid shifted by (px, py): bilinear value, analytic
     // derivative of the bilinear interpolant.
-    double I[kPatchSize], gx[kPatchSize], gy[kPatchSize];
+    alignas(32) double I[kLkLanes] = {}, gx[kLkLanes] = {}, gy[kLkLanes] = {};
     const bool lower = two_d || fy > 0.0;  // else the rows below are not read (v01 = v00, v11 = v10)
-    int q_done = 0;
-#if defined(__SSE2__)
-    // Columns (0, 1) and (2, 3) in double lanes: the same IEEE operations per sample as the scalar
-    // expressions below (1 - f is computed once, the same value).
-    {
-      const __m128d vfx = _mm_set1_pd(fx), vfy = _mm_set1_pd(fy), ofx = _mm_set1_pd(1 - fx), ofy = _mm_set1_pd(1 - fy);
-      auto pair = [](const float* p) {
-        return _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p))));
-      };
-      for (int r = 0; r < kPatchSide; ++r) {
-        const float* row0 = block + (r0 + r + iy) * stride + q0 + ix;
-        const float* row1 = row0 + stride;
-        for (int q = 0; q + 1 < kPatchSide; q += 2) {
-          const __m128d v00 = pair(row0 + q), v10 = pair(row0 + q + 1);
-          const __m128d v01 = lower ? pair(row1 + q) : v00, v11 = lower ? pair(row1 + q + 1) : v10;
-          const int k = r * kPatchSide + q;
-          const __m128d i_v = _mm_add_pd(_mm_mul_pd(ofy, _mm_add_pd(_mm_mul_pd(ofx, v00), _mm_mul_pd(vfx, v10))),
-                                         _mm_mul_pd(vfy, _mm_add_pd(_mm_mul_pd(ofx, v01), _mm_mul_pd(vfx, v11))));
-          const __m128d gx_v =
-              _mm_add_pd(_mm_mul_pd(ofy, _mm_sub_pd(v10, v00)), _mm_mul_pd(vfy, _mm_sub_pd(v11, v01)));
-          const __m128d gy_v =
-              _mm_add_pd(_mm_mul_pd(ofx, _mm_sub_pd(v01, v00)), _mm_mul_pd(vfx, _mm_sub_pd(v11, v10)));
-          _mm_storeu_pd(I + k, i_v);
-          _mm_storeu_pd(gx + k, gx_v);
-          _mm_storeu_pd(gy + k, gy_v);
-        }
-      }
-      q_done = kPatchSide - 1;
-    }
-#endif
     for (int r = 0; r < kPatchSide; ++r) {
-      for (int q = q_done; q < kPatchSide; ++q) {
-        const int qq = q0 + q + ix, rr = r0 + r + iy;
-        const double v00 = at(qq, rr), v10 = at(qq + 1, rr);
-        const double v01 = lower ? at(qq, rr + 1) : v00, v11 = lower ? at(qq + 1, rr + 1) : v10;
+      const float* row0 = block + (r0 + r + iy) * stride + q0 + ix;
+      const float* row1 = lower ? row0 + stride : row0;
+      double top[kPatchSide + 1], bottom[kPatchSide + 1];
+      for (int q = 0; q <= kPatchSide; ++q) {
+        top[q] = static_cast<double>(row0[q]);
+        bottom[q] = static_cast<double>(row1[q]);
+      }
+      for (int q = 0; q < kPatchSide; ++q) {
+        const double v00 = top[q], v10 = top[q + 1], v01 = bottom[q], v11 = bottom[q + 1];
         const int k = r * kPatchSide + q;
-        I[k] = (1 - fy) * ((1 - fx) * v00 + fx * v10) + fy * ((1 - fx) * v01 + fx * v11);
-        gx[k] = (1 - fy) * (v10 - v00) + fy * (v11 - v01);
-        gy[k] = (1 - fx) * (v01 - v00) + fx * (v11 - v10);
+        I[k] = ofy * (ofx * v00 + fx * v10) + fy * (ofx * v01 + fx * v11);
+        gx[k] = ofy * (v10 - v00) + fy * (v11 - v01);
+        gy[k] = ofx * (v01 - v00) + fx * (v11 - v10);
       }
     }
-    double mean_i = 0.0;
-    for (int k = 0; k < kPatchSize; ++k) mean_i += I[k];
-    mean_i /= kPatchSize;
-    // Gain a and offset b in closed form for the current shift (desc has zero mean).
-    double sii = 0.0, sid = 0.0;
-    for (int k = 0; k < kPatchSize; ++k) {
-      const double c = I[k] - mean_i;
-      sii += c * c;
-      sid += c * static_cast<double>(desc[static_cast<std::size_t>(k)]);
+    // Sums over the samples (4 lanes, then across): with c = I - mean, the gain a and offset b of
+    // the photometric model in closed form, and J = (a gx, a gy (0 in 1D), c, 1):
+    //   H = [a^2 Sxx, a^2 Sxy, a Sxc, a Sx; ., a^2 Syy, a Syc, a Sy; ., ., Scc, Sc; ., ., ., 25],
+    //   g = J res with res = a c - d: (a (a Sxc - Sxd), a (a Syc - Syd), a Scc - Scd, a Sc - Sd).
+    DoubleX4 s_i{};
+    for (int v = 0; v < kLkVectors; ++v) {
+      DoubleX4 x;
+      std::memcpy(&x, I + 4 * v, sizeof x);
+      s_i += x;
     }
+    const double mean_i = lane_sum(s_i) / kPatchSize;
+    DoubleX4 s_cc{}, s_cd{}, s_c{}, s_xx{}, s_xy{}, s_yy{}, s_xc{}, s_yc{}, s_x{}, s_y{}, s_xd{}, s_yd{};
+    for (int v = 0; v < kLkVectors; ++v) {
+      DoubleX4 iv, xv, yv, dv, mv;
+      std::memcpy(&iv, I + 4 * v, sizeof iv);
+      std::memcpy(&xv, gx + 4 * v, sizeof xv);
+      std::memcpy(&yv, gy + 4 * v, sizeof yv);
+      std::memcpy(&dv, d + 4 * v, sizeof dv);
+      std::memcpy(&mv, mask + 4 * v, sizeof mv);
+      const DoubleX4 c = (iv - mean_i) * mv;
+      s_cc += c * c;
+      s_cd += c * dv;
+      s_c += c;
+      s_xx += xv * xv;
+      s_xc += xv * c;
+      s_x += xv;
+      s_xd += xv * dv;
+      s_xy += xv * yv;
+      s_yy += yv * yv;
+      s_yc += yv * c;
+      s_y += yv;
+      s_yd += yv * dv;
+    }
+    const double sii = lane_sum(s_cc), sid = lane_sum(s_cd);
     if (sii <= 1e-12 || sid <= 0.0) return false;
-    const double a = sid / sii;
-    // H += J J^T and g += J res with J = (a gx, a gy (0 in 1D), I - mean, 1), summed in k order:
-    // entry by entry the operations of the Eigen expressions, without their stack temporaries (whose
-    // store-to-load forwarding stalls dominated). H is symmetric (J_i J_j = J_j J_i exactly); in 1D
-    // the gy row and column are sums of zeros, i.e. +0.
-    double h00 = 0.0, h01 = 0.0, h02 = 0.0, h03 = 0.0, h11 = 0.0, h12 = 0.0, h13 = 0.0, h22 = 0.0, h23 = 0.0,
-           h33 = 0.0;
-    double g0 = 0.0, g1 = 0.0, g2 = 0.0, g3 = 0.0;
-    for (int k = 0; k < kPatchSize; ++k) {
-      const double res = a * (I[k] - mean_i) - static_cast<double>(desc[static_cast<std::size_t>(k)]);
-      const double j0 = a * gx[k], j2 = I[k] - mean_i, j3 = 1.0;
-      h00 += j0 * j0;
-      h02 += j0 * j2;
-      h03 += j0 * j3;
-      h22 += j2 * j2;
-      h23 += j2 * j3;
-      h33 += j3 * j3;
-      g0 += j0 * res;
-      g2 += j2 * res;
-      g3 += j3 * res;
-      if (two_d) {
-        const double j1 = a * gy[k];
-        h01 += j0 * j1;
-        h11 += j1 * j1;
-        h12 += j1 * j2;
-        h13 += j1 * j3;
-        g1 += j1 * res;
-      }
+    const double a = sid / sii, aa = a * a;
+    const double sxc = lane_sum(s_xc), sc = lane_sum(s_c);
+    std::array<double, 10> H{aa * lane_sum(s_xx), 0.0, a * sxc, a * lane_sum(s_x), 1.0, 0.0, 0.0, sii, sc,
+                             static_cast<double>(kPatchSize)};
+    std::array<double, 4> g{a * (a * sxc - lane_sum(s_xd)), 0.0, a * sii - sid, a * sc - sum_d};
+    if (two_d) {
+      const double syc = lane_sum(s_yc);
+      H[1] = aa * lane_sum(s_xy);
+      H[4] = aa * lane_sum(s_yy);
+      H[5] = a * syc;
+      H[6] = a * lane_sum(s_y);
+      g[1] = a * (a * syc - lane_sum(s_yd));
     }
-    if (!two_d) h11 = 1.0;
-    const std::array<double, 10> H{h00, h01, h02, h03, h11, h12, h13, h22, h23, h33};
     std::array<double, 4> delta{};
-    solve_normal4(H, {-g0, -g1, -g2, -g3}, &delta);
+    solve_normal4(H, {-g[0], -g[1], -g[2], -g[3]}, &delta);
     if (!std::isfinite(delta[0]) || !std::isfinite(delta[1])) return false;
     px += delta[0];
     py += two_d ? delta[1] : 0.0;
