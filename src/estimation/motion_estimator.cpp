@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "esvo/estimation/inlier_count.hpp"
 #include "esvo/estimation/pose_solver.hpp"
 #include "esvo/estimation/stereo_reprojection.hpp"
 
@@ -11,26 +12,6 @@ namespace {
 
 bool is_finite(const SE3& T) noexcept {
   return T.translation().allFinite() && T.so3().quaternion().coeffs().allFinite();
-}
-
-// Number of inliers of (R, t), or a value <= `must_beat` as soon as it cannot exceed `must_beat`
-// any more (the early exit never changes which hypothesis wins).
-std::uint32_t count_inliers(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
-                            const Vec3& t, double threshold_sq, std::uint32_t must_beat) noexcept {
-  const auto n = static_cast<std::uint32_t>(points.size());
-  if (n <= must_beat) return 0;
-  const std::uint32_t allowed_failures = n - must_beat - 1;
-  std::uint32_t inliers = 0;
-  std::uint32_t failures = 0;
-  Vec4 r;
-  for (const StereoPoint& point : points) {
-    if (stereo_residual(camera, R, t, point, &r) && is_inlier(r, threshold_sq)) {
-      ++inliers;
-    } else if (++failures > allowed_failures) {
-      return inliers;  // inliers <= must_beat here
-    }
-  }
-  return inliers;
 }
 
 // Indices (into `points`) of the inliers of T, appended to `out` (cleared first).
@@ -86,6 +67,8 @@ MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const Rectif
   }
 
   // --- RANSAC: 3-point hypotheses from the prior.
+  StereoPointsSoA soa;
+  soa.assign(points);
   const double threshold_sq = config.ransac.inlier_threshold_px * config.ransac.inlier_threshold_px;
   std::uint32_t best_inliers = 0;
   SE3 best_T = prior;
@@ -109,7 +92,7 @@ MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const Rectif
                                         config.ransac.hypothesis_convergence_step, 0);
     if (!hyp.ok()) continue;
     ++est.ransac.valid_hypotheses;
-    const std::uint32_t inl = count_inliers(points, camera, hyp.T_cur_prev.rotation_matrix(),
+    const std::uint32_t inl = count_inliers(soa, camera, hyp.T_cur_prev.rotation_matrix(),
                                             hyp.T_cur_prev.translation(), threshold_sq, have_best ? best_inliers : 0);
     if (!have_best || inl > best_inliers) {
       have_best = true;

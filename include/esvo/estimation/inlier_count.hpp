@@ -1,0 +1,55 @@
+#pragma once
+// The RANSAC inlier count, vectorised: a structure-of-arrays copy of the StereoPoints and a kernel
+// that scores a pose on 8 points per step (AVX-512 when the CPU has it, else the baseline ISA),
+// each lane doing exactly the IEEE operations of stereo_residual + is_inlier in the same order, so
+// that it decides every point exactly as the scalar code does (tested bit for bit).
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "esvo/estimation/stereo_reprojection.hpp"
+
+namespace esvo::estimation {
+
+// The points' X_prev and obs_cur as seven arrays (x, y, z, u_L, v_L, u_R, v_R), each padded with
+// unprojectable points (NaN) to a multiple of kLanes. A reused buffer: assign() does not allocate
+// once it has held as many points.
+class StereoPointsSoA {
+ public:
+  static constexpr std::size_t kLanes = 8;
+  static constexpr std::size_t kArrays = 7;
+
+  void assign(std::span<const StereoPoint> points);
+  [[nodiscard]] std::size_t size() const noexcept { return size_; }
+  // Padded length of each array (a multiple of kLanes).
+  [[nodiscard]] std::size_t stride() const noexcept { return stride_; }
+  // Array k in (x, y, z, u_L, v_L, u_R, v_R).
+  [[nodiscard]] const double* array(std::size_t k) const noexcept { return data_.data() + k * stride_; }
+
+ private:
+  std::vector<double> data_;
+  std::size_t size_ = 0;
+  std::size_t stride_ = 0;
+};
+
+// Number of points p with stereo_residual(camera, R, t, p, &r) && is_inlier(r, threshold_sq), or a
+// value <= must_beat as soon as that number cannot exceed must_beat any more (exact whenever it is
+// returned above must_beat; with must_beat = 0 it is always exact).
+[[nodiscard]] std::uint32_t count_inliers(const StereoPointsSoA& points, const RectifiedStereoCamera& camera,
+                                          const Mat3& R, const Vec3& t, double threshold_sq,
+                                          std::uint32_t must_beat) noexcept;
+
+// The same kernel compiled for the baseline ISA only (what count_inliers runs on CPUs without
+// AVX-512), for tests: both must agree with the scalar reference on every input.
+[[nodiscard]] std::uint32_t count_inliers_baseline(const StereoPointsSoA& points, const RectifiedStereoCamera& camera,
+                                                   const Mat3& R, const Vec3& t, double threshold_sq,
+                                                   std::uint32_t must_beat) noexcept;
+
+// The scalar reference: stereo_residual + is_inlier point by point, same contract.
+[[nodiscard]] std::uint32_t count_inliers_scalar(std::span<const StereoPoint> points,
+                                                 const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t,
+                                                 double threshold_sq, std::uint32_t must_beat) noexcept;
+
+}  // namespace esvo::estimation
