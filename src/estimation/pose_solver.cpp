@@ -5,7 +5,7 @@
 #include <utility>
 #include <vector>
 
-#include <Eigen/Cholesky>
+#include "esvo/estimation/small_solve.hpp"
 
 
 namespace esvo::estimation {
@@ -307,9 +307,8 @@ bool joint_step(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
     const Mat3 HXX = prev.J.transpose() * prev.J + J_point.transpose() * J_point;
     HpX[i].noalias() = J_motion.transpose() * J_point;
     bX[i].noalias() = prev.J.transpose() * r_prev + J_point.transpose() * r_cur;
-    const Eigen::LDLT<Mat3> ldlt(HXX);
-    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) return false;
-    HXX_inv[i] = ldlt.solve(Mat3::Identity());
+    // = Eigen::LDLT<Mat3>(HXX).solve(Identity), bit for bit, with all pivots > 0 required.
+    if (!ldlt_inverse3(HXX, &HXX_inv[i])) return false;
     S.noalias() -= HpX[i] * HXX_inv[i] * HpX[i].transpose();
     g.noalias() -= HpX[i] * (HXX_inv[i] * bX[i]);
   }
