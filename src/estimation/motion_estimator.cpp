@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "esvo/estimation/hypothesis_lanes.hpp"
 #include "esvo/estimation/inlier_count.hpp"
 #include "esvo/estimation/pose_solver.hpp"
 #include "esvo/estimation/stereo_reprojection.hpp"
@@ -74,39 +75,60 @@ MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const Rectif
   SE3 best_T = prior;
   std::array<std::uint32_t, 3> best_sample{};
   bool have_best = false;
-  std::array<StereoPoint, 3> sample_points;
   const double log_miss = config.ransac.confidence > 0.0 ? std::log(1.0 - config.ransac.confidence) : 0.0;
   double needed = static_cast<double>(config.ransac.iterations);
-  for (int k = 0; k < config.ransac.iterations && static_cast<double>(k) < needed; ++k) {
-    std::array<std::uint32_t, 3> s{};
-    s[0] = rng.uniform_index(n);
-    do {
-      s[1] = rng.uniform_index(n);
-    } while (s[1] == s[0]);
-    do {
-      s[2] = rng.uniform_index(n);
-    } while (s[2] == s[0] || s[2] == s[1]);
-    ++est.ransac.hypotheses;
-    for (int j = 0; j < 3; ++j) sample_points[static_cast<std::size_t>(j)] = points[s[static_cast<std::size_t>(j)]];
-    const SolverResult hyp = solve_pose(sample_points, camera, prior, config.ransac.hypothesis_max_iterations,
-                                        config.ransac.hypothesis_convergence_step, 0);
-    if (!hyp.ok()) continue;
-    ++est.ransac.valid_hypotheses;
-    const std::uint32_t inl = count_inliers(soa, camera, hyp.T_cur_prev.rotation_matrix(),
-                                            hyp.T_cur_prev.translation(), threshold_sq, have_best ? best_inliers : 0);
-    if (!have_best || inl > best_inliers) {
-      have_best = true;
-      best_inliers = inl;
-      best_T = hyp.T_cur_prev;
-      best_sample = {points[s[0]].quad_index, points[s[1]].quad_index, points[s[2]].quad_index};
-      if (config.ransac.confidence > 0.0) {
-        // Hypotheses needed for an all-inlier sample with the configured probability.
-        const double w = static_cast<double>(best_inliers) / static_cast<double>(n);
-        const double p_good = w * w * w;
-        if (p_good >= 1.0) {
-          needed = 1.0;
-        } else if (p_good > 0.0) {
-          needed = std::ceil(log_miss / std::log1p(-p_good));
+  // The hypotheses are drawn and solved kHypothesisLanes at a time (solve_pose3_lanes: bit-identical
+  // to solve_pose on each sample), then scored in draw order exactly as one at a time. With the
+  // adaptive stop a batch may draw samples the sequential loop would not have: the rng is then
+  // rewound to its state after the last hypothesis used.
+  std::array<std::array<std::uint32_t, 3>, kHypothesisLanes> drawn{};
+  std::array<std::array<const StereoPoint*, 3>, kHypothesisLanes> batch{};
+  std::array<Rng, kHypothesisLanes> rng_after{rng, rng, rng, rng, rng, rng, rng, rng};
+  std::array<SolverResult, kHypothesisLanes> hyps;
+  int k = 0;
+  while (k < config.ransac.iterations && static_cast<double>(k) < needed) {
+    const std::size_t count =
+        std::min(kHypothesisLanes, static_cast<std::size_t>(config.ransac.iterations - k));
+    for (std::size_t j = 0; j < count; ++j) {
+      std::array<std::uint32_t, 3>& s = drawn[j];
+      s[0] = rng.uniform_index(n);
+      do {
+        s[1] = rng.uniform_index(n);
+      } while (s[1] == s[0]);
+      do {
+        s[2] = rng.uniform_index(n);
+      } while (s[2] == s[0] || s[2] == s[1]);
+      batch[j] = {&points[s[0]], &points[s[1]], &points[s[2]]};
+      rng_after[j] = rng;
+    }
+    solve_pose3_lanes(std::span(batch.data(), count), camera, prior, config.ransac.hypothesis_max_iterations,
+                      config.ransac.hypothesis_convergence_step, hyps.data());
+    for (std::size_t j = 0; j < count; ++j, ++k) {
+      if (!(static_cast<double>(k) < needed)) {  // adaptive stop inside the batch (j > 0 here)
+        rng = rng_after[j - 1];
+        break;
+      }
+      ++est.ransac.hypotheses;
+      const SolverResult& hyp = hyps[j];
+      if (!hyp.ok()) continue;
+      ++est.ransac.valid_hypotheses;
+      const std::uint32_t inl = count_inliers(soa, camera, hyp.T_cur_prev.rotation_matrix(),
+                                              hyp.T_cur_prev.translation(), threshold_sq, have_best ? best_inliers : 0);
+      if (!have_best || inl > best_inliers) {
+        const std::array<std::uint32_t, 3>& s = drawn[j];
+        have_best = true;
+        best_inliers = inl;
+        best_T = hyp.T_cur_prev;
+        best_sample = {points[s[0]].quad_index, points[s[1]].quad_index, points[s[2]].quad_index};
+        if (config.ransac.confidence > 0.0) {
+          // Hypotheses needed for an all-inlier sample with the configured probability.
+          const double w = static_cast<double>(best_inliers) / static_cast<double>(n);
+          const double p_good = w * w * w;
+          if (p_good >= 1.0) {
+            needed = 1.0;
+          } else if (p_good > 0.0) {
+            needed = std::ceil(log_miss / std::log1p(-p_good));
+          }
         }
       }
     }

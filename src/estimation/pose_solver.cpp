@@ -120,13 +120,6 @@ void apply_update(const Vec6& delta, const Mat3& R, const Vec3& t, Mat3* R_out, 
   *t_out = dR * t + V * nu;
 }
 
-// Nearest rotation as an SO3 (the matrix drifts from orthonormality by ~1e-15 per update).
-SO3 to_so3(const Mat3& R) noexcept {
-  const Eigen::Quaterniond q(R);
-  if (!q.coeffs().allFinite() || q.norm() < 0.5) return SO3();
-  return SO3(q);  // normalises; cannot throw for a finite non-zero q
-}
-
 bool is_finite(const SE3& T) noexcept {
   return T.translation().allFinite() && T.so3().quaternion().coeffs().allFinite();
 }
@@ -216,7 +209,7 @@ SolverResult solve_pose(std::span<const StereoPoint> points, const RectifiedSter
   }
   if (!R.allFinite() || !t.allFinite()) return result;
   result.status = status;
-  result.T_cur_prev = SE3(to_so3(R), t);
+  result.T_cur_prev = SE3(nearest_so3(R), t);
   result.cost = cost;
   result.iterations = iterations;
   return result;
@@ -375,7 +368,7 @@ SolverResult refine_joint(std::span<const StereoPoint> points, const RectifiedSt
   }
   if (!R.allFinite() || !t.allFinite()) return result;
   result.status = status;
-  result.T_cur_prev = SE3(to_so3(R), t);
+  result.T_cur_prev = SE3(nearest_so3(R), t);
   result.cost = cost;
   result.iterations = iterations;
   if (X_out != nullptr) *X_out = std::move(X);

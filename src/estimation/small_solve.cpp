@@ -4,6 +4,8 @@
 #include <limits>
 #include <utility>
 
+#include <Eigen/Geometry>
+
 namespace esvo::estimation {
 
 // Eigen 3.4's ldlt_inplace<Lower>::unblocked and LDLT::solve on a 3×3, step by step (a unit lower L
@@ -86,6 +88,12 @@ bool ldlt_inverse3(const Mat3& A, Mat3* inverse) noexcept {
     for (int c = 0; c < 3; ++c) (*inverse)(r, c) = x[r][c];
   }
   return true;
+}
+
+SO3 nearest_so3(const Mat3& R) noexcept {
+  const Eigen::Quaterniond q(R);
+  if (!q.coeffs().allFinite() || q.norm() < 0.5) return SO3();
+  return SO3(q);  // normalises; cannot throw for a finite non-zero q
 }
 
 }  // namespace esvo::estimation

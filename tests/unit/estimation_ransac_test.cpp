@@ -209,6 +209,45 @@ TEST(Ransac, ConfidenceStopsEarlyWithTheSameAnswer) {
   }
 }
 
+// The rng is advanced by exactly the draws of the hypotheses used, also when the adaptive stop
+// falls inside a batch of hypotheses solved together: replaying that many 3-point draws on a copy
+// of the initial state ends in the same state. Fewer iterations than a batch, too.
+TEST(Ransac, RngAdvancesByTheUsedDrawsOnly) {
+  int stops_inside_a_batch = 0;
+  for (const int iterations : {200, 5, 13}) {
+    for (const double confidence : {0.0, 0.9, 0.999}) {
+      for (const double outliers : {0.0, 0.3, 0.6}) {
+        const test::PoseProblem p = test::make_pose_problem(test::mvsec_like(80, outliers));
+        EstimationConfig config;
+        config.ransac.iterations = iterations;
+        config.ransac.confidence = confidence;
+        Rng rng = Rng::derive(4, "ransac", 1);
+        Rng replay = rng;
+        const MotionEstimate est = estimate_motion(p.quads, p.camera, config, rng, SE3());
+        ASSERT_TRUE(est.ok());
+        const auto n = est.usable_quads;
+        for (std::uint32_t k = 0; k < est.ransac.hypotheses; ++k) {
+          const std::uint32_t s0 = replay.uniform_index(n);
+          std::uint32_t s1 = 0;
+          do {
+            s1 = replay.uniform_index(n);
+          } while (s1 == s0);
+          std::uint32_t s2 = 0;
+          do {
+            s2 = replay.uniform_index(n);
+          } while (s2 == s0 || s2 == s1);
+        }
+        EXPECT_TRUE(rng == replay) << iterations << " " << confidence << " " << outliers;
+        if (confidence == 0.0) {
+          EXPECT_EQ(est.ransac.hypotheses, static_cast<std::uint32_t>(iterations));
+        }
+        stops_inside_a_batch += est.ransac.hypotheses % 8 != 0 && est.ransac.hypotheses < static_cast<std::uint32_t>(iterations);
+      }
+    }
+  }
+  EXPECT_GT(stops_inside_a_batch, 0);
+}
+
 // Hovering: no motion gives (nearly) no motion, never a drift of the noise's making.
 TEST(Ransac, ZeroMotion) {
   for (const bool dsec : {false, true}) {

@@ -1,7 +1,7 @@
 #pragma once
 // Small dense solves of the Gauss-Newton solvers, written out for speed.
 
-#include "esvo/geometry/types.hpp"
+#include "esvo/geometry/se3.hpp"
 
 namespace esvo::estimation {
 
@@ -13,5 +13,10 @@ namespace esvo::estimation {
 // D_k > 0 (the condition `ldlt.info() == Success && ldlt.vectorD().minCoeff() > 0` for any A
 // without NaN; with a NaN anywhere it returns false).
 [[nodiscard]] bool ldlt_inverse3(const Mat3& A, Mat3* inverse) noexcept;
+
+// The rotation of a (nearly orthonormal) rotation matrix, through Eigen's quaternion conversion; the
+// identity if that is not finite or degenerate (the solvers' matrices drift from orthonormality by
+// ~1e-15 per update).
+[[nodiscard]] SO3 nearest_so3(const Mat3& R) noexcept;
 
 }  // namespace esvo::estimation
