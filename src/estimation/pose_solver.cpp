@@ -5,6 +5,7 @@
 #include <utility>
 #include <vector>
 
+#include "esvo/estimation/joint_lanes.hpp"
 #include "esvo/estimation/small_solve.hpp"
 
 
@@ -262,52 +263,15 @@ double joint_cost(std::span<const StereoPoint> points, const std::vector<Vec3>& 
   return std::isfinite(cost) ? cost : kInf;
 }
 
-// The Gauss-Newton step of the joint problem: δ (motion) and ΔX_i, by the Schur complement.
-// Per-point blocks of one step, kept across the iterations of one refinement (no allocation per step).
-struct JointWorkspace {
-  std::vector<Mat3> HXX_inv;                         // H_XX^-1
-  std::vector<Eigen::Matrix<double, 6, 3>> HpX;      // H_δX
-  std::vector<Vec3> bX;                              // b_X
-};
-
+// The Gauss-Newton step of the joint problem: δ (motion) and ΔX_i, by the Schur complement
+// (joint_lanes.hpp: the per-point blocks in vector lanes, the reduced 6×6 system solved here).
 bool joint_step(std::span<const StereoPoint> points, const std::vector<Vec3>& X, const RectifiedStereoCamera& camera,
-                const Mat3& R, const Vec3& t, JointWorkspace* ws, Vec6* delta, std::vector<Vec3>* dX) {
-  Mat6 S = Mat6::Zero();
-  Vec6 g = Vec6::Zero();
-  const std::size_t n = points.size();
-  // Per point: H_XX^-1, H_pX, b_X (kept for the back-substitution).
-  ws->HXX_inv.resize(n);
-  ws->HpX.resize(n);
-  ws->bX.resize(n);
-  std::vector<Mat3>& HXX_inv = ws->HXX_inv;
-  std::vector<Eigen::Matrix<double, 6, 3>>& HpX = ws->HpX;
-  std::vector<Vec3>& bX = ws->bX;
-  StereoProjection prev;
-  StereoProjection cur;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!project_stereo(camera, X[i], &prev)) return false;
-    const Vec3 p = R * X[i] + t;
-    if (!project_stereo(camera, p, &cur)) return false;
-    const Vec4 r_prev = points[i].obs_prev - prev.pred;
-    const Vec4 r_cur = points[i].obs_cur - cur.pred;
-    // d pred_cur / d δ = J_cur [I | -p^]; d pred_cur / d X = J_cur R; d pred_prev / d X = J_prev.
-    Eigen::Matrix<double, 4, 6> J_motion;
-    J_motion.leftCols<3>() = cur.J;
-    J_motion.rightCols<3>() = -cur.J * hat(p);
-    const Eigen::Matrix<double, 4, 3> J_point = cur.J * R;
-    S.noalias() += J_motion.transpose() * J_motion;
-    g.noalias() += J_motion.transpose() * r_cur;
-    const Mat3 HXX = prev.J.transpose() * prev.J + J_point.transpose() * J_point;
-    HpX[i].noalias() = J_motion.transpose() * J_point;
-    bX[i].noalias() = prev.J.transpose() * r_prev + J_point.transpose() * r_cur;
-    // = Eigen::LDLT<Mat3>(HXX).solve(Identity), bit for bit, with all pivots > 0 required.
-    if (!ldlt_inverse3(HXX, &HXX_inv[i])) return false;
-    S.noalias() -= HpX[i] * HXX_inv[i] * HpX[i].transpose();
-    g.noalias() -= HpX[i] * (HXX_inv[i] * bX[i]);
-  }
+                const Mat3& R, const Vec3& t, JointBlocks* ws, Vec6* delta, std::vector<Vec3>* dX) {
+  Mat6 S;
+  Vec6 g;
+  if (!joint_reduced_system(points, X, camera, R, t, ws, &S, &g)) return false;
   if (!solve_ldlt6(S, g, kRelativePivotTolerance, delta)) return false;
-  dX->resize(n);
-  for (std::size_t i = 0; i < n; ++i) (*dX)[i] = HXX_inv[i] * (bX[i] - HpX[i].transpose() * *delta);
+  joint_back_substitute(*ws, *delta, dX);
   return true;
 }
 
@@ -329,7 +293,7 @@ SolverResult refine_joint(std::span<const StereoPoint> points, const RectifiedSt
   result.cost = cost;
   if (!std::isfinite(cost)) return result;
 
-  JointWorkspace ws;
+  JointBlocks ws;
   std::vector<Vec3> dX;
   std::vector<Vec3> X_new(points.size());
   Mat3 R_new;

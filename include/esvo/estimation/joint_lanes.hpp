@@ -1,0 +1,37 @@
+#pragma once
+// The Gauss-Newton step of the joint (two-view bundle adjustment) refinement, 8 points per vector
+// lane group (AVX-512 when the CPU has it, else the baseline ISA): per point the 4×6 motion and 4×3
+// point Jacobians, the 3×3 point block H_XX (inverted by ldlt_inverse3), H_δX and b_X; the reduced
+// 6×6 system S = Σ (J_δᵀJ_δ - H_δX H_XX⁻¹ H_δXᵀ), g = Σ (J_δᵀ r - H_δX H_XX⁻¹ b_X) summed point by
+// point in input order; and the back substitution ΔX_i = H_XX⁻¹ (b_X - H_δXᵀ δ). Every lane
+// performs the IEEE operations of the Eigen expressions this replaced, in Eigen 3.4's evaluation
+// order (baseline build), so S, g and ΔX are bit-identical to them (tested against that code).
+
+#include <span>
+#include <vector>
+
+#include "esvo/estimation/stereo_reprojection.hpp"
+
+namespace esvo::estimation {
+
+// Per-point blocks of one step, kept for the back substitution (a reused buffer).
+struct JointBlocks {
+  std::vector<double> data;  // per group of 8 points: H_XX⁻¹ (9), H_δX (18), b_X (3) lanes
+  std::size_t points = 0;
+};
+
+// S (upper triangle and diagonal only; the strictly lower part is left zero) and g of the reduced
+// system at (R, t, X); false if a point cannot be projected in either frame or its H_XX has a pivot
+// that is not positive.
+[[nodiscard]] bool joint_reduced_system(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
+                                        const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t,
+                                        JointBlocks* blocks, Mat6* S, Vec6* g) noexcept;
+// The same, compiled for the baseline ISA only (what runs on CPUs without AVX-512), for tests.
+[[nodiscard]] bool joint_reduced_system_baseline(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
+                                                 const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t,
+                                                 JointBlocks* blocks, Mat6* S, Vec6* g) noexcept;
+
+// ΔX_i of the motion step δ from the blocks of the last joint_reduced_system (dX resized).
+void joint_back_substitute(const JointBlocks& blocks, const Vec6& delta, std::vector<Vec3>* dX);
+
+}  // namespace esvo::estimation
