@@ -1,6 +1,7 @@
 #include "esvo/estimation/joint_lanes.hpp"
 
 #include <algorithm>
+#include <limits>
 
 #include "esvo/estimation/small_solve.hpp"
 
@@ -31,6 +32,91 @@ constexpr int up(int r, int c) noexcept { return r * 6 - r * (r - 1) / 2 + (c - 
 [[gnu::always_inline]] inline D8 seq3(D8 a0, D8 a1, D8 a2) noexcept { return (a0 + a1) + a2; }
 [[gnu::always_inline]] inline D8 half3(D8 a0, D8 a1, D8 a2) noexcept { return a0 + (a1 + a2); }
 [[gnu::always_inline]] inline D8 pair4(D8 a0, D8 a1, D8 a2, D8 a3) noexcept { return (a0 + a2) + (a1 + a3); }
+
+[[gnu::always_inline]] inline D8 select(M8 m, D8 a, D8 b) noexcept { return m ? a : b; }
+[[gnu::always_inline]] inline void swap_if(M8 m, D8& a, D8& b) noexcept {
+  const D8 a0 = a;
+  a = m ? b : a;
+  b = m ? a0 : b;
+}
+[[gnu::always_inline]] inline D8 abs8(D8 v) noexcept {
+  M8 bits;
+  __builtin_memcpy(&bits, &v, sizeof v);
+  bits &= 0x7fffffffffffffffLL;
+  __builtin_memcpy(&v, &bits, sizeof v);
+  return v;
+}
+
+// ldlt_inverse3 (small_solve.cpp) in lanes: the same operations on the same values, with the pivot
+// swaps applied per lane by selects (at most one swap per step and lane). m holds the lower
+// triangle m[r][c], r >= c; the mask says where every pivot was positive.
+[[gnu::always_inline]] inline M8 ldlt_inverse3_lanes(D8 m[3][3], D8 inv[3][3]) noexcept {
+  // k = 0: the largest of |m00|, |m11|, |m22| (the first on ties).
+  const D8 d0 = abs8(m[0][0]), d1 = abs8(m[1][1]), d2 = abs8(m[2][2]);
+  const M8 gt1 = d1 > d0;
+  const M8 p0_is_2 = d2 > select(gt1, d1, d0);
+  const M8 p0_is_1 = gt1 & ~p0_is_2;
+  swap_if(p0_is_1, m[2][0], m[2][1]);  // p = 1: col(0).tail(1) <-> col(1).tail(1)
+  swap_if(p0_is_1, m[0][0], m[1][1]);
+  swap_if(p0_is_2, m[0][0], m[2][2]);  // p = 2: the diagonal, then m[1][0] <-> m[2][1]
+  swap_if(p0_is_2, m[1][0], m[2][1]);
+  M8 ok = m[0][0] > 0.0;
+  m[1][0] /= m[0][0];
+  m[2][0] /= m[0][0];
+  // k = 1: |m11| against |m22|.
+  const M8 p1_is_2 = abs8(m[2][2]) > abs8(m[1][1]);
+  swap_if(p1_is_2, m[1][0], m[2][0]);
+  swap_if(p1_is_2, m[1][1], m[2][2]);
+  {
+    const D8 temp0 = m[0][0] * m[1][0];
+    m[1][1] -= m[1][0] * temp0;
+    m[2][1] -= m[2][0] * temp0;
+  }
+  ok &= m[1][1] > 0.0;
+  m[2][1] /= m[1][1];
+  // k = 2.
+  {
+    const D8 temp0 = m[0][0] * m[2][0];
+    const D8 temp1 = m[1][1] * m[2][1];
+    D8 dot = m[2][0] * temp0;
+    dot += m[2][1] * temp1;
+    m[2][2] -= dot;
+  }
+  ok &= m[2][2] > 0.0;
+  // x = P I, L⁻¹, D⁻¹, L⁻ᵀ per column, then Pᵀ.
+  const D8 one = D8{} + 1.0, zero = D8{};
+  D8 x[3][3];
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) x[r][c] = r == c ? one : zero;
+  }
+  for (int c = 0; c < 3; ++c) {
+    swap_if(p0_is_1, x[0][c], x[1][c]);
+    swap_if(p0_is_2, x[0][c], x[2][c]);
+    swap_if(p1_is_2, x[1][c], x[2][c]);
+  }
+  constexpr double kTolerance = std::numeric_limits<double>::min();
+  for (int c = 0; c < 3; ++c) {
+    for (int i = 0; i < 3; ++i) {
+      const D8 b = x[i][c];
+      for (int r = i + 1; r < 3; ++r) x[r][c] -= b * m[r][i];
+    }
+    for (int i = 0; i < 3; ++i) x[i][c] = select(abs8(m[i][i]) > kTolerance, x[i][c] / m[i][i], zero);
+    for (int i = 2; i >= 0; --i) {
+      D8 b = zero;
+      for (int r = i + 1; r < 3; ++r) b += m[r][i] * x[r][c];
+      x[i][c] = x[i][c] - b;
+    }
+  }
+  for (int c = 0; c < 3; ++c) {
+    swap_if(p1_is_2, x[1][c], x[2][c]);
+    swap_if(p0_is_2, x[0][c], x[2][c]);
+    swap_if(p0_is_1, x[0][c], x[1][c]);
+  }
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) inv[r][c] = x[r][c];
+  }
+  return ok;
+}
 
 // pose_solver.cpp's project_stereo: both rectified views of p and d pred / d p (4×3).
 struct Projection {
@@ -146,19 +232,9 @@ struct Projection {
               pair4(Jp[0][r] * r_cur[0], Jp[1][r] * r_cur[1], Jp[2][r] * r_cur[2], Jp[3][r] * r_cur[3]);
     }
     D8 Hi[3][3];
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) Hi[r][c] = D8{};
-    }
+    const M8 inverted = ldlt_inverse3_lanes(HXX, Hi);
     for (int k = 0; k < live; ++k) {
-      Mat3 H;
-      for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c <= r; ++c) H(r, c) = H(c, r) = HXX[r][c][k];
-      }
-      Mat3 inv;
-      if (!ldlt_inverse3(H, &inv)) return false;
-      for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) Hi[r][c][k] = inv(r, c);
-      }
+      if (inverted[k] == 0) return false;
     }
     // S -= (H_δX H_XX⁻¹) H_δXᵀ, g -= H_δX (H_XX⁻¹ b_X).
     D8 T[6][3];
@@ -212,6 +288,24 @@ bool joint_reduced_system_baseline(std::span<const StereoPoint> points, const st
                                    const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t,
                                    JointBlocks* blocks, Mat6* S, Vec6* g) noexcept {
   return reduced_impl(points, X, camera, R, t, blocks, S, g);
+}
+
+[[gnu::target_clones("arch=x86-64-v4", "default")]]
+void ldlt_inverse3_lanes(std::span<const Mat3> A, Mat3* inverse, bool* ok) noexcept {
+  D8 m[3][3], inv[3][3];
+  for (int k = 0; k < kLanes; ++k) {
+    const Mat3& a = A[static_cast<std::size_t>(std::min<int>(k, static_cast<int>(A.size()) - 1))];
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) m[r][c][k] = a(r, c);
+    }
+  }
+  const M8 good = ldlt_inverse3_lanes(m, inv);
+  for (std::size_t k = 0; k < A.size(); ++k) {
+    ok[k] = good[k] != 0;
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) inverse[k](r, c) = inv[r][c][static_cast<int>(k)];
+    }
+  }
 }
 
 void joint_back_substitute(const JointBlocks& blocks, const Vec6& delta, std::vector<Vec3>* dX) {

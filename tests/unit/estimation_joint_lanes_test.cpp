@@ -9,6 +9,7 @@
 
 #include "esvo/common/rng.hpp"
 #include "esvo/estimation/joint_lanes.hpp"
+#include "esvo/estimation/small_solve.hpp"
 #include "support/stereo_pose_problem.hpp"
 
 namespace esvo::estimation {
@@ -169,6 +170,43 @@ TEST(JointLanes, FailsWhereTheReferenceFails) {
   std::vector<Vec3> X(pts.size());
   for (std::size_t i = 0; i < pts.size(); ++i) X[i] = pts[i].X_prev;
   expect_same(pts, X, p.camera, SE3(SO3(), Vec3(0.0, 0.0, -3.0)), rng);
+}
+
+// The lanes' 3×3 inverse against the scalar one (itself tested against Eigen), over SPD matrices
+// with every diagonal order (pivot sequence), ties, and matrices with non-positive pivots.
+TEST(JointLanes, LdltInverseInLanesMatchesTheScalarOne) {
+  Rng rng(77);
+  int failures = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    Mat3 A[8];
+    const std::size_t count = 1 + trial % 8;
+    for (std::size_t k = 0; k < count; ++k) {
+      Mat3 M = Mat3::Zero();
+      const Vec3 scale(std::pow(10.0, rng.uniform(-2.0, 2.0)), std::pow(10.0, rng.uniform(-2.0, 2.0)),
+                       std::pow(10.0, rng.uniform(-2.0, 2.0)));
+      for (int j = 0; j < 3 + trial % 3; ++j) {
+        const Vec3 v(scale.x() * rng.uniform(-1.0, 1.0), scale.y() * rng.uniform(-1.0, 1.0),
+                     scale.z() * rng.uniform(-1.0, 1.0));
+        M += v * v.transpose();
+      }
+      if (rng.uniform01() < 0.1) M(1, 1) = M(0, 0);                 // a tie on the diagonal
+      if (rng.uniform01() < 0.1) M -= 2.0 * M(2, 2) * Mat3::Identity();  // indefinite
+      A[k] = M;
+    }
+    Mat3 inv[8];
+    bool ok[8];
+    ldlt_inverse3_lanes(std::span<const Mat3>(A, count), inv, ok);
+    for (std::size_t k = 0; k < count; ++k) {
+      Mat3 expected;
+      const bool expected_ok = ldlt_inverse3(A[k], &expected);
+      ASSERT_EQ(ok[k], expected_ok) << "A =\n" << A[k];
+      if (ok[k]) {
+        ASSERT_TRUE(same_bits(inv[k], expected)) << "A =\n" << A[k];
+      }
+      failures += ok[k] ? 0 : 1;
+    }
+  }
+  EXPECT_GT(failures, 1000);
 }
 
 }  // namespace

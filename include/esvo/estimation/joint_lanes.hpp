@@ -31,6 +31,11 @@ struct JointBlocks {
                                                  const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t,
                                                  JointBlocks* blocks, Mat6* S, Vec6* g) noexcept;
 
+// ldlt_inverse3 (small_solve.hpp) on up to 8 matrices at once, as the joint step runs it (for tests):
+// inverse[k] and ok[k] for k < A.size() <= 8; inverse[k] is bit-identical to ldlt_inverse3's
+// wherever ok[k] (every pivot positive).
+void ldlt_inverse3_lanes(std::span<const Mat3> A, Mat3* inverse, bool* ok) noexcept;
+
 // ΔX_i of the motion step δ from the blocks of the last joint_reduced_system (dX resized).
 void joint_back_substitute(const JointBlocks& blocks, const Vec6& delta, std::vector<Vec3>* dX);
 
