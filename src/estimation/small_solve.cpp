@@ -90,6 +90,14 @@ bool ldlt_inverse3(const Mat3& A, Mat3* inverse) noexcept {
   return true;
 }
 
+bool cpu_has_x86_64_v4() noexcept {
+  static const bool has = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("x86-64-v4") != 0;
+  }();
+  return has;
+}
+
 SO3 nearest_so3(const Mat3& R) noexcept {
   const Eigen::Quaterniond q(R);
   if (!q.coeffs().allFinite() || q.norm() < 0.5) return SO3();

@@ -19,4 +19,10 @@ namespace esvo::estimation {
 // ~1e-15 per update).
 [[nodiscard]] SO3 nearest_so3(const Mat3& R) noexcept;
 
+// Whether the CPU runs x86-64-v4 (AVX-512) code: the vector kernels of this module (inlier_count,
+// hypothesis_lanes, joint_lanes) are compiled twice, for x86-64-v4 (a GCC target attribute; unlike
+// target_clones it also vectorises the lane comparisons) and for the baseline, and dispatch on this.
+// Both builds perform the same IEEE operations (-ffp-contract=off, no fast-math): same results.
+[[nodiscard]] bool cpu_has_x86_64_v4() noexcept;
+
 }  // namespace esvo::estimation
