@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "esvo/estimation/joint_lanes.hpp"
+#include "esvo/estimation/pose_lanes.hpp"
 #include "esvo/estimation/small_solve.hpp"
 
 
@@ -15,45 +16,10 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Cost at (R, t) and the normal equations there (upper triangle of H only); +inf if a point cannot
-// be projected. Same maths as stereo_residual's Jacobian, specialised: the two v rows of a point are
-// identical, so they enter H once with weight 2, and H gets rank-1 updates of its upper triangle.
+// be projected (pose_lanes.hpp: the points' terms in vector lanes, summed in input order).
 double accumulate(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
                   const Vec3& t, Mat6* H, Vec6* b) noexcept {
-  H->setZero();
-  b->setZero();
-  double cost = 0.0;
-  const double f = camera.f;
-  for (const StereoPoint& point : points) {
-    const Vec3 p = R * point.X_prev + t;
-    const double z = p.z();
-    if (!(z >= kMinProjectionDepthM)) return kInf;
-    const double inv_z = 1.0 / z;
-    const double xl = p.x() * inv_z;
-    const double xr = (p.x() - camera.baseline_m) * inv_z;
-    const double yn = p.y() * inv_z;
-    const double r_lu = point.obs_cur(0) - (f * xl + camera.cx);
-    const double r_v = point.obs_cur(1) - (f * yn + camera.cy);
-    const double r_ru = point.obs_cur(2) - (f * xr + camera.cx);
-    const double r_rv = point.obs_cur(3) - (f * yn + camera.cy);
-    cost += r_lu * r_lu + r_v * r_v + r_ru * r_ru + r_rv * r_rv;
-    // Rows of d(prediction)/dδ = -dr/dδ: [a, p × a] for a = dπ/dp of each image coordinate.
-    const double fz = f * inv_z;
-    const Vec3 a_lu(fz, 0.0, -fz * xl);
-    const Vec3 a_v(0.0, fz, -fz * yn);
-    const Vec3 a_ru(fz, 0.0, -fz * xr);
-    Vec6 j_lu, j_v, j_ru;
-    j_lu << a_lu, p.cross(a_lu);
-    j_v << a_v, p.cross(a_v);
-    j_ru << a_ru, p.cross(a_ru);
-    for (int c = 0; c < 6; ++c) {
-      for (int r = 0; r <= c; ++r) {
-        (*H)(r, c) += j_lu(r) * j_lu(c) + 2.0 * j_v(r) * j_v(c) + j_ru(r) * j_ru(c);
-      }
-    }
-    // b = -Σ Jᵀ r = Σ rowsᵀ r; the Gauss-Newton step solves H δ = b.
-    b->noalias() += j_lu * r_lu + j_v * (r_v + r_rv) + j_ru * r_ru;
-  }
-  return std::isfinite(cost) ? cost : kInf;
+  return accumulate_lanes(points, camera, R, t, H, b);
 }
 
 // Solves H x = b for a symmetric 6×6 H given by its upper triangle, by an unpivoted LDLᵀ
@@ -127,13 +93,7 @@ bool is_finite(const SE3& T) noexcept {
 
 double cost_at(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
                const Vec3& t) noexcept {
-  double cost = 0.0;
-  Vec4 r;
-  for (const StereoPoint& point : points) {
-    if (!stereo_residual(camera, R, t, point, &r)) return kInf;
-    cost += r.squaredNorm();
-  }
-  return std::isfinite(cost) ? cost : kInf;
+  return cost_lanes(points, camera, R, t);
 }
 
 }  // namespace
@@ -218,49 +178,10 @@ SolverResult solve_pose(std::span<const StereoPoint> points, const RectifiedSter
 
 namespace {
 
-// Prediction of both rectified views of point p (current-frame coordinates) and its Jacobian d/dp.
-struct StereoProjection {
-  Vec4 pred;
-  Eigen::Matrix<double, 4, 3> J;  // d pred / d p
-};
-
-bool project_stereo(const RectifiedStereoCamera& camera, const Vec3& p, StereoProjection* out) noexcept {
-  const double z = p.z();
-  if (!(z >= kMinProjectionDepthM)) return false;
-  const double inv_z = 1.0 / z;
-  const double f = camera.f;
-  const double xl = p.x() * inv_z;
-  const double xr = (p.x() - camera.baseline_m) * inv_z;
-  const double yn = p.y() * inv_z;
-  out->pred(0) = f * xl + camera.cx;
-  out->pred(1) = f * yn + camera.cy;
-  out->pred(2) = f * xr + camera.cx;
-  out->pred(3) = out->pred(1);
-  const double fz = f * inv_z;
-  out->J.setZero();
-  out->J(0, 0) = fz;
-  out->J(0, 2) = -fz * xl;
-  out->J(1, 1) = fz;
-  out->J(1, 2) = -fz * yn;
-  out->J(2, 0) = fz;
-  out->J(2, 2) = -fz * xr;
-  out->J(3, 1) = fz;
-  out->J(3, 2) = -fz * yn;
-  return true;
-}
-
 // Cost of the joint problem at (R, t, X); +inf if a point cannot be projected in either frame.
 double joint_cost(std::span<const StereoPoint> points, const std::vector<Vec3>& X, const RectifiedStereoCamera& camera,
                   const Mat3& R, const Vec3& t) noexcept {
-  double cost = 0.0;
-  StereoProjection pr;
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    if (!project_stereo(camera, X[i], &pr)) return kInf;
-    cost += (points[i].obs_prev - pr.pred).squaredNorm();
-    if (!project_stereo(camera, R * X[i] + t, &pr)) return kInf;
-    cost += (points[i].obs_cur - pr.pred).squaredNorm();
-  }
-  return std::isfinite(cost) ? cost : kInf;
+  return joint_cost_lanes(points, X, camera, R, t);
 }
 
 // The Gauss-Newton step of the joint problem: δ (motion) and ΔX_i, by the Schur complement

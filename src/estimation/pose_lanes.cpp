@@ -1,0 +1,64 @@
+#include "esvo/estimation/pose_lanes.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "esvo/estimation/small_solve.hpp"
+
+// The helpers take and return 64-byte vectors by value; they are always inlined, so the
+// (pre-AVX-512) calling convention GCC warns about never applies.
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+namespace esvo::estimation {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+#pragma GCC push_options
+#pragma GCC target("arch=x86-64-v4")
+namespace v4 {
+#include "pose_lanes.inc"
+}  // namespace v4
+#pragma GCC pop_options
+namespace baseline {
+#include "pose_lanes.inc"
+}  // namespace baseline
+
+}  // namespace
+
+// The kernels compiled for x86-64-v4 (AVX-512) or the baseline (cpu_has_x86_64_v4, small_solve.hpp).
+double accumulate_lanes(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
+                        const Vec3& t, Mat6* H, Vec6* b) noexcept {
+  if (cpu_has_x86_64_v4()) return v4::accumulate_impl(points, camera, R, t, H, b);
+  return baseline::accumulate_impl(points, camera, R, t, H, b);
+}
+
+double cost_lanes(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
+                  const Vec3& t) noexcept {
+  if (cpu_has_x86_64_v4()) return v4::cost_impl(points, camera, R, t);
+  return baseline::cost_impl(points, camera, R, t);
+}
+
+double joint_cost_lanes(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
+                        const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t) noexcept {
+  if (cpu_has_x86_64_v4()) return v4::joint_cost_impl(points, X, camera, R, t);
+  return baseline::joint_cost_impl(points, X, camera, R, t);
+}
+
+double accumulate_lanes_baseline(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,
+                                 const Mat3& R, const Vec3& t, Mat6* H, Vec6* b) noexcept {
+  return baseline::accumulate_impl(points, camera, R, t, H, b);
+}
+
+double cost_lanes_baseline(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
+                           const Vec3& t) noexcept {
+  return baseline::cost_impl(points, camera, R, t);
+}
+
+double joint_cost_lanes_baseline(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
+                                 const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t) noexcept {
+  return baseline::joint_cost_impl(points, X, camera, R, t);
+}
+
+}  // namespace esvo::estimation
