@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <immintrin.h>
 #include <limits>
 
 #include "esvo/estimation/small_solve.hpp"
@@ -27,13 +28,17 @@ namespace {
 
 #pragma GCC push_options
 #pragma GCC target("arch=x86-64-v4")
+#define ESVO_LANES_X86_64_V4 1  // (GCC does not define __AVX512*__ under the pragma)
 namespace v4 {
 #include "inlier_count_lanes.inc"
 }  // namespace v4
 #pragma GCC pop_options
+#undef ESVO_LANES_X86_64_V4
+#define ESVO_LANES_X86_64_V4 0
 namespace baseline {
 #include "inlier_count_lanes.inc"
 }  // namespace baseline
+#undef ESVO_LANES_X86_64_V4
 
 }  // namespace
 

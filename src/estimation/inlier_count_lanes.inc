@@ -56,9 +56,14 @@ std::uint32_t count_impl(const StereoPointsSoA& pts, const RectifiedStereoCamera
     const DoubleX8 el = e0 * e0 + e1 * e1;
     const DoubleX8 er = e2 * e2 + e3 * e3;
     const MaskX8 inl = (pz >= kMinProjectionDepthM) & (el < threshold_sq) & (er < threshold_sq);
+#if ESVO_LANES_X86_64_V4
+    // The lane mask back in a mask register, counted (the x86-64-v4 build).
+    const auto block_inliers = static_cast<std::uint32_t>(__builtin_popcount(_mm512_movepi64_mask((__m512i)inl)));
+#else
     long long minus_count = 0;
     for (std::uint32_t k = 0; k < kLanes; ++k) minus_count += inl[k];
     const auto block_inliers = static_cast<std::uint32_t>(-minus_count);
+#endif
     inliers += block_inliers;
     failures += std::min(kLanes, n - i) - block_inliers;  // the padding lanes are never inliers
     if (failures > allowed_failures) return inliers;  // inliers <= must_beat here
