@@ -7,6 +7,10 @@
 
 #include "esvo/estimation/small_solve.hpp"
 
+// The kernel's helpers take and return 64-byte vectors by value; they are always inlined, so the
+// (pre-AVX-512) calling convention GCC warns about never applies.
+#pragma GCC diagnostic ignored "-Wpsabi"
+
 namespace esvo::estimation {
 
 void StereoPointsSoA::assign(std::span<const StereoPoint> points) {
@@ -47,6 +51,20 @@ std::uint32_t count_inliers(const StereoPointsSoA& points, const RectifiedStereo
                             const Vec3& t, double threshold_sq, std::uint32_t must_beat) noexcept {
   if (cpu_has_x86_64_v4()) return v4::count_impl(points, camera, R, t, threshold_sq, must_beat);
   return baseline::count_impl(points, camera, R, t, threshold_sq, must_beat);
+}
+
+void collect_inliers(const StereoPointsSoA& points, const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t,
+                     double threshold_sq, std::vector<std::uint32_t>* out) {
+  if (cpu_has_x86_64_v4()) {
+    v4::collect_impl(points, camera, R, t, threshold_sq, out);
+  } else {
+    baseline::collect_impl(points, camera, R, t, threshold_sq, out);
+  }
+}
+
+void collect_inliers_baseline(const StereoPointsSoA& points, const RectifiedStereoCamera& camera, const Mat3& R,
+                              const Vec3& t, double threshold_sq, std::vector<std::uint32_t>* out) {
+  baseline::collect_impl(points, camera, R, t, threshold_sq, out);
 }
 
 std::uint32_t count_inliers_baseline(const StereoPointsSoA& points, const RectifiedStereoCamera& camera,

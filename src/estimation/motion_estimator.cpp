@@ -15,18 +15,10 @@ bool is_finite(const SE3& T) noexcept {
   return T.translation().allFinite() && T.so3().quaternion().coeffs().allFinite();
 }
 
-// Indices (into `points`) of the inliers of T, appended to `out` (cleared first).
-void collect_inliers(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const SE3& T,
+// Indices (into the points) of the inliers of T, into `out` (cleared first).
+void collect_inliers(const StereoPointsSoA& soa, const RectifiedStereoCamera& camera, const SE3& T,
                      double threshold_sq, std::vector<std::uint32_t>* out) {
-  out->clear();
-  const Mat3 R = T.rotation_matrix();
-  const Vec3& t = T.translation();
-  Vec4 r;
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    if (stereo_residual(camera, R, t, points[i], &r) && is_inlier(r, threshold_sq)) {
-      out->push_back(static_cast<std::uint32_t>(i));
-    }
-  }
+  estimation::collect_inliers(soa, camera, T.rotation_matrix(), T.translation(), threshold_sq, out);
 }
 
 void gather(std::span<const StereoPoint> points, const std::vector<std::uint32_t>& indices,
@@ -149,7 +141,7 @@ MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const Rectif
   std::vector<StereoPoint> inlier_points;
   inliers.reserve(n);
   inlier_points.reserve(n);
-  collect_inliers(points, camera, best_T, threshold_sq, &inliers);
+  collect_inliers(soa, camera, best_T, threshold_sq, &inliers);
   SE3 T = best_T;
   for (int pass = 0; pass < 2; ++pass) {
     if (inliers.size() < min_inliers) {
@@ -165,7 +157,7 @@ MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const Rectif
       return est;
     }
     T = refined.T_cur_prev;
-    collect_inliers(points, camera, T, threshold_sq, &inliers);
+    collect_inliers(soa, camera, T, threshold_sq, &inliers);
   }
   if (inliers.size() < min_inliers) {
     est.status = EstimateStatus::TooFewInliers;

@@ -1,4 +1,4 @@
-// Estimation: the vectorised RANSAC inlier count agrees with the scalar stereo_residual + is_inlier
+// Estimation: the vectorised RANSAC inlier count (and inlier collection) agrees with the scalar stereo_residual + is_inlier
 // decisions bit for bit (dispatched kernel and baseline build), including points exactly at the
 // threshold, unprojectable and non-finite points, and the early-exit contract.
 #include <gtest/gtest.h>
@@ -51,6 +51,17 @@ void expect_agree(const std::vector<StereoPoint>& pts, const Mat3& R, const Vec3
   soa.assign(pts);
   const std::uint32_t exact = exact_count(pts, R, t, thr_sq);
   const auto n = static_cast<std::uint32_t>(pts.size());
+  std::vector<std::uint32_t> expected_indices;
+  Vec4 r;
+  for (std::uint32_t i = 0; i < n; ++i) {
+    if (stereo_residual(kCamera, R, t, pts[i], &r) && is_inlier(r, thr_sq)) expected_indices.push_back(i);
+  }
+  std::vector<std::uint32_t> indices{99};  // collect_inliers clears it first
+  collect_inliers(soa, kCamera, R, t, thr_sq, &indices);
+  EXPECT_EQ(indices, expected_indices);
+  indices = {7, 7};
+  collect_inliers_baseline(soa, kCamera, R, t, thr_sq, &indices);
+  EXPECT_EQ(indices, expected_indices);
   for (std::uint32_t must_beat = 0; must_beat <= n + 1; ++must_beat) {
     const std::uint32_t got[3] = {count_inliers(soa, kCamera, R, t, thr_sq, must_beat),
                                   count_inliers_baseline(soa, kCamera, R, t, thr_sq, must_beat),

@@ -41,6 +41,13 @@ class StereoPointsSoA {
                                           const Mat3& R, const Vec3& t, double threshold_sq,
                                           std::uint32_t must_beat) noexcept;
 
+// Indices of the points p with stereo_residual(camera, R, t, p, &r) && is_inlier(r, threshold_sq), in
+// ascending order, written into `out` (cleared first).
+void collect_inliers(const StereoPointsSoA& points, const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t,
+                     double threshold_sq, std::vector<std::uint32_t>* out);
+void collect_inliers_baseline(const StereoPointsSoA& points, const RectifiedStereoCamera& camera, const Mat3& R,
+                              const Vec3& t, double threshold_sq, std::vector<std::uint32_t>* out);
+
 // The same kernel compiled for the baseline ISA only (what count_inliers runs on CPUs without
 // AVX-512), for tests: both must agree with the scalar reference on every input.
 [[nodiscard]] std::uint32_t count_inliers_baseline(const StereoPointsSoA& points, const RectifiedStereoCamera& camera,
