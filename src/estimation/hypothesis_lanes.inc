@@ -212,91 +212,127 @@ constexpr int up(int r, int c) noexcept { return r * 6 - r * (r - 1) / 2 + (c - 
   }
 }
 
-void solve_impl(std::span<const std::array<const StereoPoint*, 3>> samples,
-                                              const RectifiedStereoCamera& camera, const SE3& T_init,
-                                              int max_iterations, double convergence_step,
-                                              SolverResult* out) noexcept {
-  const int count = static_cast<int>(samples.size());
-  if (count == 0) return;
-  Samples s;
-  for (int k = 0; k < kLanes; ++k) {
-    const std::array<const StereoPoint*, 3>& sample = samples[static_cast<std::size_t>(k < count ? k : 0)];
-    for (int i = 0; i < 3; ++i) {
-      for (int c = 0; c < 3; ++c) s.X[i][c][k] = sample[static_cast<std::size_t>(i)]->X_prev(c);
-      for (int c = 0; c < 4; ++c) s.obs[i][c][k] = sample[static_cast<std::size_t>(i)]->obs_cur(c);
-    }
+// Loads sample `sample` into lane k.
+[[gnu::always_inline]] inline void load_lane(const std::array<const StereoPoint*, 3>& sample, int k, Samples* s) noexcept {
+  for (int i = 0; i < 3; ++i) {
+    for (int c = 0; c < 3; ++c) s->X[i][c][k] = sample[static_cast<std::size_t>(i)]->X_prev(c);
+    for (int c = 0; c < 4; ++c) s->obs[i][c][k] = sample[static_cast<std::size_t>(i)]->obs_cur(c);
   }
+}
+
+// All samples through 8 lanes, each lane taking the next sample as soon as its solve has ended (a
+// lane's state machine is the scalar solve_pose's control flow; the lanes never interact). A new
+// lane's first step evaluates the cost and normal equations at T_init (the scalar solver's start),
+// through the same accumulate() as the other lanes' steps at their updated poses.
+void solve_impl(std::span<const std::array<const StereoPoint*, 3>> samples, const RectifiedStereoCamera& camera,
+                const SE3& T_init, int max_iterations, double convergence_step, SolverResult* out) noexcept {
+  const std::size_t count = samples.size();
+  if (count == 0) return;
   const bool init_finite = T_init.translation().allFinite() && T_init.so3().quaternion().coeffs().allFinite();
-  for (int k = 0; k < count; ++k) {
-    out[k] = SolverResult{};
-    out[k].T_cur_prev = init_finite ? T_init : SE3();
+  for (std::size_t j = 0; j < count; ++j) {
+    out[j] = SolverResult{};
+    out[j].T_cur_prev = init_finite ? T_init : SE3();
   }
   if (!init_finite) return;
 
-  Pose T;
+  Pose prior;
   const Mat3 R0 = T_init.rotation_matrix();
   for (int r = 0; r < 3; ++r) {
-    for (int q = 0; q < 3; ++q) T.R[r][q] = splat(R0(r, q));
-    T.t[r] = splat(T_init.translation()(r));
+    for (int q = 0; q < 3; ++q) prior.R[r][q] = splat(R0(r, q));
+    prior.t[r] = splat(T_init.translation()(r));
   }
-  D8 H[21], b[6];
-  D8 cost = accumulate(s, camera, T, H, b);
-  const D8 cost_init = cost;
-  M8 active = is_finite(cost);
-  M8 failed = ~active;
-  M8 converged = M8{};
-  M8 stalled = M8{};
+  Samples s;
+  std::size_t lane_sample[kLanes];
+  M8 busy = M8{};
+  M8 fresh = M8{};  // loaded, not yet evaluated at T_init
+  std::size_t next = 0;
+  for (int k = 0; k < kLanes; ++k) {
+    if (next < count) {
+      load_lane(samples[next], k, &s);
+      lane_sample[k] = next++;
+      busy[k] = -1;
+      fresh[k] = -1;
+    } else {
+      load_lane(samples[0], k, &s);  // an idle lane computes on a copy, never read
+    }
+  }
+  Pose T = prior;
+  D8 H[21] = {}, b[6] = {};
+  D8 cost = D8{};
+  D8 cost_init = D8{};
   M8 iterations = M8{};
-  for (int it = 0; it < max_iterations && any(active); ++it) {
+  while (any(busy)) {
+    const M8 active = busy & ~fresh;
     D8 delta[6];
     const M8 solved = solve_ldlt6(H, b, delta);
-    failed |= active & ~solved;
-    active &= solved;
-    if (!any(active)) break;
+    M8 done_failed = active & ~solved;
+    const M8 stepping = active & solved;
     // Eigen's Vec6 norm: sqrt((δ0² + (δ2² + δ4²)) + (δ1² + (δ3² + δ5²))).
     const D8 norm_sq = (delta[0] * delta[0] + (delta[2] * delta[2] + delta[4] * delta[4])) +
                        (delta[1] * delta[1] + (delta[3] * delta[3] + delta[5] * delta[5]));
-    const M8 small = active & (sqrt8(norm_sq) < convergence_step);
-    iterations -= active;
+    const M8 small = stepping & (sqrt8(norm_sq) < convergence_step);
+    const M8 step = stepping & ~small;
+    iterations -= stepping;
     Pose T_new;
-    apply_update(delta, T, active, &T_new);
+    apply_update(delta, T, stepping, &T_new);
+    M8 done_converged = M8{};
     if (any(small)) {
       const D8 cost_new = cost_at(s, camera, T_new);
       const M8 take = small & (cost_new <= cost);
       copy_pose(T_new, take, &T);
       cost = select(take, cost_new, cost);
-      converged |= small;
+      done_converged = small;
     }
-    const M8 step = active & ~small;
-    if (any(step)) {
+    M8 done_stalled = M8{};
+    M8 done_max = M8{};
+    if (any(step | fresh)) {
+      Pose T_eval = T_new;
+      copy_pose(prior, fresh, &T_eval);
       D8 H_new[21], b_new[6];
-      const D8 cost_new = accumulate(s, camera, T_new, H_new, b_new);
-      const M8 take = step & (cost_new <= cost);
-      copy_pose(T_new, take, &T);
+      const D8 cost_new = accumulate(s, camera, T_eval, H_new, b_new);
+      // Fresh lanes: the start of solve_pose (an infinite cost there fails it).
+      const M8 started = fresh & is_finite(cost_new);
+      done_failed |= fresh & ~started;
+      const M8 take = (step & (cost_new <= cost)) | started;
+      copy_pose(T_eval, take, &T);
       cost = select(take, cost_new, cost);
-      for (int k = 0; k < 21; ++k) H[k] = select(take, H_new[k], H[k]);
-      for (int k = 0; k < 6; ++k) b[k] = select(take, b_new[k], b[k]);
-      stalled |= step & ~take;
+      cost_init = select(fresh, cost_new, cost_init);
+      for (int e = 0; e < 21; ++e) H[e] = select(take, H_new[e], H[e]);
+      for (int e = 0; e < 6; ++e) b[e] = select(take, b_new[e], b[e]);
+      done_stalled = step & ~take;
+      iterations = fresh ? M8{} : iterations;
+      done_max = ((step & take) | started) & (iterations >= max_iterations);
     }
-    active &= ~small & ~stalled;
-  }
-  for (int k = 0; k < count; ++k) {
-    SolverResult& res = out[k];
-    res.cost = cost_init[k];
-    if (failed[k] != 0) continue;
-    Mat3 R;
-    Vec3 t;
-    for (int r = 0; r < 3; ++r) {
-      for (int q = 0; q < 3; ++q) R(r, q) = T.R[r][q][k];
-      t(r) = T.t[r][k];
+    fresh = M8{};
+    const M8 done = busy & (done_failed | done_converged | done_stalled | done_max);
+    if (!any(done)) continue;
+    for (int k = 0; k < kLanes; ++k) {
+      if (done[k] == 0) continue;
+      SolverResult& res = out[lane_sample[k]];
+      res.cost = cost_init[k];
+      if (done_failed[k] == 0) {
+        Mat3 R;
+        Vec3 t;
+        for (int r = 0; r < 3; ++r) {
+          for (int q = 0; q < 3; ++q) R(r, q) = T.R[r][q][k];
+          t(r) = T.t[r][k];
+        }
+        if (R.allFinite() && t.allFinite()) {
+          res.status = done_converged[k] != 0 ? SolverStatus::Converged
+                       : done_stalled[k] != 0 ? SolverStatus::Stalled
+                                              : SolverStatus::MaxIterations;
+          res.T_cur_prev = SE3(nearest_so3(R), t);
+          res.cost = cost[k];
+          res.iterations = static_cast<std::uint32_t>(iterations[k]);
+        }
+      }
+      if (next < count) {  // the lane takes the next sample
+        load_lane(samples[next], k, &s);
+        lane_sample[k] = next++;
+        fresh[k] = -1;
+      } else {
+        busy[k] = 0;
+      }
     }
-    if (!R.allFinite() || !t.allFinite()) continue;
-    res.status = converged[k] != 0  ? SolverStatus::Converged
-                 : stalled[k] != 0 ? SolverStatus::Stalled
-                                   : SolverStatus::MaxIterations;
-    res.T_cur_prev = SE3(nearest_so3(R), t);
-    res.cost = cost[k];
-    res.iterations = static_cast<std::uint32_t>(iterations[k]);
   }
 }
-

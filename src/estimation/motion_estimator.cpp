@@ -69,18 +69,18 @@ MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const Rectif
   bool have_best = false;
   const double log_miss = config.ransac.confidence > 0.0 ? std::log(1.0 - config.ransac.confidence) : 0.0;
   double needed = static_cast<double>(config.ransac.iterations);
-  // The hypotheses are drawn and solved kHypothesisLanes at a time (solve_pose3_lanes: bit-identical
-  // to solve_pose on each sample), then scored in draw order exactly as one at a time. With the
-  // adaptive stop a batch may draw samples the sequential loop would not have: the rng is then
-  // rewound to its state after the last hypothesis used.
-  std::array<std::array<std::uint32_t, 3>, kHypothesisLanes> drawn{};
-  std::array<std::array<const StereoPoint*, 3>, kHypothesisLanes> batch{};
-  std::array<Rng, kHypothesisLanes> rng_after{rng, rng, rng, rng, rng, rng, rng, rng};
-  std::array<SolverResult, kHypothesisLanes> hyps;
+  // The hypotheses are drawn and solved in chunks (solve_pose3_lanes: bit-identical to solve_pose on
+  // each sample), then scored in draw order exactly as one at a time. With the adaptive stop a chunk
+  // may draw samples the sequential loop would not have: the rng is then rewound to its state after
+  // the last hypothesis used (smaller chunks then bound the solves wasted on unused draws).
+  const std::size_t chunk = config.ransac.confidence > 0.0 ? 2 * kHypothesisLanes : 8 * kHypothesisLanes;
+  std::vector<std::array<std::uint32_t, 3>> drawn(chunk);
+  std::vector<std::array<const StereoPoint*, 3>> batch(chunk);
+  std::vector<Rng> rng_after(chunk, rng);
+  std::vector<SolverResult> hyps(chunk);
   int k = 0;
   while (k < config.ransac.iterations && static_cast<double>(k) < needed) {
-    const std::size_t count =
-        std::min(kHypothesisLanes, static_cast<std::size_t>(config.ransac.iterations - k));
+    const std::size_t count = std::min(chunk, static_cast<std::size_t>(config.ransac.iterations - k));
     for (std::size_t j = 0; j < count; ++j) {
       std::array<std::uint32_t, 3>& s = drawn[j];
       s[0] = rng.uniform_index(n);
@@ -96,7 +96,7 @@ MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const Rectif
     solve_pose3_lanes(std::span(batch.data(), count), camera, prior, config.ransac.hypothesis_max_iterations,
                       config.ransac.hypothesis_convergence_step, hyps.data());
     for (std::size_t j = 0; j < count; ++j, ++k) {
-      if (!(static_cast<double>(k) < needed)) {  // adaptive stop inside the batch (j > 0 here)
+      if (!(static_cast<double>(k) < needed)) {  // adaptive stop inside the chunk (j > 0 here)
         rng = rng_after[j - 1];
         break;
       }

@@ -32,8 +32,8 @@ void expect_lanes_match(const std::vector<Sample>& samples, const RectifiedStere
   while (begin < samples.size()) {
     const std::size_t count = std::min(width, samples.size() - begin);
     const std::span<const Sample> batch(samples.data() + begin, count);
-    SolverResult lanes[kHypothesisLanes];
-    SolverResult base[kHypothesisLanes];
+    SolverResult lanes[kHypothesisLanes + 3];
+    SolverResult base[kHypothesisLanes + 3];
     solve_pose3_lanes(batch, camera, prior, max_iterations, step, lanes);
     solve_pose3_lanes_baseline(batch, camera, prior, max_iterations, step, base);
     for (std::size_t k = 0; k < count; ++k) {
@@ -45,7 +45,18 @@ void expect_lanes_match(const std::vector<Sample>& samples, const RectifiedStere
       ++(*statuses)[expected.status];
     }
     begin += count;
-    width = width % kHypothesisLanes + 1;
+    width = width % (kHypothesisLanes + 3) + 1;  // 1 .. 11: fewer and more samples than lanes
+  }
+  // All samples through the lanes at once.
+  std::vector<SolverResult> all(samples.size());
+  solve_pose3_lanes(samples, camera, prior, max_iterations, step, all.data());
+  std::vector<SolverResult> all_base(samples.size());
+  solve_pose3_lanes_baseline(samples, camera, prior, max_iterations, step, all_base.data());
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    const std::array<StereoPoint, 3> pts{*samples[k][0], *samples[k][1], *samples[k][2]};
+    const SolverResult expected = solve_pose(pts, camera, prior, max_iterations, step, 0);
+    ASSERT_TRUE(same_bits(all[k], expected)) << "sample " << k;
+    ASSERT_TRUE(same_bits(all_base[k], expected)) << "sample " << k;
   }
 }
 
@@ -75,6 +86,7 @@ TEST(HypothesisLanes, MatchSolvePoseOnPoseProblems) {
       expect_lanes_match(samples, p.camera, prior, 10, 1e-6, &statuses);
       expect_lanes_match(samples, p.camera, prior, 3, 1e-6, &statuses);
       expect_lanes_match(samples, p.camera, prior, 20, 1e-10, &statuses);
+      expect_lanes_match(samples, p.camera, prior, 1, 1e-6, &statuses);
     }
   }
   EXPECT_GT(statuses[SolverStatus::Converged], 100);

@@ -15,7 +15,8 @@ namespace esvo::estimation {
 inline constexpr std::size_t kHypothesisLanes = 8;
 
 // out[k] = solve_pose({*samples[k][0], *samples[k][1], *samples[k][2]}, camera, T_init, max_iterations,
-// convergence_step, 0) for k < samples.size() <= kHypothesisLanes.
+// convergence_step, 0) for every k < samples.size(). The samples stream through kHypothesisLanes
+// lanes: a lane whose solve has ended takes the next sample, so no lane idles while others iterate.
 void solve_pose3_lanes(std::span<const std::array<const StereoPoint*, 3>> samples, const RectifiedStereoCamera& camera,
                        const SE3& T_init, int max_iterations, double convergence_step, SolverResult* out) noexcept;
 
