@@ -22,13 +22,6 @@ namespace baseline {
 #include "joint_lanes.inc"
 }  // namespace baseline
 
-// Layout of JointBlocks::data, for the back substitution (the same in both builds).
-constexpr std::size_t kLanes = 8;
-constexpr std::size_t kHi = 0;
-constexpr std::size_t kHpX = 9;
-constexpr std::size_t kBX = 27;
-constexpr std::size_t kBlock = 30;
-
 }  // namespace
 
 // The kernels compiled for x86-64-v4 (AVX-512) or the baseline (cpu_has_x86_64_v4, small_solve.hpp).
@@ -54,23 +47,15 @@ void ldlt_inverse3_lanes(std::span<const Mat3> A, Mat3* inverse, bool* ok) noexc
 }
 
 void joint_back_substitute(const JointBlocks& blocks, const Vec6& delta, std::vector<Vec3>* dX) {
-  dX->resize(blocks.points);
-  for (std::size_t i = 0; i < blocks.points; ++i) {
-    const double* blk = blocks.data.data() + (i / kLanes) * kBlock * kLanes + i % kLanes;
-    auto at = [&](std::size_t slot) { return blk[slot * kLanes]; };
-    // y = b_X - H_δXᵀ δ (Eigen: an inner dimension of 6 as (t0 + (t2 + t4)) + (t1 + (t3 + t5))),
-    // ΔX = H_XX⁻¹ y (Mat3 * Vec3).
-    double y[3];
-    for (std::size_t c = 0; c < 3; ++c) {
-      double tk[6];
-      for (std::size_t k = 0; k < 6; ++k) tk[k] = at(kHpX + k * 3 + c) * delta(static_cast<Eigen::Index>(k));
-      y[c] = at(kBX + c) - ((tk[0] + (tk[2] + tk[4])) + (tk[1] + (tk[3] + tk[5])));
-    }
-    Vec3& out = (*dX)[i];
-    out(0) = (at(kHi + 0) * y[0] + at(kHi + 1) * y[1]) + at(kHi + 2) * y[2];
-    out(1) = (at(kHi + 3) * y[0] + at(kHi + 4) * y[1]) + at(kHi + 5) * y[2];
-    out(2) = at(kHi + 6) * y[0] + (at(kHi + 7) * y[1] + at(kHi + 8) * y[2]);
+  if (cpu_has_x86_64_v4()) {
+    v4::back_substitute_impl(blocks, delta, dX);
+  } else {
+    baseline::back_substitute_impl(blocks, delta, dX);
   }
+}
+
+void joint_back_substitute_baseline(const JointBlocks& blocks, const Vec6& delta, std::vector<Vec3>* dX) {
+  baseline::back_substitute_impl(blocks, delta, dX);
 }
 
 }  // namespace esvo::estimation

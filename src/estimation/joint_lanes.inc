@@ -282,3 +282,30 @@ void ldlt_lanes_impl(std::span<const Mat3> A, Mat3* inverse, bool* ok) noexcept 
   }
 }
 
+
+// ΔX = H_XX⁻¹ (b_X - H_δXᵀ δ) per point, 8 points per step from the lane-major blocks (Eigen's orders:
+// the inner dimension of 6 as (t0 + (t2 + t4)) + (t1 + (t3 + t5)), then Mat3 * Vec3).
+void back_substitute_impl(const JointBlocks& blocks, const Vec6& delta, std::vector<Vec3>* dX) {
+  dX->resize(blocks.points);
+  const std::size_t groups = (blocks.points + kLanes - 1) / kLanes;
+  for (std::size_t grp = 0; grp < groups; ++grp) {
+    const double* blk = blocks.data.data() + grp * kBlock * kLanes;
+    auto at = [&](std::size_t slot) {
+      D8 v;
+      __builtin_memcpy(&v, blk + slot * kLanes, sizeof v);
+      return v;
+    };
+    D8 y[3];
+    for (std::size_t c = 0; c < 3; ++c) {
+      D8 tk[6];
+      for (std::size_t k = 0; k < 6; ++k) tk[k] = at(kHpX + k * 3 + c) * delta(static_cast<Eigen::Index>(k));
+      y[c] = at(kBX + c) - ((tk[0] + (tk[2] + tk[4])) + (tk[1] + (tk[3] + tk[5])));
+    }
+    const D8 o0 = (at(kHi + 0) * y[0] + at(kHi + 1) * y[1]) + at(kHi + 2) * y[2];
+    const D8 o1 = (at(kHi + 3) * y[0] + at(kHi + 4) * y[1]) + at(kHi + 5) * y[2];
+    const D8 o2 = at(kHi + 6) * y[0] + (at(kHi + 7) * y[1] + at(kHi + 8) * y[2]);
+    const std::size_t base = grp * kLanes;
+    const int live = static_cast<int>(std::min<std::size_t>(kLanes, blocks.points - base));
+    for (int k = 0; k < live; ++k) (*dX)[base + static_cast<std::size_t>(k)] = Vec3(o0[k], o1[k], o2[k]);
+  }
+}

@@ -117,12 +117,15 @@ void expect_same(std::span<const StereoPoint> pts, const std::vector<Vec3>& X, c
     ASSERT_TRUE(same_bits(g, g_ref)) << "kernel " << kernel;
     Vec6 delta;
     for (int k = 0; k < 6; ++k) delta(k) = 1e-3 * rng.uniform(-1.0, 1.0);
-    std::vector<Vec3> dX;
+    std::vector<Vec3> dX, dX_base;
     joint_back_substitute(blocks, delta, &dX);
+    joint_back_substitute_baseline(blocks, delta, &dX_base);
     ASSERT_EQ(dX.size(), pts.size());
+    ASSERT_EQ(dX_base.size(), pts.size());
     for (std::size_t i = 0; i < pts.size(); ++i) {
       const Vec3 expected = ref_ws.HXX_inv[i] * (ref_ws.bX[i] - ref_ws.HpX[i].transpose() * delta);
       ASSERT_TRUE(same_bits(dX[i], expected)) << "point " << i << " kernel " << kernel;
+      ASSERT_TRUE(same_bits(dX_base[i], expected)) << "point " << i << " kernel " << kernel;
     }
   }
 }

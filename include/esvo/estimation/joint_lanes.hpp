@@ -38,5 +38,6 @@ void ldlt_inverse3_lanes(std::span<const Mat3> A, Mat3* inverse, bool* ok) noexc
 
 // ΔX_i of the motion step δ from the blocks of the last joint_reduced_system (dX resized).
 void joint_back_substitute(const JointBlocks& blocks, const Vec6& delta, std::vector<Vec3>* dX);
+void joint_back_substitute_baseline(const JointBlocks& blocks, const Vec6& delta, std::vector<Vec3>* dX);
 
 }  // namespace esvo::estimation
