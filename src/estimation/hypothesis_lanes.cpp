@@ -19,19 +19,25 @@ namespace v4 {
 #include "hypothesis_lanes.inc"
 }  // namespace v4
 #pragma GCC pop_options
+#pragma GCC push_options
+#pragma GCC target("arch=x86-64-v3")
+namespace v3 {
+#include "hypothesis_lanes.inc"
+}  // namespace v3
+#pragma GCC pop_options
 namespace baseline {
 #include "hypothesis_lanes.inc"
 }  // namespace baseline
 
 }  // namespace
 
-// The kernel compiled for x86-64-v4 (AVX-512) or the baseline (cpu_has_x86_64_v4, small_solve.hpp).
+// The kernel compiled for x86-64-v4 (AVX-512), x86-64-v3 (AVX2) or the baseline (lanes_isa_level, small_solve.hpp).
 void solve_pose3_lanes(std::span<const std::array<const StereoPoint*, 3>> samples, const RectifiedStereoCamera& camera,
                        const SE3& T_init, int max_iterations, double convergence_step, SolverResult* out) noexcept {
-  if (cpu_has_x86_64_v4()) {
-    v4::solve_impl(samples, camera, T_init, max_iterations, convergence_step, out);
-  } else {
-    baseline::solve_impl(samples, camera, T_init, max_iterations, convergence_step, out);
+  switch (lanes_isa_level()) {
+    case 4: v4::solve_impl(samples, camera, T_init, max_iterations, convergence_step, out); break;
+    case 3: v3::solve_impl(samples, camera, T_init, max_iterations, convergence_step, out); break;
+    default: baseline::solve_impl(samples, camera, T_init, max_iterations, convergence_step, out); break;
   }
 }
 

@@ -1,6 +1,7 @@
-// The lane kernel of hypothesis_lanes.cpp, included there twice: inside `#pragma GCC target("arch=x86-64-v4")`
-// (namespace v4) and for the baseline ISA (namespace baseline). A GCC target attribute on a wrapper
-// would not do: generic vector comparisons are lowered to scalar code before inlining.
+// The lane kernel(s) of hypothesis_lanes.cpp, included there three times: under `#pragma GCC target`
+// "arch=x86-64-v4" (namespace v4) and "arch=x86-64-v3" (namespace v3), and for the baseline ISA
+// (namespace baseline). A target attribute on a wrapper would not do: GCC lowers generic vector
+// comparisons to scalar code before inlining (and target_clones clones after that).
 
 constexpr int kLanes = static_cast<int>(kHypothesisLanes);
 using D8 = double __attribute__((vector_size(64)));

@@ -39,6 +39,12 @@ namespace v4 {
 #pragma GCC pop_options
 #undef ESVO_LANES_X86_64_V4
 #define ESVO_LANES_X86_64_V4 0
+#pragma GCC push_options
+#pragma GCC target("arch=x86-64-v3")
+namespace v3 {
+#include "inlier_count_lanes.inc"
+}  // namespace v3
+#pragma GCC pop_options
 namespace baseline {
 #include "inlier_count_lanes.inc"
 }  // namespace baseline
@@ -46,19 +52,22 @@ namespace baseline {
 
 }  // namespace
 
-// The kernel compiled for x86-64-v4 (AVX-512) or the baseline (cpu_has_x86_64_v4, small_solve.hpp).
+// The kernel compiled for x86-64-v4 (AVX-512), x86-64-v3 (AVX2) or the baseline (lanes_isa_level, small_solve.hpp).
 std::uint32_t count_inliers(const StereoPointsSoA& points, const RectifiedStereoCamera& camera, const Mat3& R,
                             const Vec3& t, double threshold_sq, std::uint32_t must_beat) noexcept {
-  if (cpu_has_x86_64_v4()) return v4::count_impl(points, camera, R, t, threshold_sq, must_beat);
-  return baseline::count_impl(points, camera, R, t, threshold_sq, must_beat);
+  switch (lanes_isa_level()) {
+    case 4: return v4::count_impl(points, camera, R, t, threshold_sq, must_beat);
+    case 3: return v3::count_impl(points, camera, R, t, threshold_sq, must_beat);
+    default: return baseline::count_impl(points, camera, R, t, threshold_sq, must_beat);
+  }
 }
 
 void collect_inliers(const StereoPointsSoA& points, const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t,
                      double threshold_sq, std::vector<std::uint32_t>* out) {
-  if (cpu_has_x86_64_v4()) {
-    v4::collect_impl(points, camera, R, t, threshold_sq, out);
-  } else {
-    baseline::collect_impl(points, camera, R, t, threshold_sq, out);
+  switch (lanes_isa_level()) {
+    case 4: v4::collect_impl(points, camera, R, t, threshold_sq, out); break;
+    case 3: v3::collect_impl(points, camera, R, t, threshold_sq, out); break;
+    default: baseline::collect_impl(points, camera, R, t, threshold_sq, out); break;
   }
 }
 

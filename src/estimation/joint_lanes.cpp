@@ -18,18 +18,27 @@ namespace v4 {
 #include "joint_lanes.inc"
 }  // namespace v4
 #pragma GCC pop_options
+#pragma GCC push_options
+#pragma GCC target("arch=x86-64-v3")
+namespace v3 {
+#include "joint_lanes.inc"
+}  // namespace v3
+#pragma GCC pop_options
 namespace baseline {
 #include "joint_lanes.inc"
 }  // namespace baseline
 
 }  // namespace
 
-// The kernels compiled for x86-64-v4 (AVX-512) or the baseline (cpu_has_x86_64_v4, small_solve.hpp).
+// The kernels compiled for x86-64-v4 (AVX-512), x86-64-v3 (AVX2) or the baseline (lanes_isa_level, small_solve.hpp).
 bool joint_reduced_system(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
                           const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t, JointBlocks* blocks,
                           Mat6* S, Vec6* g) noexcept {
-  if (cpu_has_x86_64_v4()) return v4::reduced_impl(points, X, camera, R, t, blocks, S, g);
-  return baseline::reduced_impl(points, X, camera, R, t, blocks, S, g);
+  switch (lanes_isa_level()) {
+    case 4: return v4::reduced_impl(points, X, camera, R, t, blocks, S, g);
+    case 3: return v3::reduced_impl(points, X, camera, R, t, blocks, S, g);
+    default: return baseline::reduced_impl(points, X, camera, R, t, blocks, S, g);
+  }
 }
 
 bool joint_reduced_system_baseline(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
@@ -39,18 +48,18 @@ bool joint_reduced_system_baseline(std::span<const StereoPoint> points, const st
 }
 
 void ldlt_inverse3_lanes(std::span<const Mat3> A, Mat3* inverse, bool* ok) noexcept {
-  if (cpu_has_x86_64_v4()) {
-    v4::ldlt_lanes_impl(A, inverse, ok);
-  } else {
-    baseline::ldlt_lanes_impl(A, inverse, ok);
+  switch (lanes_isa_level()) {
+    case 4: v4::ldlt_lanes_impl(A, inverse, ok); break;
+    case 3: v3::ldlt_lanes_impl(A, inverse, ok); break;
+    default: baseline::ldlt_lanes_impl(A, inverse, ok); break;
   }
 }
 
 void joint_back_substitute(const JointBlocks& blocks, const Vec6& delta, std::vector<Vec3>* dX) {
-  if (cpu_has_x86_64_v4()) {
-    v4::back_substitute_impl(blocks, delta, dX);
-  } else {
-    baseline::back_substitute_impl(blocks, delta, dX);
+  switch (lanes_isa_level()) {
+    case 4: v4::back_substitute_impl(blocks, delta, dX); break;
+    case 3: v3::back_substitute_impl(blocks, delta, dX); break;
+    default: baseline::back_substitute_impl(blocks, delta, dX); break;
   }
 }
 

@@ -21,29 +21,44 @@ namespace v4 {
 #include "pose_lanes.inc"
 }  // namespace v4
 #pragma GCC pop_options
+#pragma GCC push_options
+#pragma GCC target("arch=x86-64-v3")
+namespace v3 {
+#include "pose_lanes.inc"
+}  // namespace v3
+#pragma GCC pop_options
 namespace baseline {
 #include "pose_lanes.inc"
 }  // namespace baseline
 
 }  // namespace
 
-// The kernels compiled for x86-64-v4 (AVX-512) or the baseline (cpu_has_x86_64_v4, small_solve.hpp).
+// The kernels compiled for x86-64-v4 (AVX-512), x86-64-v3 (AVX2) or the baseline (lanes_isa_level, small_solve.hpp).
 double accumulate_lanes(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
                         const Vec3& t, Mat6* H, Vec6* b) noexcept {
-  if (cpu_has_x86_64_v4()) return v4::accumulate_impl(points, camera, R, t, H, b);
-  return baseline::accumulate_impl(points, camera, R, t, H, b);
+  switch (lanes_isa_level()) {
+    case 4: return v4::accumulate_impl(points, camera, R, t, H, b);
+    case 3: return v3::accumulate_impl(points, camera, R, t, H, b);
+    default: return baseline::accumulate_impl(points, camera, R, t, H, b);
+  }
 }
 
 double cost_lanes(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
                   const Vec3& t) noexcept {
-  if (cpu_has_x86_64_v4()) return v4::cost_impl(points, camera, R, t);
-  return baseline::cost_impl(points, camera, R, t);
+  switch (lanes_isa_level()) {
+    case 4: return v4::cost_impl(points, camera, R, t);
+    case 3: return v3::cost_impl(points, camera, R, t);
+    default: return baseline::cost_impl(points, camera, R, t);
+  }
 }
 
 double joint_cost_lanes(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
                         const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t) noexcept {
-  if (cpu_has_x86_64_v4()) return v4::joint_cost_impl(points, X, camera, R, t);
-  return baseline::joint_cost_impl(points, X, camera, R, t);
+  switch (lanes_isa_level()) {
+    case 4: return v4::joint_cost_impl(points, X, camera, R, t);
+    case 3: return v3::joint_cost_impl(points, X, camera, R, t);
+    default: return baseline::joint_cost_impl(points, X, camera, R, t);
+  }
 }
 
 double accumulate_lanes_baseline(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,

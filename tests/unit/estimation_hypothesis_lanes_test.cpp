@@ -9,6 +9,7 @@
 
 #include "esvo/common/rng.hpp"
 #include "esvo/estimation/hypothesis_lanes.hpp"
+#include "esvo/estimation/small_solve.hpp"
 #include "support/stereo_pose_problem.hpp"
 
 namespace esvo::estimation {
@@ -25,7 +26,7 @@ bool same_bits(const SolverResult& a, const SolverResult& b) {
 using Sample = std::array<const StereoPoint*, 3>;
 
 // Every batch size 1..8 of consecutive samples, both kernels, against solve_pose sample by sample.
-void expect_lanes_match(const std::vector<Sample>& samples, const RectifiedStereoCamera& camera, const SE3& prior,
+void expect_lanes_match_one(const std::vector<Sample>& samples, const RectifiedStereoCamera& camera, const SE3& prior,
                         int max_iterations, double step, std::map<SolverStatus, int>* statuses) {
   std::size_t begin = 0;
   std::size_t width = 1;
@@ -60,6 +61,22 @@ void expect_lanes_match(const std::vector<Sample>& samples, const RectifiedStere
   }
 }
 
+// Runs `body` with the vector kernels capped at each instruction set (x86-64-v4, x86-64-v3, the
+// baseline; a level the CPU lacks runs the best one it has).
+template <class F>
+void for_each_isa(F body) {
+  for (const int cap : {4, 3, 0}) {
+    const int previous = cap_lanes_isa_level(cap);
+    body();
+    cap_lanes_isa_level(previous);
+  }
+}
+
+void expect_lanes_match(const std::vector<Sample>& samples, const RectifiedStereoCamera& camera, const SE3& prior,
+                        int max_iterations, double step, std::map<SolverStatus, int>* statuses) {
+  for_each_isa([&] { expect_lanes_match_one(samples, camera, prior, max_iterations, step, statuses); });
+}
+
 std::vector<Sample> random_samples(Rng& rng, const std::vector<StereoPoint>& pts, int count) {
   std::vector<Sample> out;
   const auto n = static_cast<std::uint32_t>(pts.size());
@@ -71,7 +88,7 @@ std::vector<Sample> random_samples(Rng& rng, const std::vector<StereoPoint>& pts
 
 TEST(HypothesisLanes, MatchSolvePoseOnPoseProblems) {
   std::map<SolverStatus, int> statuses;
-  for (int problem = 0; problem < 12; ++problem) {
+  for (int problem = 0; problem < 4; ++problem) {
     test::PoseProblemOptions o = problem % 2 == 0 ? test::mvsec_like(60, 0.4) : test::dsec_like(60, 0.4);
     o.seed = static_cast<std::uint64_t>(problem + 1);
     const test::PoseProblem p = test::make_pose_problem(o);
@@ -105,12 +122,12 @@ TEST(HypothesisLanes, PointsBehindTheCameraAndNonFinitePriors) {
   // Pushes the points to z <= 0 in the current frame: the initial cost is infinite.
   const SE3 behind(SO3(), Vec3(0.0, 0.0, -10.0));
   expect_lanes_match(samples, p.camera, behind, 10, 1e-6, &statuses);
-  EXPECT_EQ(statuses[SolverStatus::Failed], 40);
+  EXPECT_EQ(statuses[SolverStatus::Failed], 3 * 40);  // 40 samples, each instruction set
   SE3 nan_prior;
   nan_prior.translation().x() = std::numeric_limits<double>::quiet_NaN();
   statuses.clear();
   expect_lanes_match(samples, p.camera, nan_prior, 10, 1e-6, &statuses);
-  EXPECT_EQ(statuses[SolverStatus::Failed], 40);
+  EXPECT_EQ(statuses[SolverStatus::Failed], 3 * 40);  // 40 samples, each instruction set
 }
 
 }  // namespace

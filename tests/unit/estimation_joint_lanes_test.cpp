@@ -92,7 +92,7 @@ bool same_bits(const A& a, const A& b) {
   return std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
 }
 
-void expect_same(std::span<const StereoPoint> pts, const std::vector<Vec3>& X, const RectifiedStereoCamera& camera,
+void expect_same_one(std::span<const StereoPoint> pts, const std::vector<Vec3>& X, const RectifiedStereoCamera& camera,
                  const SE3& T, Rng& rng) {
   const Mat3 R = T.rotation_matrix();
   const Vec3& t = T.translation();
@@ -128,6 +128,22 @@ void expect_same(std::span<const StereoPoint> pts, const std::vector<Vec3>& X, c
       ASSERT_TRUE(same_bits(dX_base[i], expected)) << "point " << i << " kernel " << kernel;
     }
   }
+}
+
+// Runs `body` with the vector kernels capped at each instruction set (x86-64-v4, x86-64-v3, the
+// baseline; a level the CPU lacks runs the best one it has).
+template <class F>
+void for_each_isa(F body) {
+  for (const int cap : {4, 3, 0}) {
+    const int previous = cap_lanes_isa_level(cap);
+    body();
+    cap_lanes_isa_level(previous);
+  }
+}
+
+void expect_same(std::span<const StereoPoint> pts, const std::vector<Vec3>& X, const RectifiedStereoCamera& camera,
+                 const SE3& T, Rng& rng) {
+  for_each_isa([&] { expect_same_one(pts, X, camera, T, rng); });
 }
 
 TEST(JointLanes, MatchesTheEigenFormulationBitForBit) {
@@ -196,20 +212,22 @@ TEST(JointLanes, LdltInverseInLanesMatchesTheScalarOne) {
       if (rng.uniform01() < 0.1) M -= 2.0 * M(2, 2) * Mat3::Identity();  // indefinite
       A[k] = M;
     }
-    Mat3 inv[8];
-    bool ok[8];
-    ldlt_inverse3_lanes(std::span<const Mat3>(A, count), inv, ok);
-    for (std::size_t k = 0; k < count; ++k) {
-      Mat3 expected;
-      const bool expected_ok = ldlt_inverse3(A[k], &expected);
-      ASSERT_EQ(ok[k], expected_ok) << "A =\n" << A[k];
-      if (ok[k]) {
-        ASSERT_TRUE(same_bits(inv[k], expected)) << "A =\n" << A[k];
+    for_each_isa([&] {
+      Mat3 inv[8];
+      bool ok[8];
+      ldlt_inverse3_lanes(std::span<const Mat3>(A, count), inv, ok);
+      for (std::size_t k = 0; k < count; ++k) {
+        Mat3 expected;
+        const bool expected_ok = ldlt_inverse3(A[k], &expected);
+        ASSERT_EQ(ok[k], expected_ok) << "A =\n" << A[k];
+        if (ok[k]) {
+          ASSERT_TRUE(same_bits(inv[k], expected)) << "A =\n" << A[k];
+        }
+        failures += ok[k] ? 0 : 1;
       }
-      failures += ok[k] ? 0 : 1;
-    }
+    });
   }
-  EXPECT_GT(failures, 1000);
+  EXPECT_GT(failures, 3000);  // over the three instruction sets
 }
 
 }  // namespace

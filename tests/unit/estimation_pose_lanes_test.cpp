@@ -10,6 +10,7 @@
 
 #include "esvo/common/rng.hpp"
 #include "esvo/estimation/pose_lanes.hpp"
+#include "esvo/estimation/small_solve.hpp"
 #include "support/stereo_pose_problem.hpp"
 
 namespace esvo::estimation {
@@ -103,7 +104,7 @@ double ref_joint_cost(std::span<const StereoPoint> points, const std::vector<Vec
 
 bool same(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
-void expect_same(std::span<const StereoPoint> pts, const std::vector<Vec3>& X, const RectifiedStereoCamera& camera,
+void expect_same_one(std::span<const StereoPoint> pts, const std::vector<Vec3>& X, const RectifiedStereoCamera& camera,
                  const SE3& T) {
   const Mat3 R = T.rotation_matrix();
   const Vec3& t = T.translation();
@@ -126,6 +127,22 @@ void expect_same(std::span<const StereoPoint> pts, const std::vector<Vec3>& X, c
                                   : joint_cost_lanes_baseline(pts, X, camera, R, t);
     ASSERT_TRUE(same(jc, ref_joint_cost(pts, X, camera, R, t))) << "kernel " << kernel;
   }
+}
+
+// Runs `body` with the vector kernels capped at each instruction set (x86-64-v4, x86-64-v3, the
+// baseline; a level the CPU lacks runs the best one it has).
+template <class F>
+void for_each_isa(F body) {
+  for (const int cap : {4, 3, 0}) {
+    const int previous = cap_lanes_isa_level(cap);
+    body();
+    cap_lanes_isa_level(previous);
+  }
+}
+
+void expect_same(std::span<const StereoPoint> pts, const std::vector<Vec3>& X, const RectifiedStereoCamera& camera,
+                 const SE3& T) {
+  for_each_isa([&] { expect_same_one(pts, X, camera, T); });
 }
 
 TEST(PoseLanes, MatchTheScalarLoopsBitForBit) {

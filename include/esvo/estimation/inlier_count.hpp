@@ -1,6 +1,6 @@
 #pragma once
 // The RANSAC inlier count, vectorised: a structure-of-arrays copy of the StereoPoints and a kernel
-// that scores a pose on 8 points per step (AVX-512 when the CPU has it, else the baseline ISA),
+// that scores a pose on 8 points per step (AVX-512 or AVX2 when the CPU has it, else the baseline ISA),
 // each lane doing exactly the IEEE operations of stereo_residual + is_inlier in the same order, so
 // that it decides every point exactly as the scalar code does (tested bit for bit).
 
@@ -49,7 +49,7 @@ void collect_inliers_baseline(const StereoPointsSoA& points, const RectifiedSter
                               const Vec3& t, double threshold_sq, std::vector<std::uint32_t>* out);
 
 // The same kernel compiled for the baseline ISA only (what count_inliers runs on CPUs without
-// AVX-512), for tests: both must agree with the scalar reference on every input.
+// AVX2), for tests: both must agree with the scalar reference on every input.
 [[nodiscard]] std::uint32_t count_inliers_baseline(const StereoPointsSoA& points, const RectifiedStereoCamera& camera,
                                                    const Mat3& R, const Vec3& t, double threshold_sq,
                                                    std::uint32_t must_beat) noexcept;

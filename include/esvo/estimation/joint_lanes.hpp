@@ -1,6 +1,6 @@
 #pragma once
 // The Gauss-Newton step of the joint (two-view bundle adjustment) refinement, 8 points per vector
-// lane group (AVX-512 when the CPU has it, else the baseline ISA): per point the 4×6 motion and 4×3
+// lane group (AVX-512 or AVX2 when the CPU has it, else the baseline ISA): per point the 4×6 motion and 4×3
 // point Jacobians, the 3×3 point block H_XX (inverted by ldlt_inverse3), H_δX and b_X; the reduced
 // 6×6 system S = Σ (J_δᵀJ_δ - H_δX H_XX⁻¹ H_δXᵀ), g = Σ (J_δᵀ r - H_δX H_XX⁻¹ b_X) summed point by
 // point in input order; and the back substitution ΔX_i = H_XX⁻¹ (b_X - H_δXᵀ δ). Every lane
@@ -26,7 +26,7 @@ struct JointBlocks {
 [[nodiscard]] bool joint_reduced_system(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
                                         const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t,
                                         JointBlocks* blocks, Mat6* S, Vec6* g) noexcept;
-// The same, compiled for the baseline ISA only (what runs on CPUs without AVX-512), for tests.
+// The same, compiled for the baseline ISA only (what runs on CPUs without AVX2), for tests.
 [[nodiscard]] bool joint_reduced_system_baseline(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
                                                  const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t,
                                                  JointBlocks* blocks, Mat6* S, Vec6* g) noexcept;

@@ -1,6 +1,6 @@
 #pragma once
 // The per-point sums of the Gauss-Newton solvers (pose_solver.cpp), 8 points per vector lane group
-// (AVX-512 when the CPU has it, else the baseline ISA): each lane computes one point's terms with the
+// (AVX-512 or AVX2 when the CPU has it, else the baseline ISA): each lane computes one point's terms with the
 // IEEE operations of the scalar code (Eigen's evaluation order included), and the terms are summed
 // point by point in input order, so every result is bit-identical to the scalar loop (tested).
 
@@ -25,7 +25,7 @@ namespace esvo::estimation {
 [[nodiscard]] double joint_cost_lanes(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
                                       const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t) noexcept;
 
-// The same three compiled for the baseline ISA only (what runs on CPUs without AVX-512), for tests.
+// The same three compiled for the baseline ISA only (what runs on CPUs without AVX2), for tests.
 [[nodiscard]] double accumulate_lanes_baseline(std::span<const StereoPoint> points,
                                                const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t,
                                                Mat6* H, Vec6* b) noexcept;
