@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "esvo/estimation/hypothesis_lanes.hpp"
+#include "esvo/estimation/inlier_count.hpp"
 #include "esvo/estimation/pose_solver.hpp"
 #include "esvo/estimation/stereo_reprojection.hpp"
 
@@ -13,38 +15,10 @@ bool is_finite(const SE3& T) noexcept {
   return T.translation().allFinite() && T.so3().quaternion().coeffs().allFinite();
 }
 
-// Number of inliers of (R, t), or a value <= `must_beat` as soon as it cannot exceed `must_beat`
-// any more (the early exit never changes which hypothesis wins).
-std::uint32_t count_inliers(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
-                            const Vec3& t, double threshold_sq, std::uint32_t must_beat) noexcept {
-  const auto n = static_cast<std::uint32_t>(points.size());
-  if (n <= must_beat) return 0;
-  const std::uint32_t allowed_failures = n - must_beat - 1;
-  std::uint32_t inliers = 0;
-  std::uint32_t failures = 0;
-  Vec4 r;
-  for (const StereoPoint& point : points) {
-    if (stereo_residual(camera, R, t, point, &r) && is_inlier(r, threshold_sq)) {
-      ++inliers;
-    } else if (++failures > allowed_failures) {
-      return inliers;  // inliers <= must_beat here
-    }
-  }
-  return inliers;
-}
-
-// Indices (into `points`) of the inliers of T, appended to `out` (cleared first).
-void collect_inliers(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const SE3& T,
+// Indices (into the points) of the inliers of T, into `out` (cleared first).
+void collect_inliers(const StereoPointsSoA& soa, const RectifiedStereoCamera& camera, const SE3& T,
                      double threshold_sq, std::vector<std::uint32_t>* out) {
-  out->clear();
-  const Mat3 R = T.rotation_matrix();
-  const Vec3& t = T.translation();
-  Vec4 r;
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    if (stereo_residual(camera, R, t, points[i], &r) && is_inlier(r, threshold_sq)) {
-      out->push_back(static_cast<std::uint32_t>(i));
-    }
-  }
+  estimation::collect_inliers(soa, camera, T.rotation_matrix(), T.translation(), threshold_sq, out);
 }
 
 void gather(std::span<const StereoPoint> points, const std::vector<std::uint32_t>& indices,
@@ -86,44 +60,67 @@ MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const Rectif
   }
 
   // --- RANSAC: 3-point hypotheses from the prior.
+  StereoPointsSoA soa;
+  soa.assign(points);
   const double threshold_sq = config.ransac.inlier_threshold_px * config.ransac.inlier_threshold_px;
   std::uint32_t best_inliers = 0;
   SE3 best_T = prior;
   std::array<std::uint32_t, 3> best_sample{};
   bool have_best = false;
-  std::array<StereoPoint, 3> sample_points;
   const double log_miss = config.ransac.confidence > 0.0 ? std::log(1.0 - config.ransac.confidence) : 0.0;
   double needed = static_cast<double>(config.ransac.iterations);
-  for (int k = 0; k < config.ransac.iterations && static_cast<double>(k) < needed; ++k) {
-    std::array<std::uint32_t, 3> s{};
-    s[0] = rng.uniform_index(n);
-    do {
-      s[1] = rng.uniform_index(n);
-    } while (s[1] == s[0]);
-    do {
-      s[2] = rng.uniform_index(n);
-    } while (s[2] == s[0] || s[2] == s[1]);
-    ++est.ransac.hypotheses;
-    for (int j = 0; j < 3; ++j) sample_points[static_cast<std::size_t>(j)] = points[s[static_cast<std::size_t>(j)]];
-    const SolverResult hyp = solve_pose(sample_points, camera, prior, config.ransac.hypothesis_max_iterations,
-                                        config.ransac.hypothesis_convergence_step, 0);
-    if (!hyp.ok()) continue;
-    ++est.ransac.valid_hypotheses;
-    const std::uint32_t inl = count_inliers(points, camera, hyp.T_cur_prev.rotation_matrix(),
-                                            hyp.T_cur_prev.translation(), threshold_sq, have_best ? best_inliers : 0);
-    if (!have_best || inl > best_inliers) {
-      have_best = true;
-      best_inliers = inl;
-      best_T = hyp.T_cur_prev;
-      best_sample = {points[s[0]].quad_index, points[s[1]].quad_index, points[s[2]].quad_index};
-      if (config.ransac.confidence > 0.0) {
-        // Hypotheses needed for an all-inlier sample with the configured probability.
-        const double w = static_cast<double>(best_inliers) / static_cast<double>(n);
-        const double p_good = w * w * w;
-        if (p_good >= 1.0) {
-          needed = 1.0;
-        } else if (p_good > 0.0) {
-          needed = std::ceil(log_miss / std::log1p(-p_good));
+  // The hypotheses are drawn and solved in chunks (solve_pose3_lanes: bit-identical to solve_pose on
+  // each sample), then scored in draw order exactly as one at a time. With the adaptive stop a chunk
+  // may draw samples the sequential loop would not have: the rng is then rewound to its state after
+  // the last hypothesis used (smaller chunks then bound the solves wasted on unused draws).
+  const std::size_t chunk = config.ransac.confidence > 0.0 ? 2 * kHypothesisLanes : 8 * kHypothesisLanes;
+  std::vector<std::array<std::uint32_t, 3>> drawn(chunk);
+  std::vector<std::array<const StereoPoint*, 3>> batch(chunk);
+  std::vector<Rng> rng_after(chunk, rng);
+  std::vector<SolverResult> hyps(chunk);
+  int k = 0;
+  while (k < config.ransac.iterations && static_cast<double>(k) < needed) {
+    const std::size_t count = std::min(chunk, static_cast<std::size_t>(config.ransac.iterations - k));
+    for (std::size_t j = 0; j < count; ++j) {
+      std::array<std::uint32_t, 3>& s = drawn[j];
+      s[0] = rng.uniform_index(n);
+      do {
+        s[1] = rng.uniform_index(n);
+      } while (s[1] == s[0]);
+      do {
+        s[2] = rng.uniform_index(n);
+      } while (s[2] == s[0] || s[2] == s[1]);
+      batch[j] = {&points[s[0]], &points[s[1]], &points[s[2]]};
+      rng_after[j] = rng;
+    }
+    solve_pose3_lanes(std::span(batch.data(), count), camera, prior, config.ransac.hypothesis_max_iterations,
+                      config.ransac.hypothesis_convergence_step, hyps.data());
+    for (std::size_t j = 0; j < count; ++j, ++k) {
+      if (!(static_cast<double>(k) < needed)) {  // adaptive stop inside the chunk (j > 0 here)
+        rng = rng_after[j - 1];
+        break;
+      }
+      ++est.ransac.hypotheses;
+      const SolverResult& hyp = hyps[j];
+      if (!hyp.ok()) continue;
+      ++est.ransac.valid_hypotheses;
+      const std::uint32_t inl = count_inliers(soa, camera, hyp.T_cur_prev.rotation_matrix(),
+                                              hyp.T_cur_prev.translation(), threshold_sq, have_best ? best_inliers : 0);
+      if (!have_best || inl > best_inliers) {
+        const std::array<std::uint32_t, 3>& s = drawn[j];
+        have_best = true;
+        best_inliers = inl;
+        best_T = hyp.T_cur_prev;
+        best_sample = {points[s[0]].quad_index, points[s[1]].quad_index, points[s[2]].quad_index};
+        if (config.ransac.confidence > 0.0) {
+          // Hypotheses needed for an all-inlier sample with the configured probability.
+          const double w = static_cast<double>(best_inliers) / static_cast<double>(n);
+          const double p_good = w * w * w;
+          if (p_good >= 1.0) {
+            needed = 1.0;
+          } else if (p_good > 0.0) {
+            needed = std::ceil(log_miss / std::log1p(-p_good));
+          }
         }
       }
     }
@@ -144,7 +141,7 @@ MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const Rectif
   std::vector<StereoPoint> inlier_points;
   inliers.reserve(n);
   inlier_points.reserve(n);
-  collect_inliers(points, camera, best_T, threshold_sq, &inliers);
+  collect_inliers(soa, camera, best_T, threshold_sq, &inliers);
   SE3 T = best_T;
   for (int pass = 0; pass < 2; ++pass) {
     if (inliers.size() < min_inliers) {
@@ -160,7 +157,7 @@ MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const Rectif
       return est;
     }
     T = refined.T_cur_prev;
-    collect_inliers(points, camera, T, threshold_sq, &inliers);
+    collect_inliers(soa, camera, T, threshold_sq, &inliers);
   }
   if (inliers.size() < min_inliers) {
     est.status = EstimateStatus::TooFewInliers;

@@ -1,0 +1,70 @@
+#include "esvo/estimation/joint_lanes.hpp"
+
+#include <algorithm>
+#include <limits>
+
+#include "esvo/estimation/small_solve.hpp"
+
+// The helpers below take and return 64-byte vectors by value; they are always inlined, so the
+// (pre-AVX-512) calling convention GCC warns about never applies.
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+namespace esvo::estimation {
+namespace {
+
+#pragma GCC push_options
+#pragma GCC target("arch=x86-64-v4")
+namespace v4 {
+#include "joint_lanes.inc"
+}  // namespace v4
+#pragma GCC pop_options
+#pragma GCC push_options
+#pragma GCC target("arch=x86-64-v3")
+namespace v3 {
+#include "joint_lanes.inc"
+}  // namespace v3
+#pragma GCC pop_options
+namespace baseline {
+#include "joint_lanes.inc"
+}  // namespace baseline
+
+}  // namespace
+
+// The kernels compiled for x86-64-v4 (AVX-512), x86-64-v3 (AVX2) or the baseline (lanes_isa_level, small_solve.hpp).
+bool joint_reduced_system(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
+                          const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t, JointBlocks* blocks,
+                          Mat6* S, Vec6* g) noexcept {
+  switch (lanes_isa_level()) {
+    case 4: return v4::reduced_impl(points, X, camera, R, t, blocks, S, g);
+    case 3: return v3::reduced_impl(points, X, camera, R, t, blocks, S, g);
+    default: return baseline::reduced_impl(points, X, camera, R, t, blocks, S, g);
+  }
+}
+
+bool joint_reduced_system_baseline(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
+                                   const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t,
+                                   JointBlocks* blocks, Mat6* S, Vec6* g) noexcept {
+  return baseline::reduced_impl(points, X, camera, R, t, blocks, S, g);
+}
+
+void ldlt_inverse3_lanes(std::span<const Mat3> A, Mat3* inverse, bool* ok) noexcept {
+  switch (lanes_isa_level()) {
+    case 4: v4::ldlt_lanes_impl(A, inverse, ok); break;
+    case 3: v3::ldlt_lanes_impl(A, inverse, ok); break;
+    default: baseline::ldlt_lanes_impl(A, inverse, ok); break;
+  }
+}
+
+void joint_back_substitute(const JointBlocks& blocks, const Vec6& delta, std::vector<Vec3>* dX) {
+  switch (lanes_isa_level()) {
+    case 4: v4::back_substitute_impl(blocks, delta, dX); break;
+    case 3: v3::back_substitute_impl(blocks, delta, dX); break;
+    default: baseline::back_substitute_impl(blocks, delta, dX); break;
+  }
+}
+
+void joint_back_substitute_baseline(const JointBlocks& blocks, const Vec6& delta, std::vector<Vec3>* dX) {
+  baseline::back_substitute_impl(blocks, delta, dX);
+}
+
+}  // namespace esvo::estimation
