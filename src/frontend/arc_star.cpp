@@ -3,10 +3,254 @@
 #include <algorithm>
 #include <string>
 
+#if defined(__x86_64__) && defined(__GNUC__)
+// GCC 12's unmasked AVX-512 intrinsics start from a self-initialised "undefined" vector, which
+// -Wmaybe-uninitialized reports at the header line once inlined here (a false positive).
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <immintrin.h>
+#define ESVO_ARC_AVX512 1
+#else
+#define ESVO_ARC_AVX512 0
+#endif
+
 #include "esvo/common/check.hpp"
 #include "esvo/common/error.hpp"
 
 namespace esvo::frontend {
+
+// ---------------------------------------------------------------------------------------------------
+// The branch-free arc length (AVX-512). The walk of arc_length_doubled() costs one unpredictable
+// branch per step (both frontiers, 15 and 19 steps). The same size follows from three facts, each
+// checked against arc_length_doubled() on random circles with many ties (unit tests):
+//  1. Rotate the circle so that lane 0 is k (the first newest value); lane l = v[(k + l) mod N].
+//     The right frontier visits lanes 1, 2, ..., the left one N-1, N-2, ... . With P_l = min(lanes
+//     1..l) and Q_l = min(lanes l..N-1) (the running minima of the two sides), the greedy choice
+//     "right if its value > left's" takes the same side as "right if P > Q" at every step (by
+//     induction: every taken right value > min(Q, left head), every taken left value >= min(P, right
+//     head)). So the walk is the merge of two non-increasing key sequences, ties to the left.
+//  2. The frontiers meet at g = the first lane of the oldest value: lanes 1..g-1 are taken from the
+//     right (key P), lanes g..N-1 from the left (key Q). The step of every lane is its rank in the
+//     order (key descending; on equal keys left before right, the left ones by decreasing lane, the
+//     right ones by increasing lane) -- a sort of a bitonic sequence (increasing then decreasing in
+//     the packed form below), done by a bitonic merge network.
+//  3. side_min at a step is the key of the value taken, and the keys fall step by step, so seg_min is
+//     the key of the last accepted step: S = K[m-1]; for it >= m: if value[it] >= S: size = it + 1,
+//     S = K[it]. A chain of cmov, no branch.
+// The values are turned into ages t - value (non-negative, newer = smaller) clamped to 2^31 - 1, which
+// keeps every comparison if all values are within 2^31 - 2 ticks of t or are kLongAgo (else -1: the
+// caller walks). A lane is packed as (key age << 32) | (tie rank << 5 or 4) | lane: sorting these int64
+// ascending gives the steps.
+#if ESVO_ARC_AVX512
+namespace {
+
+#define ESVO_AVX512_TARGET gnu::target("avx2,bmi,bmi2,avx512f,avx512dq,avx512vl,avx512bw")
+constexpr std::int64_t kAgeLimit = (std::int64_t{1} << 31) - 1;
+
+// Running max over the 8 lanes upwards (lane i = max of lanes 0..i) / downwards (lanes i..7).
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline __m512i prefix_max8(__m512i x) {
+  x = _mm512_mask_max_epi64(x, 0xFE, x, _mm512_alignr_epi64(x, x, 7));
+  x = _mm512_mask_max_epi64(x, 0xFC, x, _mm512_alignr_epi64(x, x, 6));
+  return _mm512_mask_max_epi64(x, 0xF0, x, _mm512_alignr_epi64(x, x, 4));
+}
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline __m512i suffix_max8(__m512i x) {
+  x = _mm512_mask_max_epi64(x, 0x7F, x, _mm512_alignr_epi64(x, x, 1));
+  x = _mm512_mask_max_epi64(x, 0x3F, x, _mm512_alignr_epi64(x, x, 2));
+  return _mm512_mask_max_epi64(x, 0x0F, x, _mm512_alignr_epi64(x, x, 4));
+}
+// The last three stages (distances 4, 2, 1) of an ascending bitonic merge inside one register.
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline __m512i bitonic_clean8(__m512i c) {
+  __m512i s = _mm512_shuffle_i64x2(c, c, _MM_SHUFFLE(1, 0, 3, 2));
+  c = _mm512_mask_blend_epi64(0xF0, _mm512_min_epi64(c, s), _mm512_max_epi64(c, s));
+  s = _mm512_permutex_epi64(c, _MM_SHUFFLE(1, 0, 3, 2));
+  c = _mm512_mask_blend_epi64(0xCC, _mm512_min_epi64(c, s), _mm512_max_epi64(c, s));
+  s = _mm512_permutex_epi64(c, _MM_SHUFFLE(2, 3, 0, 1));
+  return _mm512_mask_blend_epi64(0xAA, _mm512_min_epi64(c, s), _mm512_max_epi64(c, s));
+}
+// Broadcast of the minimum over all lanes.
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline __m512i all_min(__m512i m) {
+  m = _mm512_min_epi64(m, _mm512_shuffle_i64x2(m, m, _MM_SHUFFLE(1, 0, 3, 2)));
+  m = _mm512_min_epi64(m, _mm512_shuffle_i64x2(m, m, _MM_SHUFFLE(2, 3, 0, 1)));
+  return _mm512_min_epi64(m, _mm512_permutex_epi64(m, _MM_SHUFFLE(2, 3, 0, 1)));
+}
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline unsigned lanes_of(__mmask8 m, int shift) {
+  return static_cast<unsigned>(m) << shift;
+}
+// Lanes (in_range(t - v) || v == kLongAgo) for all lanes of `care`: whether the age mapping is exact.
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline bool ages_exact(__m512i v, __m512i d, __mmask8 care) {
+  const __mmask8 out = _mm512_mask_cmpgt_epu64_mask(care, _mm512_add_epi64(d, _mm512_set1_epi64(kAgeLimit)),
+                                                    _mm512_set1_epi64(2 * kAgeLimit - 1));
+  return (out & ~_mm512_cmpeq_epi64_mask(v, _mm512_set1_epi64(kLongAgo))) == 0;
+}
+// The cmov chain of fact 3 on steps [first, last) (K, E indexed by step + offset).
+[[gnu::always_inline]] inline int accept_chain(const std::int64_t* K, const std::int64_t* E, int first, int last) {
+  std::int64_t s = K[first - 1];
+  std::int64_t size = first;
+#pragma GCC unroll 20
+  for (int it = first; it < last; ++it) {
+    const std::int64_t n = it + 1;
+    // An asm cmov: GCC turned the equivalent ?: into branches (the very mispredictions avoided here).
+    asm("cmpq %[s], %[e]\n\tcmovleq %[k], %[s]\n\tcmovleq %[n], %[z]"
+        : [s] "+r"(s), [z] "+r"(size)
+        : [e] "m"(E[it]), [k] "m"(K[it]), [n] "r"(n)
+        : "cc");
+  }
+  return static_cast<int>(size);
+}
+
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline int arc_small_avx512(const std::int64_t* v, std::int64_t t) {
+  const __m512i tv = _mm512_set1_epi64(t);
+  const __m512i lim = _mm512_set1_epi64(kAgeLimit);
+  const __m512i v0 = _mm512_loadu_si512(v), v1 = _mm512_loadu_si512(v + 8);
+  const __m512i d0 = _mm512_sub_epi64(tv, v0), d1 = _mm512_sub_epi64(tv, v1);
+  if (!ages_exact(v0, d0, 0xFF) || !ages_exact(v1, d1, 0xFF)) [[unlikely]] return -1;
+  const __m512i a0 = _mm512_min_epi64(d0, lim), a1 = _mm512_min_epi64(d1, lim);
+  // k = the first lane of the smallest age; rotate it to lane 0.
+  const __m512i mn = all_min(_mm512_min_epi64(a0, a1));
+  const int k = __builtin_ctz(lanes_of(_mm512_cmpeq_epi64_mask(a0, mn), 0) | lanes_of(_mm512_cmpeq_epi64_mask(a1, mn), 8));
+  const __m512i i0 = _mm512_add_epi64(_mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0), _mm512_set1_epi64(k));
+  const __m512i i1 = _mm512_add_epi64(i0, _mm512_set1_epi64(8));
+  const __m512i r0 = _mm512_permutex2var_epi64(a0, i0, a1), r1 = _mm512_permutex2var_epi64(a0, i1, a1);
+  // Keys (ages: running max): P from lane 1 up, Q from lane 15 down. Lane 0 (the smallest) changes no P.
+  const __m512i p0 = prefix_max8(r0);
+  const __m512i p1 = _mm512_max_epi64(prefix_max8(r1), _mm512_permutexvar_epi64(_mm512_set1_epi64(7), p0));
+  const __m512i q1 = suffix_max8(r1);
+  const __m512i q0 = _mm512_max_epi64(suffix_max8(r0), _mm512_permutexvar_epi64(_mm512_setzero_si512(), q1));
+  // g = the first lane >= 1 of the largest age (= p1 lane 7).
+  const __m512i g = _mm512_permutexvar_epi64(_mm512_set1_epi64(7), p1);
+  const int g1 = __builtin_ctz((lanes_of(_mm512_cmpeq_epi64_mask(r0, g), 0) | lanes_of(_mm512_cmpeq_epi64_mask(r1, g), 8)) & ~1u);
+  const unsigned right = (1u << g1) - 1u;  // lanes taken by the right frontier (and lane 0)
+  const auto m0 = static_cast<__mmask8>(right), m1 = static_cast<__mmask8>(right >> 8);
+  // Tie rank: left lanes l -> 16 - l (1..15), right lanes l -> 16 + l (17..31), lane 0 -> 0.
+#define ESVO_R(l) ((l) == 0 ? 0 : ((16 + (l)) << 4) | (l))
+#define ESVO_L(l) (((16 - (l)) << 4) | (l))
+  const __m512i rr0 = _mm512_set_epi64(ESVO_R(7), ESVO_R(6), ESVO_R(5), ESVO_R(4), ESVO_R(3), ESVO_R(2), ESVO_R(1), ESVO_R(0));
+  const __m512i rr1 = _mm512_set_epi64(ESVO_R(15), ESVO_R(14), ESVO_R(13), ESVO_R(12), ESVO_R(11), ESVO_R(10), ESVO_R(9), ESVO_R(8));
+  const __m512i ll0 = _mm512_set_epi64(ESVO_L(7), ESVO_L(6), ESVO_L(5), ESVO_L(4), ESVO_L(3), ESVO_L(2), ESVO_L(1), ESVO_L(0));
+  const __m512i ll1 = _mm512_set_epi64(ESVO_L(15), ESVO_L(14), ESVO_L(13), ESVO_L(12), ESVO_L(11), ESVO_L(10), ESVO_L(9), ESVO_L(8));
+#undef ESVO_R
+#undef ESVO_L
+  const __m512i c0 = _mm512_or_si512(_mm512_slli_epi64(_mm512_mask_blend_epi64(m0, q0, p0), 32), _mm512_mask_blend_epi64(m0, ll0, rr0));
+  const __m512i c1 = _mm512_or_si512(_mm512_slli_epi64(_mm512_mask_blend_epi64(m1, q1, p1), 32), _mm512_mask_blend_epi64(m1, ll1, rr1));
+  const __m512i s0 = bitonic_clean8(_mm512_min_epi64(c0, c1));
+  const __m512i s1 = bitonic_clean8(_mm512_max_epi64(c0, c1));
+  const __m512i lane_mask = _mm512_set1_epi64(15);
+  alignas(64) std::int64_t keys[16];
+  alignas(64) std::int64_t ages[16];
+  _mm512_store_si512(keys, _mm512_srai_epi64(s0, 32));
+  _mm512_store_si512(keys + 8, _mm512_srai_epi64(s1, 32));
+  _mm512_store_si512(ages, _mm512_permutex2var_epi64(r0, _mm512_and_si512(s0, lane_mask), r1));
+  _mm512_store_si512(ages + 8, _mm512_permutex2var_epi64(r0, _mm512_and_si512(s1, lane_mask), r1));
+  return accept_chain(keys, ages, 3, kSmallCircleSize);
+}
+
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline __m512i age_lanes(const std::int64_t* p, __m512i tv, __m512i lim) {
+  return _mm512_min_epi64(_mm512_sub_epi64(tv, _mm512_loadu_si512(p)), lim);
+}
+
+// 20 lanes in three registers (lanes 20..23 unused) and a 32-lane bitonic merge (lanes 20..31 padded
+// with INT64_MIN, which keeps the sequence bitonic and sorts them first: steps = sorted lanes 12..31).
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline int arc_large_avx512(const std::int64_t* w, std::int64_t t) {
+  const __m512i tv = _mm512_set1_epi64(t);
+  const __m512i lim = _mm512_set1_epi64(kAgeLimit);
+  const __m512i v0 = _mm512_loadu_si512(w), v1 = _mm512_loadu_si512(w + 8), v2 = _mm512_loadu_si512(w + 16);
+  const __m512i d0 = _mm512_sub_epi64(tv, v0), d1 = _mm512_sub_epi64(tv, v1), d2 = _mm512_sub_epi64(tv, v2);
+  if (!ages_exact(v0, d0, 0xFF) || !ages_exact(v1, d1, 0xFF) || !ages_exact(v2, d2, 0x0F)) [[unlikely]] return -1;
+  const __m512i a0 = _mm512_min_epi64(d0, lim), a1 = _mm512_min_epi64(d1, lim);
+  const __m512i a2 = _mm512_mask_min_epi64(lim, 0x0F, d2, lim);  // lanes 20..23: neutral
+  const __m512i mn = all_min(_mm512_min_epi64(_mm512_min_epi64(a0, a1), a2));
+  const int k = __builtin_ctz(lanes_of(_mm512_cmpeq_epi64_mask(a0, mn), 0) | lanes_of(_mm512_cmpeq_epi64_mask(a1, mn), 8) |
+                              lanes_of(_mm512_mask_cmpeq_epi64_mask(0x0F, a2, mn), 16));
+  // Rotation through the doubled circle in memory.
+  const __m512i nil = _mm512_set1_epi64(std::numeric_limits<std::int64_t>::min());
+  const __m512i r0 = age_lanes(w + k, tv, lim), r1 = age_lanes(w + k + 8, tv, lim);
+  const __m512i r2 = _mm512_mask_mov_epi64(nil, 0x0F, age_lanes(w + k + 16, tv, lim));
+  const __m512i seven = _mm512_set1_epi64(7), zero = _mm512_setzero_si512();
+  const __m512i p0 = prefix_max8(r0);
+  const __m512i p1 = _mm512_max_epi64(prefix_max8(r1), _mm512_permutexvar_epi64(seven, p0));
+  const __m512i p2 = _mm512_max_epi64(prefix_max8(r2), _mm512_permutexvar_epi64(seven, p1));
+  const __m512i q2 = suffix_max8(r2);
+  const __m512i q1 = _mm512_max_epi64(suffix_max8(r1), _mm512_permutexvar_epi64(zero, q2));
+  const __m512i q0 = _mm512_max_epi64(suffix_max8(r0), _mm512_permutexvar_epi64(zero, q1));
+  const __m512i g = _mm512_permutexvar_epi64(_mm512_set1_epi64(3), p2);
+  const int g1 = __builtin_ctz((lanes_of(_mm512_cmpeq_epi64_mask(r0, g), 0) | lanes_of(_mm512_cmpeq_epi64_mask(r1, g), 8) |
+                                lanes_of(_mm512_mask_cmpeq_epi64_mask(0x0F, r2, g), 16)) & ~1u);
+  const unsigned right = (1u << g1) - 1u;
+  const auto m0 = static_cast<__mmask8>(right), m1 = static_cast<__mmask8>(right >> 8),
+             m2 = static_cast<__mmask8>(right >> 16);
+#define ESVO_R(l) ((l) == 0 ? 0 : ((20 + (l)) << 5) | (l))
+#define ESVO_L(l) (((20 - (l)) << 5) | (l))
+  const __m512i rr0 = _mm512_set_epi64(ESVO_R(7), ESVO_R(6), ESVO_R(5), ESVO_R(4), ESVO_R(3), ESVO_R(2), ESVO_R(1), ESVO_R(0));
+  const __m512i rr1 = _mm512_set_epi64(ESVO_R(15), ESVO_R(14), ESVO_R(13), ESVO_R(12), ESVO_R(11), ESVO_R(10), ESVO_R(9), ESVO_R(8));
+  const __m512i rr2 = _mm512_set_epi64(0, 0, 0, 0, ESVO_R(19), ESVO_R(18), ESVO_R(17), ESVO_R(16));
+  const __m512i ll0 = _mm512_set_epi64(ESVO_L(7), ESVO_L(6), ESVO_L(5), ESVO_L(4), ESVO_L(3), ESVO_L(2), ESVO_L(1), ESVO_L(0));
+  const __m512i ll1 = _mm512_set_epi64(ESVO_L(15), ESVO_L(14), ESVO_L(13), ESVO_L(12), ESVO_L(11), ESVO_L(10), ESVO_L(9), ESVO_L(8));
+  const __m512i ll2 = _mm512_set_epi64(0, 0, 0, 0, ESVO_L(19), ESVO_L(18), ESVO_L(17), ESVO_L(16));
+#undef ESVO_R
+#undef ESVO_L
+  __m512i c0 = _mm512_or_si512(_mm512_slli_epi64(_mm512_mask_blend_epi64(m0, q0, p0), 32), _mm512_mask_blend_epi64(m0, ll0, rr0));
+  __m512i c1 = _mm512_or_si512(_mm512_slli_epi64(_mm512_mask_blend_epi64(m1, q1, p1), 32), _mm512_mask_blend_epi64(m1, ll1, rr1));
+  __m512i c2 = _mm512_mask_mov_epi64(
+      nil, 0x0F, _mm512_or_si512(_mm512_slli_epi64(_mm512_mask_blend_epi64(m2, q2, p2), 32), _mm512_mask_blend_epi64(m2, ll2, rr2)));
+  // Distance 16 (c3 = all padding: c1 vs c3 leaves c1 and moves nothing), then distance 8.
+  __m512i c3 = _mm512_max_epi64(c1, nil);
+  c1 = nil;
+  __m512i lo = _mm512_min_epi64(c0, c2);
+  c2 = _mm512_max_epi64(c0, c2);
+  c0 = lo;
+  c1 = _mm512_max_epi64(c0, c1);  // c0 vs c1 (= padding): c1 takes c0, c0 becomes padding (not needed)
+  lo = _mm512_min_epi64(c2, c3);
+  c3 = _mm512_max_epi64(c2, c3);
+  c2 = lo;
+  c1 = bitonic_clean8(c1);
+  c2 = bitonic_clean8(c2);
+  c3 = bitonic_clean8(c3);
+  // Sorted lanes 12..31 = steps 0..19: c1 lanes 4..7 = steps 0..3, c2 = steps 4..11, c3 = steps 12..19.
+  const __m512i lane_mask = _mm512_set1_epi64(31), sixteen = _mm512_set1_epi64(16);
+  const __m512i l2 = _mm512_and_si512(c2, lane_mask), l3 = _mm512_and_si512(c3, lane_mask);
+  const __m512i e2 = _mm512_mask_permutexvar_epi64(_mm512_permutex2var_epi64(r0, l2, r1), _mm512_cmpge_epi64_mask(l2, sixteen), l2, r2);
+  const __m512i e3 = _mm512_mask_permutexvar_epi64(_mm512_permutex2var_epi64(r0, l3, r1), _mm512_cmpge_epi64_mask(l3, sixteen), l3, r2);
+  alignas(64) std::int64_t keys[24];  // index = step + 4
+  alignas(64) std::int64_t ages[24];
+  _mm512_store_si512(keys, _mm512_srai_epi64(c1, 32));
+  _mm512_store_si512(keys + 8, _mm512_srai_epi64(c2, 32));
+  _mm512_store_si512(keys + 16, _mm512_srai_epi64(c3, 32));
+  _mm512_store_si512(ages + 8, e2);
+  _mm512_store_si512(ages + 16, e3);
+  return accept_chain(keys + 4, ages + 4, 4, kLargeCircleSize);
+}
+
+}  // namespace
+#endif
+
+namespace detail {
+
+bool arc_star_avx512_available() noexcept {
+#if ESVO_ARC_AVX512
+  static const bool kAvailable = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+                                 __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bw") &&
+                                 __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi") &&
+                                 __builtin_cpu_supports("bmi2");
+  return kAvailable;
+#else
+  return false;
+#endif
+}
+
+#if ESVO_ARC_AVX512
+[[ESVO_AVX512_TARGET]] int arc_length_small_avx512(const std::int64_t* v, std::int64_t t) noexcept {
+  return arc_small_avx512(v, t);
+}
+[[ESVO_AVX512_TARGET]] int arc_length_large_avx512(const std::int64_t* w, std::int64_t t) noexcept {
+  return arc_large_avx512(w, t);
+}
+#else
+int arc_length_small_avx512(const std::int64_t*, std::int64_t) noexcept { return -1; }
+int arc_length_large_avx512(const std::int64_t*, std::int64_t) noexcept { return -1; }
+#endif
+
+}  // namespace detail
+
+// ---------------------------------------------------------------------------------------------------
 
 ArcStarDetector::ArcStarDetector(SensorSize sensor, std::int64_t filter_ticks)
     : sensor_(sensor), width_(sensor.width_px), height_(sensor.height_px), filter_ticks_(filter_ticks) {
@@ -24,7 +268,10 @@ ArcStarDetector::ArcStarDetector(SensorSize sensor, std::int64_t filter_ticks)
   for (std::size_t i = 0; i < kLargeCircle.size(); ++i) {
     large_delta_[i] = static_cast<std::ptrdiff_t>(kLargeCircle[i][1]) * width_ + kLargeCircle[i][0];
   }
+  vector_ = detail::arc_star_avx512_available();
 }
+
+void ArcStarDetector::use_vector_kernels(bool on) noexcept { vector_ = on && detail::arc_star_avx512_available(); }
 
 void ArcStarDetector::reset() {
   ++generation_;
@@ -37,6 +284,88 @@ void ArcStarDetector::throw_out_of_range(int x, int y) const {
   throw DataError("event at (x=" + std::to_string(x) + ", y=" + std::to_string(y) + ") lies outside the " +
                   std::to_string(width_) + "x" + std::to_string(height_) + " sensor (expected 0 <= x < " +
                   std::to_string(width_) + ", 0 <= y < " + std::to_string(height_) + ")");
+}
+
+// The per-event loop of process_range(): process() on each event.
+std::size_t ArcStarDetector::detect_block_scalar(const EventChunk& chunk, std::size_t begin, std::size_t end,
+                                                 std::size_t prefetch_end, std::size_t* corners, std::size_t* done) {
+  const std::int64_t* ts = chunk.t_us.data();
+  const std::uint16_t* xs = chunk.x.data();
+  const std::uint16_t* ys = chunk.y.data();
+  const std::int8_t* ps = chunk.polarity.data();
+  std::size_t n = 0;
+  for (std::size_t i = begin; i < end; ++i) {
+    if (i + kPrefetchDistance < prefetch_end) {
+      const std::size_t a = i + kPrefetchDistance;
+      prefetch(xs[a], ys[a], ps[a] > 0);
+    }
+    if (xs[i] >= width_ || ys[i] >= height_) {
+      *done = i;
+      return n;
+    }
+    if (process(ts[i], xs[i], ys[i], ps[i] > 0)) corners[n++] = i;
+  }
+  *done = end;
+  return n;
+}
+
+#if ESVO_ARC_AVX512
+// The same loop with the arc lengths of the vector kernels (arc_length_doubled() where they return -1).
+[[ESVO_AVX512_TARGET]] std::size_t ArcStarDetector::detect_block_avx512(const EventChunk& chunk, std::size_t begin,
+                                                                        std::size_t end, std::size_t prefetch_end,
+                                                                        std::size_t* corners, std::size_t* done) {
+  const std::int64_t* ts = chunk.t_us.data();
+  const std::uint16_t* xs = chunk.x.data();
+  const std::uint16_t* ys = chunk.y.data();
+  const std::int8_t* ps = chunk.polarity.data();
+  std::size_t n = 0;
+  alignas(64) std::array<std::int64_t, 48> w{};  // a circle (the large one doubled); 40..47 padding
+  for (std::size_t i = begin; i < end; ++i) {
+    if (i + kPrefetchDistance < prefetch_end) {
+      const std::size_t a = i + kPrefetchDistance;
+      prefetch(xs[a], ys[a], ps[a] > 0);
+    }
+    const int x = xs[i];
+    const int y = ys[i];
+    if (x >= width_ || y >= height_) {
+      *done = i;
+      return n;
+    }
+    const std::int64_t t = ts[i];
+    const bool positive = ps[i] > 0;
+    if (!update(t, x, y, positive) || near_border(x, y)) continue;
+    const std::int64_t* ref = t_ref_[positive ? 1 : 0].data() + flat(x, y);
+    for (std::size_t k = 0; k < kSmallCircleSize; ++k) w[k] = ref[small_delta_[k]];
+    int size = arc_small_avx512(w.data(), t);
+    if (size < 0) [[unlikely]] {
+      for (std::size_t k = 0; k < kSmallCircleSize; ++k) w[k + kSmallCircleSize] = w[k];
+      size = arc_length_doubled<kSmallCircleSize, 3>(w.data());
+    }
+    if (!arc_length_passes(size, kSmallCircleSize, 3, 6)) continue;
+    for (std::size_t k = 0; k < kLargeCircleSize; ++k) {
+      const std::int64_t value = ref[large_delta_[k]];
+      w[k] = value;
+      w[k + kLargeCircleSize] = value;
+    }
+    size = arc_large_avx512(w.data(), t);
+    if (size < 0) [[unlikely]] size = arc_length_doubled<kLargeCircleSize, 4>(w.data());
+    if (arc_length_passes(size, kLargeCircleSize, 4, 8)) corners[n++] = i;
+  }
+  *done = end;
+  return n;
+}
+#else
+std::size_t ArcStarDetector::detect_block_avx512(const EventChunk& chunk, std::size_t begin, std::size_t end,
+                                                 std::size_t prefetch_end, std::size_t* corners, std::size_t* done) {
+  return detect_block_scalar(chunk, begin, end, prefetch_end, corners, done);
+}
+#endif
+
+std::size_t ArcStarDetector::detect_block(const EventChunk& chunk, std::size_t begin, std::size_t end,
+                                          std::size_t prefetch_end, std::size_t* corners, std::size_t* done) {
+  ESVO_DCHECK(begin <= end && end <= prefetch_end && prefetch_end <= chunk.size());
+  return vector_ ? detect_block_avx512(chunk, begin, end, prefetch_end, corners, done)
+                 : detect_block_scalar(chunk, begin, end, prefetch_end, corners, done);
 }
 
 }  // namespace esvo::frontend

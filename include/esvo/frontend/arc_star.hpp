@@ -158,20 +158,29 @@ class ArcStarDetector {
     return arc_length_passes(arc_length_doubled<kLargeCircleSize, 4>(w.data()), kLargeCircleSize, 4, 8);
   }
 
-  // Processes events [begin, end) of `chunk` in order and calls on_corner(i) for every corner.
-  // Same result as process() on each event; faster on large sensors because the map lines of the
-  // event `kPrefetchDistance` ahead are prefetched (the maps are much larger than the caches).
+  // Processes events [begin, end) of `chunk` in order and calls on_corner(i) for every corner, in
+  // order. Same result as process() on each event; faster: the map lines of the event
+  // `kPrefetchDistance` ahead are prefetched (the maps are much larger than the caches), and on a CPU
+  // with AVX-512 the arc lengths come from a branch-free vector kernel (arc_star.cpp; exactly the
+  // same sizes as arc_length_doubled(), tested). Events are processed in blocks of kCornerBlock;
+  // on_corner is called after each block, before the next one is processed.
   template <class OnCorner>
   void process_range(const EventChunk& chunk, std::size_t begin, std::size_t end, OnCorner&& on_corner) {
-    const std::int64_t* t = chunk.t_us.data();
-    const std::uint16_t* xs = chunk.x.data();
-    const std::uint16_t* ys = chunk.y.data();
-    const std::int8_t* ps = chunk.polarity.data();
-    for (std::size_t i = begin; i < end; ++i) {
-      if (i + kPrefetchDistance < end) prefetch(xs[i + kPrefetchDistance], ys[i + kPrefetchDistance], ps[i + kPrefetchDistance] > 0);
-      if (process(t[i], xs[i], ys[i], ps[i] > 0)) on_corner(i);
+    std::array<std::size_t, kCornerBlock> corners;
+    while (begin < end) {
+      const std::size_t stop = end - begin > kCornerBlock ? begin + kCornerBlock : end;
+      std::size_t done = stop;
+      const std::size_t n = detect_block(chunk, begin, stop, end, corners.data(), &done);
+      for (std::size_t k = 0; k < n; ++k) on_corner(corners[k]);
+      if (done != stop) throw_out_of_range(chunk.x[done], chunk.y[done]);
+      begin = stop;
     }
   }
+  static constexpr std::size_t kCornerBlock = 512;
+  // Whether process_range() uses the vector kernels (default: if the CPU has AVX-512F/DQ/VL/BW).
+  // Setting true on a CPU without them is ignored. The result never depends on it (tests compare).
+  void use_vector_kernels(bool on) noexcept;
+  [[nodiscard]] bool vector_kernels() const noexcept { return vector_; }
   static constexpr std::size_t kPrefetchDistance = 8;
   static constexpr std::size_t kUpdatePrefetchDistance = 32;
 
@@ -239,6 +248,21 @@ class ArcStarDetector {
 
  private:
   [[noreturn]] void throw_out_of_range(int x, int y) const;
+  // process_range() on [begin, end): writes the indices of the corners to `corners` (room for
+  // end - begin) and returns their count; stops before the first event outside the sensor (*done =
+  // its index, else end) without touching the maps for it. Events before prefetch_end (>= end) are
+  // prefetched ahead.
+  std::size_t detect_block(const EventChunk& chunk, std::size_t begin, std::size_t end, std::size_t prefetch_end,
+                           std::size_t* corners, std::size_t* done);
+  std::size_t detect_block_scalar(const EventChunk& chunk, std::size_t begin, std::size_t end, std::size_t prefetch_end,
+                                  std::size_t* corners, std::size_t* done);
+  std::size_t detect_block_avx512(const EventChunk& chunk, std::size_t begin, std::size_t end, std::size_t prefetch_end,
+                                  std::size_t* corners, std::size_t* done);
+  // The border test of step 2.
+  [[nodiscard]] bool near_border(int x, int y) const noexcept {
+    return x < kArcStarBorderPx || x >= width_ - kArcStarBorderPx || y < kArcStarBorderPx ||
+           y >= height_ - kArcStarBorderPx;
+  }
   // One cache line into all cache levels. An asm statement, because GCC 12 at -O2/-O3 dropped every
   // __builtin_prefetch of prefetch() below as dead code (none was left in the binary).
   static void prefetch_line(const void* p) noexcept {
@@ -276,6 +300,20 @@ class ArcStarDetector {
   std::array<std::vector<std::int64_t>, 2> t_ref_;   // [polarity][pixel]
   std::array<std::ptrdiff_t, kSmallCircleSize> small_delta_{};
   std::array<std::ptrdiff_t, kLargeCircleSize> large_delta_{};
+  bool vector_ = false;
 };
+
+namespace detail {
+// The vector kernels behind process_range() (tests compare them with arc_length_doubled()).
+// Whether this CPU runs them (AVX-512F/DQ/VL/BW).
+[[nodiscard]] bool arc_star_avx512_available() noexcept;
+// The arc length on the small circle (16 values in circle order, m = 3) / the large circle (20 values
+// in circle order doubled, w[i] == w[i + 20], 48 readable values, m = 4) of an event at time t (all
+// values <= t + 2^31 - 2). Returns -1 instead when the kernel cannot be exact: a value older than
+// t - (2^31 - 2) ticks that is not kLongAgo (the caller then uses arc_length_doubled()).
+// Only callable if arc_star_avx512_available().
+[[nodiscard]] int arc_length_small_avx512(const std::int64_t* v, std::int64_t t) noexcept;
+[[nodiscard]] int arc_length_large_avx512(const std::int64_t* w, std::int64_t t) noexcept;
+}  // namespace detail
 
 }  // namespace esvo::frontend

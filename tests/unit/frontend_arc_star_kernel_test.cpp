@@ -1,0 +1,186 @@
+// The AVX-512 arc-length kernels behind ArcStarDetector::process_range() against the scalar walk
+// (arc_length_doubled), value for value, and process_range() with and without them. Skipped on a CPU
+// without AVX-512 (the scalar path is then the only one).
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "esvo/common/error.hpp"
+#include "esvo/common/rng.hpp"
+#include "esvo/common/types.hpp"
+#include "esvo/frontend/arc_star.hpp"
+
+namespace esvo::frontend {
+namespace {
+
+constexpr std::int64_t kMaxExactAge = (std::int64_t{1} << 31) - 2;
+
+// One random circle of n values at time t: values t - age with ages drawn from a few levels (many
+// ties), a scale that makes them distinct or equal, some kLongAgo and, if `far`, some older than the
+// exact age range.
+void random_circle(Rng& rng, int n, std::int64_t t, bool far, std::int64_t* v) {
+  const std::uint32_t levels = 1 + rng.uniform_index(12);
+  const std::int64_t scale = rng.uniform_index(3) == 0 ? 1 : 1 + static_cast<std::int64_t>(rng.uniform_index(40'000));
+  const bool long_ago = rng.uniform_index(5) == 0;
+  for (int i = 0; i < n; ++i) {
+    v[i] = t - static_cast<std::int64_t>(rng.uniform_index(levels)) * scale;
+    if (long_ago && rng.uniform_index(3) == 0) v[i] = kLongAgo;
+    if (far && rng.uniform_index(4) == 0) v[i] = t - kMaxExactAge - static_cast<std::int64_t>(rng.uniform_index(3));
+  }
+}
+
+bool any_far(const std::int64_t* v, int n, std::int64_t t) {
+  for (int i = 0; i < n; ++i) {
+    if (v[i] != kLongAgo && t - v[i] > kMaxExactAge) return true;
+  }
+  return false;
+}
+
+TEST(ArcStarKernel, SmallCircleEqualsTheWalk) {
+  if (!detail::arc_star_avx512_available()) GTEST_SKIP() << "no AVX-512";
+  Rng rng(21);
+  int exact = 0;
+  for (int trial = 0; trial < 300'000; ++trial) {
+    const std::int64_t t = static_cast<std::int64_t>(rng.uniform_index(1u << 30)) * 4 - (std::int64_t{1} << 31);
+    std::array<std::int64_t, 2 * kSmallCircleSize> w{};
+    random_circle(rng, kSmallCircleSize, t, trial % 50 == 0, w.data());
+    for (int i = 0; i < kSmallCircleSize; ++i) w[static_cast<std::size_t>(i + kSmallCircleSize)] = w[static_cast<std::size_t>(i)];
+    const int size = detail::arc_length_small_avx512(w.data(), t);
+    if (any_far(w.data(), kSmallCircleSize, t)) {
+      ASSERT_EQ(size, -1) << "trial " << trial;
+      continue;
+    }
+    ASSERT_EQ(size, (arc_length_doubled<kSmallCircleSize, 3>(w.data()))) << "trial " << trial;
+    ++exact;
+  }
+  EXPECT_GT(exact, 250'000);
+}
+
+TEST(ArcStarKernel, LargeCircleEqualsTheWalk) {
+  if (!detail::arc_star_avx512_available()) GTEST_SKIP() << "no AVX-512";
+  Rng rng(22);
+  int exact = 0;
+  for (int trial = 0; trial < 300'000; ++trial) {
+    const std::int64_t t = static_cast<std::int64_t>(rng.uniform_index(1u << 30)) * 4 - (std::int64_t{1} << 31);
+    std::array<std::int64_t, 48> w{};
+    random_circle(rng, kLargeCircleSize, t, trial % 50 == 0, w.data());
+    for (int i = 0; i < 28; ++i) w[static_cast<std::size_t>(i + kLargeCircleSize)] = w[static_cast<std::size_t>(i)];
+    const int size = detail::arc_length_large_avx512(w.data(), t);
+    if (any_far(w.data(), kLargeCircleSize, t)) {
+      ASSERT_EQ(size, -1) << "trial " << trial;
+      continue;
+    }
+    ASSERT_EQ(size, (arc_length_doubled<kLargeCircleSize, 4>(w.data()))) << "trial " << trial;
+    ++exact;
+  }
+  EXPECT_GT(exact, 250'000);
+}
+
+TEST(ArcStarKernel, EdgesOfTheExactAgeRange) {
+  if (!detail::arc_star_avx512_available()) GTEST_SKIP() << "no AVX-512";
+  const std::int64_t t = 5'000'000'000;
+  std::array<std::int64_t, 48> w{};
+  // All values at the oldest exact age, one newer: exact. One step older: not exact. kLongAgo: exact.
+  for (const std::int64_t oldest : {t - kMaxExactAge, t - kMaxExactAge - 1, kLongAgo}) {
+    w.fill(oldest);
+    w[3] = w[3 + kSmallCircleSize] = t - 7;
+    w[4] = w[4 + kSmallCircleSize] = t - 7;
+    const bool exact = oldest != t - kMaxExactAge - 1;
+    const int small = detail::arc_length_small_avx512(w.data(), t);
+    if (exact) {
+      EXPECT_EQ(small, (arc_length_doubled<kSmallCircleSize, 3>(w.data())));
+    } else {
+      EXPECT_EQ(small, -1);
+    }
+    w.fill(oldest);
+    for (int i : {5, 6, 7}) w[static_cast<std::size_t>(i)] = w[static_cast<std::size_t>(i + kLargeCircleSize)] = t;
+    const int large = detail::arc_length_large_avx512(w.data(), t);
+    if (exact) {
+      EXPECT_EQ(large, (arc_length_doubled<kLargeCircleSize, 4>(w.data())));
+    } else {
+      EXPECT_EQ(large, -1);
+    }
+  }
+  // Values newer than t (not produced by time-ordered events, still exact within the range).
+  w.fill(t + 1000);
+  w[9] = w[9 + kSmallCircleSize] = t + 5000;
+  EXPECT_EQ(detail::arc_length_small_avx512(w.data(), t), (arc_length_doubled<kSmallCircleSize, 3>(w.data())));
+}
+
+// A random stream with edges sweeping over the sensor (so that corners occur) and noise.
+EventChunk sweep_stream(SensorSize s, std::size_t n, std::int64_t dt_max, std::uint64_t seed) {
+  Rng rng(seed);
+  EventChunk c;
+  std::int64_t t = 1'000'000;
+  for (std::size_t i = 0; i < n; ++i) {
+    t += static_cast<std::int64_t>(rng.uniform_index(static_cast<std::uint32_t>(dt_max)));
+    int x = 0;
+    int y = 0;
+    if (rng.uniform_index(3) == 0) {
+      x = static_cast<int>(rng.uniform_index(static_cast<std::uint32_t>(s.width_px)));
+      y = static_cast<int>(rng.uniform_index(static_cast<std::uint32_t>(s.height_px)));
+    } else {  // a square's corner moving right and down
+      const int offset = static_cast<int>((t / 2000) % 40);
+      const int side = static_cast<int>(rng.uniform_index(20));
+      if (rng.uniform_index(2) == 0) {
+        x = 10 + offset + side;
+        y = 10 + offset;
+      } else {
+        x = 10 + offset;
+        y = 10 + offset + side;
+      }
+    }
+    c.push_back({t, static_cast<std::uint16_t>(x % s.width_px), static_cast<std::uint16_t>(y % s.height_px),
+                 static_cast<std::int8_t>(rng.uniform_index(4) == 0 ? -1 : 1)});
+  }
+  return c;
+}
+
+void expect_same_corners(const EventChunk& chunk, SensorSize s, std::int64_t kappa) {
+  ArcStarDetector vec(s, kappa), scalar(s, kappa);
+  scalar.use_vector_kernels(false);
+  ASSERT_FALSE(scalar.vector_kernels());
+  ASSERT_EQ(vec.vector_kernels(), detail::arc_star_avx512_available());
+  std::vector<std::size_t> a, b, c;
+  vec.process_range(chunk, 0, chunk.size(), [&](std::size_t i) { a.push_back(i); });
+  scalar.process_range(chunk, 0, chunk.size(), [&](std::size_t i) { b.push_back(i); });
+  ArcStarDetector single(s, kappa);
+  for (std::size_t i = 0; i < chunk.size(); ++i) {
+    if (single.process(chunk.t_us[i], chunk.x[i], chunk.y[i], chunk.polarity[i] > 0)) c.push_back(i);
+  }
+  EXPECT_GT(a.size(), 20u);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(a, c);
+  EXPECT_EQ(vec.generation(), scalar.generation());
+}
+
+TEST(ArcStarKernel, ProcessRangeGivesTheCornersOfProcess) {
+  expect_same_corners(sweep_stream({64, 48}, 60'000, 30, 3), {64, 48}, 50'000);
+  // Nanosecond ticks over ~ 10 s: many circle values beyond the exact age range (the walk decides).
+  expect_same_corners(sweep_stream({64, 48}, 60'000, 300'000, 4), {64, 48}, 50'000'000);
+}
+
+TEST(ArcStarKernel, OutOfRangeEventStopsAfterTheEarlierCorners) {
+  const SensorSize s{64, 48};
+  EventChunk chunk = sweep_stream(s, 5'000, 30, 5);
+  const std::size_t bad = 3'000;
+  chunk.x[bad] = 64;
+  for (const bool vector : {true, false}) {
+    ArcStarDetector d(s, 50'000);
+    d.use_vector_kernels(vector);
+    std::vector<std::size_t> corners;
+    EXPECT_THROW(d.process_range(chunk, 0, chunk.size(), [&](std::size_t i) { corners.push_back(i); }), DataError);
+    ArcStarDetector ref(s, 50'000);
+    std::vector<std::size_t> expected;
+    for (std::size_t i = 0; i < bad; ++i) {
+      if (ref.process(chunk.t_us[i], chunk.x[i], chunk.y[i], chunk.polarity[i] > 0)) expected.push_back(i);
+    }
+    EXPECT_EQ(corners, expected);
+    EXPECT_EQ(d.generation(), ref.generation());
+  }
+}
+
+}  // namespace
+}  // namespace esvo::frontend
