@@ -8,6 +8,7 @@
 
 #include "esvo/common/check.hpp"
 #include "esvo/common/error.hpp"
+#include "esvo/io/mvsec_convert.hpp"
 #include "h5_util.hpp"
 
 namespace esvo::io {
@@ -147,15 +148,7 @@ class CameraStream {
 // ---------------------------------------------------------------------------------------------------
 // MVSEC: N x 4 float [x, y, t_s, p].
 
-constexpr double kMaxAbsSeconds = 9.0e12;  // |t| * 1e6 must fit int64
-
-// std::llround (halves away from zero) for finite |v| < 2^63, inline (the libm call showed in the
-// read loop): the truncation and v - truncation are exact in double, so is the comparison with 0.5.
-inline std::int64_t round_half_away(double v) noexcept {
-  const auto t = static_cast<std::int64_t>(v);
-  const double frac = v - static_cast<double>(t);
-  return t + (frac >= 0.5 ? 1 : 0) - (frac <= -0.5 ? 1 : 0);
-}
+constexpr double kMaxAbsSeconds = kMvsecMaxAbsSeconds;
 
 class MvsecCameraFile final : public CameraFile {
  public:
@@ -190,27 +183,16 @@ class MvsecCameraFile final : public CameraFile {
 
   void load(std::uint64_t row0, std::size_t n, Block* out) override {
     h5::read_hyperslab(dset_.get(), H5T_NATIVE_DOUBLE, {row0, 0}, {n, 4}, raw_.data(), path_, name_);
-    const double w = sensor_.width_px;
-    const double h = sensor_.height_px;
-    const double* r = raw_.data();
-    std::int64_t* t_out = out->t.data();
-    std::uint16_t* x_out = out->x.data();
-    std::uint16_t* y_out = out->y.data();
-    std::int8_t* p_out = out->p.data();
-    for (std::size_t k = 0; k < n; ++k, r += 4) {
+    const std::size_t bad = detail::convert_mvsec_rows(raw_.data(), n, sensor_, out->t.data(), out->x.data(),
+                                                       out->y.data(), out->p.data());
+    if (bad < n) [[unlikely]] {
+      const double* r = raw_.data() + 4 * bad;
       const double x = r[0], y = r[1], t = r[2], p = r[3];
-      if (!(x >= 0.0 && x < w && y >= 0.0 && y < h && std::abs(t) < kMaxAbsSeconds && !std::isnan(p))) [[unlikely]] {
-        fail(row0 + k, x, y, t, p);
+      if (!(x >= 0.0 && x < sensor_.width_px && y >= 0.0 && y < sensor_.height_px && std::abs(t) < kMaxAbsSeconds &&
+            !std::isnan(p))) {
+        fail(row0 + bad, x, y, t, p);
       }
-      const auto xi = static_cast<std::uint16_t>(x);
-      const auto yi = static_cast<std::uint16_t>(y);
-      if (xi != x || yi != y) [[unlikely]] {
-        throw DataError(fmt::format("{} row {}: pixel ({}, {}) is not integer-valued", where_, row0 + k, x, y));
-      }
-      t_out[k] = round_half_away(t * 1e6);
-      x_out[k] = xi;
-      y_out[k] = yi;
-      p_out[k] = p > 0.0 ? std::int8_t{1} : std::int8_t{-1};
+      throw DataError(fmt::format("{} row {}: pixel ({}, {}) is not integer-valued", where_, row0 + bad, x, y));
     }
     out->size = n;
   }
