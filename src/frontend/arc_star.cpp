@@ -97,10 +97,9 @@ constexpr std::int64_t kAgeLimit = (std::int64_t{1} << 31) - 1;
   return static_cast<int>(size);
 }
 
-[[ESVO_AVX512_TARGET, gnu::always_inline]] inline int arc_small_avx512(const std::int64_t* v, std::int64_t t) {
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline int arc_small_avx512(__m512i v0, __m512i v1, std::int64_t t) {
   const __m512i tv = _mm512_set1_epi64(t);
   const __m512i lim = _mm512_set1_epi64(kAgeLimit);
-  const __m512i v0 = _mm512_loadu_si512(v), v1 = _mm512_loadu_si512(v + 8);
   const __m512i d0 = _mm512_sub_epi64(tv, v0), d1 = _mm512_sub_epi64(tv, v1);
   if (!ages_exact(v0, d0, 0xFF) || !ages_exact(v1, d1, 0xFF)) [[unlikely]] return -1;
   const __m512i a0 = _mm512_min_epi64(d0, lim), a1 = _mm512_min_epi64(d1, lim);
@@ -238,7 +237,7 @@ bool arc_star_avx512_available() noexcept {
 
 #if ESVO_ARC_AVX512
 [[ESVO_AVX512_TARGET]] int arc_length_small_avx512(const std::int64_t* v, std::int64_t t) noexcept {
-  return arc_small_avx512(v, t);
+  return arc_small_avx512(_mm512_loadu_si512(v), _mm512_loadu_si512(v + 8), t);
 }
 [[ESVO_AVX512_TARGET]] int arc_length_large_avx512(const std::int64_t* w, std::int64_t t) noexcept {
   return arc_large_avx512(w, t);
@@ -320,6 +319,8 @@ std::size_t ArcStarDetector::detect_block_scalar(const EventChunk& chunk, std::s
   const std::int8_t* ps = chunk.polarity.data();
   std::size_t n = 0;
   alignas(64) std::array<std::int64_t, 48> w{};  // a circle (the large one doubled); 40..47 padding
+  static_assert(sizeof(std::ptrdiff_t) == sizeof(long long));
+  const __m512i small0 = _mm512_loadu_si512(small_delta_.data()), small1 = _mm512_loadu_si512(small_delta_.data() + 8);
   for (std::size_t i = begin; i < end; ++i) {
     if (i + kPrefetchDistance < prefetch_end) {
       const std::size_t a = i + kPrefetchDistance;
@@ -335,10 +336,9 @@ std::size_t ArcStarDetector::detect_block_scalar(const EventChunk& chunk, std::s
     const bool positive = ps[i] > 0;
     if (!update(t, x, y, positive) || near_border(x, y)) continue;
     const std::int64_t* ref = t_ref_[positive ? 1 : 0].data() + flat(x, y);
-    for (std::size_t k = 0; k < kSmallCircleSize; ++k) w[k] = ref[small_delta_[k]];
-    int size = arc_small_avx512(w.data(), t);
+    int size = arc_small_avx512(_mm512_i64gather_epi64(small0, ref, 8), _mm512_i64gather_epi64(small1, ref, 8), t);
     if (size < 0) [[unlikely]] {
-      for (std::size_t k = 0; k < kSmallCircleSize; ++k) w[k + kSmallCircleSize] = w[k];
+      for (std::size_t k = 0; k < kSmallCircleSize; ++k) w[k] = w[k + kSmallCircleSize] = ref[small_delta_[k]];
       size = arc_length_doubled<kSmallCircleSize, 3>(w.data());
     }
     if (!arc_length_passes(size, kSmallCircleSize, 3, 6)) continue;
