@@ -247,6 +247,9 @@ class DsecCameraFile final : public CameraFile {
                                   s.dims[0], rows_));
       }
       if (i == 1) xy_direct_ = xy_direct_ && !s.is_signed && s.type_size <= 2;
+      // The official files: t uint32, p uint8. Read as such (no HDF5 conversion pass) and widen here.
+      if (i == 2) t_u32_ = !s.is_signed && s.type_size == 4;
+      if (i == 3) p_u8_ = !s.is_signed && s.type_size == 1;
       h5::require_filters(d.get(), path_, kNames[i]);
       chunk = std::max(chunk, h5::chunk_rows(d.get()));
       max_type = std::max(max_type, s.type_size);
@@ -288,6 +291,7 @@ class DsecCameraFile final : public CameraFile {
       }
     }
     if (!xy_direct_) scratch_.resize(block_rows_);
+    if (t_u32_) t_scratch_.resize(block_rows_);
   }
 
   std::uint64_t rows() const noexcept override { return rows_; }
@@ -315,17 +319,30 @@ class DsecCameraFile final : public CameraFile {
   }
 
   void load(std::uint64_t row0, std::size_t n, Block* out) override {
-    h5::read_hyperslab(t_.get(), H5T_NATIVE_INT64, {row0}, {n}, out->t.data(), path_, "/events/t");
-    h5::read_hyperslab(p_.get(), H5T_NATIVE_INT8, {row0}, {n}, out->p.data(), path_, "/events/p");
-    load_xy(x_.get(), "/events/x", row0, n, out->x.data(), sensor_.width_px);
-    load_xy(y_.get(), "/events/y", row0, n, out->y.data(), sensor_.height_px);
     std::int64_t* t = out->t.data();
     std::int8_t* p = out->p.data();
     const std::int64_t off = t_offset_us_;
-    for (std::size_t k = 0; k < n; ++k) {
-      t[k] += off;
-      p[k] = p[k] > 0 ? std::int8_t{1} : std::int8_t{-1};
+    if (t_u32_) {
+      h5::read_hyperslab(t_.get(), H5T_NATIVE_UINT32, {row0}, {n}, t_scratch_.data(), path_, "/events/t");
+      const std::uint32_t* u = t_scratch_.data();
+      for (std::size_t k = 0; k < n; ++k) t[k] = static_cast<std::int64_t>(u[k]) + off;
+    } else {
+      h5::read_hyperslab(t_.get(), H5T_NATIVE_INT64, {row0}, {n}, t, path_, "/events/t");
+      for (std::size_t k = 0; k < n; ++k) t[k] += off;
     }
+    if (p_u8_) {
+      // uint8 read into the int8 column, then the sign test on the unsigned value (what the saturating
+      // uint8 -> int8 conversion of HDF5 kept: 0 -> -1, 1..255 -> +1).
+      h5::read_hyperslab(p_.get(), H5T_NATIVE_UINT8, {row0}, {n}, p, path_, "/events/p");
+      for (std::size_t k = 0; k < n; ++k) {
+        p[k] = static_cast<std::uint8_t>(p[k]) > 0 ? std::int8_t{1} : std::int8_t{-1};
+      }
+    } else {
+      h5::read_hyperslab(p_.get(), H5T_NATIVE_INT8, {row0}, {n}, p, path_, "/events/p");
+      for (std::size_t k = 0; k < n; ++k) p[k] = p[k] > 0 ? std::int8_t{1} : std::int8_t{-1};
+    }
+    load_xy(x_.get(), "/events/x", row0, n, out->x.data(), sensor_.width_px);
+    load_xy(y_.get(), "/events/y", row0, n, out->y.data(), sensor_.height_px);
     out->size = n;
   }
 
@@ -364,6 +381,9 @@ class DsecCameraFile final : public CameraFile {
   std::uint64_t rows_ = 0;
   std::size_t block_rows_ = 0;
   bool xy_direct_ = false;
+  bool t_u32_ = false;  // /events/t is uint32 (read without conversion into t_scratch_)
+  bool p_u8_ = false;   // /events/p is uint8
+  std::vector<std::uint32_t> t_scratch_;
   std::int64_t t_offset_us_ = 0;
   std::vector<std::int64_t> ms_to_idx_;
   std::vector<std::int64_t> scratch_;
