@@ -142,16 +142,40 @@ constexpr std::int64_t kAgeLimit = (std::int64_t{1} << 31) - 1;
   return accept_chain(keys, ages, 3, kSmallCircleSize);
 }
 
-[[ESVO_AVX512_TARGET, gnu::always_inline]] inline __m512i age_lanes(const std::int64_t* p, __m512i tv, __m512i lim) {
-  return _mm512_min_epi64(_mm512_sub_epi64(tv, _mm512_loadu_si512(p)), lim);
+// The 8 values ref[d[0..7]] in one register from scalar loads (which forward from the map stores still
+// in flight; a gather or a vector load of a stored copy would wait for them to reach the cache).
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline __m512i load8(const std::int64_t* ref, const std::ptrdiff_t* d) {
+  const __m128i a = _mm_insert_epi64(_mm_cvtsi64_si128(ref[d[0]]), ref[d[1]], 1);
+  const __m128i b = _mm_insert_epi64(_mm_cvtsi64_si128(ref[d[2]]), ref[d[3]], 1);
+  const __m128i c = _mm_insert_epi64(_mm_cvtsi64_si128(ref[d[4]]), ref[d[5]], 1);
+  const __m128i e = _mm_insert_epi64(_mm_cvtsi64_si128(ref[d[6]]), ref[d[7]], 1);
+  const __m256i lo = _mm256_inserti128_si256(_mm256_castsi128_si256(a), b, 1);
+  const __m256i hi = _mm256_inserti128_si256(_mm256_castsi128_si256(c), e, 1);
+  return _mm512_inserti64x4(_mm512_castsi256_si512(lo), hi, 1);
+}
+
+// The 4 values ref[d[0..3]] in lanes 0..3 (lanes 4..7 zero).
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline __m512i load4(const std::int64_t* ref, const std::ptrdiff_t* d) {
+  const __m128i a = _mm_insert_epi64(_mm_cvtsi64_si128(ref[d[0]]), ref[d[1]], 1);
+  const __m128i b = _mm_insert_epi64(_mm_cvtsi64_si128(ref[d[2]]), ref[d[3]], 1);
+  return _mm512_zextsi256_si512(_mm256_inserti128_si256(_mm256_castsi128_si256(a), b, 1));
+}
+
+// Lanes l = 0..7 of the 20-lane circle (a0, a1, a2 lanes 0..3) at (first + l) mod 20, first < 40.
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline __m512i rotate20(__m512i a0, __m512i a1, __m512i a2, int first) {
+  __m512i idx = _mm512_add_epi64(_mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0), _mm512_set1_epi64(first));
+  const __m512i twenty = _mm512_set1_epi64(20);
+  idx = _mm512_mask_sub_epi64(idx, _mm512_cmpge_epi64_mask(idx, twenty), idx, twenty);
+  idx = _mm512_mask_sub_epi64(idx, _mm512_cmpge_epi64_mask(idx, twenty), idx, twenty);
+  const __m512i lo = _mm512_permutex2var_epi64(a0, idx, a1);
+  return _mm512_mask_permutexvar_epi64(lo, _mm512_cmpge_epi64_mask(idx, _mm512_set1_epi64(16)), idx, a2);
 }
 
 // 20 lanes in three registers (lanes 20..23 unused) and a 32-lane bitonic merge (lanes 20..31 padded
 // with INT64_MIN, which keeps the sequence bitonic and sorts them first: steps = sorted lanes 12..31).
-[[ESVO_AVX512_TARGET, gnu::always_inline]] inline int arc_large_avx512(const std::int64_t* w, std::int64_t t) {
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline int arc_large_avx512(__m512i v0, __m512i v1, __m512i v2, std::int64_t t) {
   const __m512i tv = _mm512_set1_epi64(t);
   const __m512i lim = _mm512_set1_epi64(kAgeLimit);
-  const __m512i v0 = _mm512_loadu_si512(w), v1 = _mm512_loadu_si512(w + 8), v2 = _mm512_loadu_si512(w + 16);
   const __m512i d0 = _mm512_sub_epi64(tv, v0), d1 = _mm512_sub_epi64(tv, v1), d2 = _mm512_sub_epi64(tv, v2);
   if (!ages_exact(v0, d0, 0xFF) || !ages_exact(v1, d1, 0xFF) || !ages_exact(v2, d2, 0x0F)) [[unlikely]] return -1;
   const __m512i a0 = _mm512_min_epi64(d0, lim), a1 = _mm512_min_epi64(d1, lim);
@@ -159,10 +183,11 @@ constexpr std::int64_t kAgeLimit = (std::int64_t{1} << 31) - 1;
   const __m512i mn = all_min(_mm512_min_epi64(_mm512_min_epi64(a0, a1), a2));
   const int k = __builtin_ctz(lanes_of(_mm512_cmpeq_epi64_mask(a0, mn), 0) | lanes_of(_mm512_cmpeq_epi64_mask(a1, mn), 8) |
                               lanes_of(_mm512_mask_cmpeq_epi64_mask(0x0F, a2, mn), 16));
-  // Rotation through the doubled circle in memory.
+  // Rotation: lane l <- (k + l) mod 20, from a0/a1 (indices < 16) or a2 (16..19).
   const __m512i nil = _mm512_set1_epi64(std::numeric_limits<std::int64_t>::min());
-  const __m512i r0 = age_lanes(w + k, tv, lim), r1 = age_lanes(w + k + 8, tv, lim);
-  const __m512i r2 = _mm512_mask_mov_epi64(nil, 0x0F, age_lanes(w + k + 16, tv, lim));
+  const __m512i r0 = rotate20(a0, a1, a2, k);
+  const __m512i r1 = rotate20(a0, a1, a2, k + 8);
+  const __m512i r2 = _mm512_mask_mov_epi64(nil, 0x0F, rotate20(a0, a1, a2, k + 16));
   const __m512i seven = _mm512_set1_epi64(7), zero = _mm512_setzero_si512();
   const __m512i p0 = prefix_max8(r0);
   const __m512i p1 = _mm512_max_epi64(prefix_max8(r1), _mm512_permutexvar_epi64(seven, p0));
@@ -240,7 +265,7 @@ bool arc_star_avx512_available() noexcept {
   return arc_small_avx512(_mm512_loadu_si512(v), _mm512_loadu_si512(v + 8), t);
 }
 [[ESVO_AVX512_TARGET]] int arc_length_large_avx512(const std::int64_t* w, std::int64_t t) noexcept {
-  return arc_large_avx512(w, t);
+  return arc_large_avx512(_mm512_loadu_si512(w), _mm512_loadu_si512(w + 8), _mm512_maskz_loadu_epi64(0x0F, w + 16), t);
 }
 #else
 int arc_length_small_avx512(const std::int64_t*, std::int64_t) noexcept { return -1; }
@@ -318,9 +343,7 @@ std::size_t ArcStarDetector::detect_block_scalar(const EventChunk& chunk, std::s
   const std::uint16_t* ys = chunk.y.data();
   const std::int8_t* ps = chunk.polarity.data();
   std::size_t n = 0;
-  alignas(64) std::array<std::int64_t, 48> w{};  // a circle (the large one doubled); 40..47 padding
-  static_assert(sizeof(std::ptrdiff_t) == sizeof(long long));
-  const __m512i small0 = _mm512_loadu_si512(small_delta_.data()), small1 = _mm512_loadu_si512(small_delta_.data() + 8);
+  alignas(64) std::array<std::int64_t, 2 * kLargeCircleSize> w{};  // a circle, doubled (for the walk)
   for (std::size_t i = begin; i < end; ++i) {
     if (i + kPrefetchDistance < prefetch_end) {
       const std::size_t a = i + kPrefetchDistance;
@@ -336,19 +359,18 @@ std::size_t ArcStarDetector::detect_block_scalar(const EventChunk& chunk, std::s
     const bool positive = ps[i] > 0;
     if (!update(t, x, y, positive) || near_border(x, y)) continue;
     const std::int64_t* ref = t_ref_[positive ? 1 : 0].data() + flat(x, y);
-    int size = arc_small_avx512(_mm512_i64gather_epi64(small0, ref, 8), _mm512_i64gather_epi64(small1, ref, 8), t);
+    int size = arc_small_avx512(load8(ref, small_delta_.data()), load8(ref, small_delta_.data() + 8), t);
     if (size < 0) [[unlikely]] {
       for (std::size_t k = 0; k < kSmallCircleSize; ++k) w[k] = w[k + kSmallCircleSize] = ref[small_delta_[k]];
       size = arc_length_doubled<kSmallCircleSize, 3>(w.data());
     }
     if (!arc_length_passes(size, kSmallCircleSize, 3, 6)) continue;
-    for (std::size_t k = 0; k < kLargeCircleSize; ++k) {
-      const std::int64_t value = ref[large_delta_[k]];
-      w[k] = value;
-      w[k + kLargeCircleSize] = value;
+    size = arc_large_avx512(load8(ref, large_delta_.data()), load8(ref, large_delta_.data() + 8),
+                            load4(ref, large_delta_.data() + 16), t);
+    if (size < 0) [[unlikely]] {
+      for (std::size_t k = 0; k < kLargeCircleSize; ++k) w[k] = w[k + kLargeCircleSize] = ref[large_delta_[k]];
+      size = arc_length_doubled<kLargeCircleSize, 4>(w.data());
     }
-    size = arc_large_avx512(w.data(), t);
-    if (size < 0) [[unlikely]] size = arc_length_doubled<kLargeCircleSize, 4>(w.data());
     if (arc_length_passes(size, kLargeCircleSize, 4, 8)) corners[n++] = i;
   }
   *done = end;

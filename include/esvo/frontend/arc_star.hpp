@@ -308,9 +308,9 @@ namespace detail {
 // Whether this CPU runs them (AVX-512F/DQ/VL/BW).
 [[nodiscard]] bool arc_star_avx512_available() noexcept;
 // The arc length on the small circle (16 values in circle order, m = 3) / the large circle (20 values
-// in circle order doubled, w[i] == w[i + 20], 48 readable values, m = 4) of an event at time t (all
-// values <= t + 2^31 - 2). Returns -1 instead when the kernel cannot be exact: a value older than
-// t - (2^31 - 2) ticks that is not kLongAgo (the caller then uses arc_length_doubled()).
+// in circle order, m = 4) of an event at time t. Returns -1 instead when the kernel cannot be exact:
+// a value that is not kLongAgo and lies more than 2^31 - 2 ticks before t (or after it); the caller
+// then uses arc_length_doubled().
 // Only callable if arc_star_avx512_available().
 [[nodiscard]] int arc_length_small_avx512(const std::int64_t* v, std::int64_t t) noexcept;
 [[nodiscard]] int arc_length_large_avx512(const std::int64_t* w, std::int64_t t) noexcept;
