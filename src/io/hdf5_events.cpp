@@ -8,6 +8,7 @@
 
 #include "esvo/common/check.hpp"
 #include "esvo/common/error.hpp"
+#include "esvo/io/mvsec_convert.hpp"
 #include "h5_util.hpp"
 
 namespace esvo::io {
@@ -147,15 +148,7 @@ class CameraStream {
 // ---------------------------------------------------------------------------------------------------
 // MVSEC: N x 4 float [x, y, t_s, p].
 
-constexpr double kMaxAbsSeconds = 9.0e12;  // |t| * 1e6 must fit int64
-
-// std::llround (halves away from zero) for finite |v| < 2^63, inline (the libm call showed in the
-// read loop): the truncation and v - truncation are exact in double, so is the comparison with 0.5.
-inline std::int64_t round_half_away(double v) noexcept {
-  const auto t = static_cast<std::int64_t>(v);
-  const double frac = v - static_cast<double>(t);
-  return t + (frac >= 0.5 ? 1 : 0) - (frac <= -0.5 ? 1 : 0);
-}
+constexpr double kMaxAbsSeconds = kMvsecMaxAbsSeconds;
 
 class MvsecCameraFile final : public CameraFile {
  public:
@@ -190,27 +183,16 @@ class MvsecCameraFile final : public CameraFile {
 
   void load(std::uint64_t row0, std::size_t n, Block* out) override {
     h5::read_hyperslab(dset_.get(), H5T_NATIVE_DOUBLE, {row0, 0}, {n, 4}, raw_.data(), path_, name_);
-    const double w = sensor_.width_px;
-    const double h = sensor_.height_px;
-    const double* r = raw_.data();
-    std::int64_t* t_out = out->t.data();
-    std::uint16_t* x_out = out->x.data();
-    std::uint16_t* y_out = out->y.data();
-    std::int8_t* p_out = out->p.data();
-    for (std::size_t k = 0; k < n; ++k, r += 4) {
+    const std::size_t bad = detail::convert_mvsec_rows(raw_.data(), n, sensor_, out->t.data(), out->x.data(),
+                                                       out->y.data(), out->p.data());
+    if (bad < n) [[unlikely]] {
+      const double* r = raw_.data() + 4 * bad;
       const double x = r[0], y = r[1], t = r[2], p = r[3];
-      if (!(x >= 0.0 && x < w && y >= 0.0 && y < h && std::abs(t) < kMaxAbsSeconds && !std::isnan(p))) [[unlikely]] {
-        fail(row0 + k, x, y, t, p);
+      if (!(x >= 0.0 && x < sensor_.width_px && y >= 0.0 && y < sensor_.height_px && std::abs(t) < kMaxAbsSeconds &&
+            !std::isnan(p))) {
+        fail(row0 + bad, x, y, t, p);
       }
-      const auto xi = static_cast<std::uint16_t>(x);
-      const auto yi = static_cast<std::uint16_t>(y);
-      if (xi != x || yi != y) [[unlikely]] {
-        throw DataError(fmt::format("{} row {}: pixel ({}, {}) is not integer-valued", where_, row0 + k, x, y));
-      }
-      t_out[k] = round_half_away(t * 1e6);
-      x_out[k] = xi;
-      y_out[k] = yi;
-      p_out[k] = p > 0.0 ? std::int8_t{1} : std::int8_t{-1};
+      throw DataError(fmt::format("{} row {}: pixel ({}, {}) is not integer-valued", where_, row0 + bad, x, y));
     }
     out->size = n;
   }
@@ -265,6 +247,9 @@ class DsecCameraFile final : public CameraFile {
                                   s.dims[0], rows_));
       }
       if (i == 1) xy_direct_ = xy_direct_ && !s.is_signed && s.type_size <= 2;
+      // The official files: t uint32, p uint8. Read as such (no HDF5 conversion pass) and widen here.
+      if (i == 2) t_u32_ = !s.is_signed && s.type_size == 4;
+      if (i == 3) p_u8_ = !s.is_signed && s.type_size == 1;
       h5::require_filters(d.get(), path_, kNames[i]);
       chunk = std::max(chunk, h5::chunk_rows(d.get()));
       max_type = std::max(max_type, s.type_size);
@@ -306,6 +291,7 @@ class DsecCameraFile final : public CameraFile {
       }
     }
     if (!xy_direct_) scratch_.resize(block_rows_);
+    if (t_u32_) t_scratch_.resize(block_rows_);
   }
 
   std::uint64_t rows() const noexcept override { return rows_; }
@@ -333,17 +319,30 @@ class DsecCameraFile final : public CameraFile {
   }
 
   void load(std::uint64_t row0, std::size_t n, Block* out) override {
-    h5::read_hyperslab(t_.get(), H5T_NATIVE_INT64, {row0}, {n}, out->t.data(), path_, "/events/t");
-    h5::read_hyperslab(p_.get(), H5T_NATIVE_INT8, {row0}, {n}, out->p.data(), path_, "/events/p");
-    load_xy(x_.get(), "/events/x", row0, n, out->x.data(), sensor_.width_px);
-    load_xy(y_.get(), "/events/y", row0, n, out->y.data(), sensor_.height_px);
     std::int64_t* t = out->t.data();
     std::int8_t* p = out->p.data();
     const std::int64_t off = t_offset_us_;
-    for (std::size_t k = 0; k < n; ++k) {
-      t[k] += off;
-      p[k] = p[k] > 0 ? std::int8_t{1} : std::int8_t{-1};
+    if (t_u32_) {
+      h5::read_hyperslab(t_.get(), H5T_NATIVE_UINT32, {row0}, {n}, t_scratch_.data(), path_, "/events/t");
+      const std::uint32_t* u = t_scratch_.data();
+      for (std::size_t k = 0; k < n; ++k) t[k] = static_cast<std::int64_t>(u[k]) + off;
+    } else {
+      h5::read_hyperslab(t_.get(), H5T_NATIVE_INT64, {row0}, {n}, t, path_, "/events/t");
+      for (std::size_t k = 0; k < n; ++k) t[k] += off;
     }
+    if (p_u8_) {
+      // uint8 read into the int8 column, then the sign test on the unsigned value (what the saturating
+      // uint8 -> int8 conversion of HDF5 kept: 0 -> -1, 1..255 -> +1).
+      h5::read_hyperslab(p_.get(), H5T_NATIVE_UINT8, {row0}, {n}, p, path_, "/events/p");
+      for (std::size_t k = 0; k < n; ++k) {
+        p[k] = static_cast<std::uint8_t>(p[k]) > 0 ? std::int8_t{1} : std::int8_t{-1};
+      }
+    } else {
+      h5::read_hyperslab(p_.get(), H5T_NATIVE_INT8, {row0}, {n}, p, path_, "/events/p");
+      for (std::size_t k = 0; k < n; ++k) p[k] = p[k] > 0 ? std::int8_t{1} : std::int8_t{-1};
+    }
+    load_xy(x_.get(), "/events/x", row0, n, out->x.data(), sensor_.width_px);
+    load_xy(y_.get(), "/events/y", row0, n, out->y.data(), sensor_.height_px);
     out->size = n;
   }
 
@@ -382,6 +381,9 @@ class DsecCameraFile final : public CameraFile {
   std::uint64_t rows_ = 0;
   std::size_t block_rows_ = 0;
   bool xy_direct_ = false;
+  bool t_u32_ = false;  // /events/t is uint32 (read without conversion into t_scratch_)
+  bool p_u8_ = false;   // /events/p is uint8
+  std::vector<std::uint32_t> t_scratch_;
   std::int64_t t_offset_us_ = 0;
   std::vector<std::int64_t> ms_to_idx_;
   std::vector<std::int64_t> scratch_;
