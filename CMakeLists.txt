@@ -44,7 +44,8 @@ configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/common/version.cpp.in
 # Compiler flags (never fast-math, never -march=native: results must not depend on the machine)
 # -Wno-array-bounds: GCC 12 reports false positives inside libstdc++ maps used by nlohmann-json at -O2
 # (GCC bug 107138); real out-of-bounds accesses are caught by the ESVO_SANITIZE build.
-set(ESVO_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wno-array-bounds)
+# -Wno-psabi: GCC notes that vector-typed parameters changed ABI in GCC 4.6; ours are internal helpers.
+set(ESVO_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wno-array-bounds -Wno-psabi)
 if(ESVO_WERROR)
   list(APPEND ESVO_WARNINGS -Werror)
 endif()
