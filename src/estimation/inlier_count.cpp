@@ -7,10 +7,6 @@
 
 #include "esvo/estimation/small_solve.hpp"
 
-// The kernel's helpers take and return 64-byte vectors by value; they are always inlined, so the
-// (pre-AVX-512) calling convention GCC warns about never applies.
-#pragma GCC diagnostic ignored "-Wpsabi"
-
 namespace esvo::estimation {
 
 void StereoPointsSoA::assign(std::span<const StereoPoint> points) {
@@ -30,25 +26,8 @@ void StereoPointsSoA::assign(std::span<const StereoPoint> points) {
 
 namespace {
 
-#pragma GCC push_options
-#pragma GCC target("arch=x86-64-v4")
-#define ESVO_LANES_X86_64_V4 1  // (GCC does not define __AVX512*__ under the pragma)
-namespace v4 {
-#include "inlier_count_lanes.inc"
-}  // namespace v4
-#pragma GCC pop_options
-#undef ESVO_LANES_X86_64_V4
-#define ESVO_LANES_X86_64_V4 0
-#pragma GCC push_options
-#pragma GCC target("arch=x86-64-v3")
-namespace v3 {
-#include "inlier_count_lanes.inc"
-}  // namespace v3
-#pragma GCC pop_options
-namespace baseline {
-#include "inlier_count_lanes.inc"
-}  // namespace baseline
-#undef ESVO_LANES_X86_64_V4
+#define ESVO_LANES_KERNEL "inlier_count_lanes.inc"
+#include "lanes_isa.inc"
 
 }  // namespace
 

@@ -5,28 +5,11 @@
 
 #include "esvo/estimation/small_solve.hpp"
 
-// The helpers below take and return 64-byte vectors by value; they are always inlined, so the
-// (pre-AVX-512) calling convention GCC warns about never applies.
-#pragma GCC diagnostic ignored "-Wpsabi"
-
 namespace esvo::estimation {
 namespace {
 
-#pragma GCC push_options
-#pragma GCC target("arch=x86-64-v4")
-namespace v4 {
-#include "joint_lanes.inc"
-}  // namespace v4
-#pragma GCC pop_options
-#pragma GCC push_options
-#pragma GCC target("arch=x86-64-v3")
-namespace v3 {
-#include "joint_lanes.inc"
-}  // namespace v3
-#pragma GCC pop_options
-namespace baseline {
-#include "joint_lanes.inc"
-}  // namespace baseline
+#define ESVO_LANES_KERNEL "joint_lanes.inc"
+#include "lanes_isa.inc"
 
 }  // namespace
 
