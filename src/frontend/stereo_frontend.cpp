@@ -83,6 +83,9 @@ std::uint32_t StereoFrontend::select_features(Camera& c, std::int64_t lo, std::i
 std::uint32_t StereoFrontend::finish_reference() {
   if (reference_pending_) {
     reference_pending_ = false;
+    // The frame's features, selected now (at the maps and time of its make_frame: process() calls
+    // this before the maps change), then their stereo matches.
+    select_features(left_, pending_lo_, reference_t_us_, /*bucketing=*/true, &left_features_);
     prev_.clear();
     for (std::size_t i = 0; i < left_features_.size(); ++i) {
       std::optional<StereoFeature> m = match_dense_row(left_features_[i], static_cast<std::uint32_t>(i), right_.surface,
@@ -90,8 +93,27 @@ std::uint32_t StereoFrontend::finish_reference() {
                                                        &scratch_);
       if (m) prev_.push_back(*m);
     }
+    forget_corners_before(pending_keep_from_);
   }
   return static_cast<std::uint32_t>(prev_.size());
+}
+
+std::uint32_t StereoFrontend::count_corners(const Camera& c, std::int64_t lo, std::int64_t t_us) noexcept {
+  std::uint32_t n = 0;
+  for (std::size_t k = c.corners.size(); k-- > 0;) {
+    if (c.corners[k].t_us >= t_us) continue;
+    if (c.corners[k].t_us < lo) break;
+    ++n;
+  }
+  return n;
+}
+
+void StereoFrontend::forget_corners_before(std::int64_t keep_from) noexcept {
+  for (Camera* c : {&left_, &right_}) {
+    std::size_t n = 0;
+    while (n < c->corners.size() && c->corners[n].t_us < keep_from) ++n;
+    c->corners.erase(c->corners.begin(), c->corners.begin() + static_cast<std::ptrdiff_t>(n));
+  }
 }
 
 FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T_cur_prev) {
@@ -104,19 +126,24 @@ FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T
   } else if (have_frame_) {
     lo = last_frame_us_;
   }
-  result.stats.corners_left = select_features(left_, lo, t_us, /*bucketing=*/true, &left_features_);
-  result.stats.features_left = static_cast<std::uint32_t>(left_features_.size());
+  // This frame's stereo features become the next reference unless the caller retains the old one
+  // (keyframe tracking: most frames). Dense temporal tracking reads neither the frame's features nor
+  // their stereo matches, so with dense row stereo both are made only once the frame is known to
+  // become the reference (finish_reference(), at the same maps and time); circular_match needs them now.
+  const bool lazy = config_.stereo.mode == StereoMode::DenseRow && config_.temporal.mode == TemporalMode::Dense;
+  const std::int64_t keep_from = window > 0 ? t_us - window : t_us;  // no later frame selects older corners
+  if (lazy) {
+    result.stats.corners_left = count_corners(left_, lo, t_us);
+  } else {
+    result.stats.corners_left = select_features(left_, lo, t_us, /*bucketing=*/true, &left_features_);
+    result.stats.features_left = static_cast<std::uint32_t>(left_features_.size());
+  }
   if (config_.stereo.mode == StereoMode::Corners) {
     result.stats.corners_right = select_features(right_, lo, t_us, /*bucketing=*/false, &right_features_);
   } else {
     right_features_.clear();  // dense row stereo: no right corners are detected (corners_right = 0)
   }
 
-  // This frame's stereo features become the next reference unless the caller retains the old one
-  // (keyframe tracking: most frames). Dense temporal tracking does not read them in this frame, so
-  // with dense row stereo they are matched only once the frame is known to become the reference
-  // (finish_reference(), at the same maps and time); circular_match needs them now.
-  const bool lazy = config_.stereo.mode == StereoMode::DenseRow && config_.temporal.mode == TemporalMode::Dense;
   cur_.clear();
   if (!lazy) {
     for (std::size_t i = 0; i < left_features_.size(); ++i) {
@@ -146,21 +173,19 @@ FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T
   can_retain_ = have_prev_;
   result.stats.reference_deferred = lazy;
   if (lazy) {
-    reference_pending_ = true;  // prev_ (the old reference) is replaced by finish_reference()
+    // prev_ (the old reference) is replaced by finish_reference(); the corners of this frame's
+    // window are kept until then (or until retain_reference() drops the frame).
+    reference_pending_ = true;
     reference_t_us_ = t_us;
+    pending_lo_ = lo;
+    pending_keep_from_ = keep_from;
   } else {
     std::swap(prev_, cur_);
+    forget_corners_before(keep_from);
   }
   have_prev_ = true;
   have_frame_ = true;
   last_frame_us_ = t_us;
-  // Forget the corners no later frame can select.
-  const std::int64_t keep_from = window > 0 ? t_us - window : t_us;
-  for (Camera* c : {&left_, &right_}) {
-    std::size_t n = 0;
-    while (n < c->corners.size() && c->corners[n].t_us < keep_from) ++n;
-    c->corners.erase(c->corners.begin(), c->corners.begin() + static_cast<std::ptrdiff_t>(n));
-  }
   return result;
 }
 
@@ -169,6 +194,7 @@ bool StereoFrontend::retain_reference() noexcept {
   can_retain_ = false;
   if (reference_pending_) {
     reference_pending_ = false;  // the frame is dropped; prev_ still holds the old reference
+    forget_corners_before(pending_keep_from_);
   } else {
     std::swap(prev_, cur_);
   }

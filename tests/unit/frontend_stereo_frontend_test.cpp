@@ -58,6 +58,7 @@ EventChunk stream(const Pattern& p, int sx, int sy, int dx, std::int64_t t0) {
 struct StreamRun {
   std::vector<FrameResult> frames;
   std::vector<StereoFeature> first_stereo;
+  std::size_t first_features = 0;  // the first frame's left features (selected by then if deferred)
 };
 
 // Frame k: the pattern shifted by k * (3, 2) px, events in [k * 100 ms, k * 100 ms + 40 ms).
@@ -76,7 +77,10 @@ StreamRun run_frames(int frames, const FrontendConfig& cfg, std::size_t max_chun
       fe.process(CameraId::Right, right, b, std::min(right.size(), b + step));
     }
     run.frames.push_back(fe.make_frame(t0 + 40'100, nullptr));
-    if (k == 0) run.first_stereo = fe.previous_features();
+    if (k == 0) {
+      run.first_stereo = fe.previous_features();
+      run.first_features = fe.current_left_features().size();
+    }
     EXPECT_LE(fe.buffered_corners(CameraId::Left), static_cast<std::size_t>(cfg.features.max_buffered_corners));
   }
   return run;
@@ -89,10 +93,12 @@ TEST(StereoFrontend, StereoMatchesAtTheKnownDisparity) {
     const StreamRun run = run_frames(1, cfg);
     const FrameStats& s = run.frames[0].stats;
     EXPECT_GT(s.corners_left, 50u);
-    EXPECT_GT(s.features_left, 30u);
-    EXPECT_LE(s.features_left, s.corners_left);
-    // Dense row stereo with dense tracking matches a frame's features only once it is the reference.
+    // Dense row stereo with dense tracking selects and matches a frame's features only once it is
+    // the reference.
     EXPECT_EQ(s.reference_deferred, mode == StereoMode::DenseRow);
+    EXPECT_EQ(s.features_left, s.reference_deferred ? 0u : run.first_features);
+    EXPECT_GT(run.first_features, 30u);
+    EXPECT_LE(run.first_features, s.corners_left);
     EXPECT_EQ(s.stereo_matches, s.reference_deferred ? 0u : static_cast<std::uint32_t>(run.first_stereo.size()));
     ASSERT_GT(run.first_stereo.size(), 20u) << "mode " << static_cast<int>(mode);
     int good = 0;
@@ -151,8 +157,8 @@ TEST(StereoFrontend, BucketingCapsFeaturesPerBucket) {
   cfg.features.max_per_bucket = 2;
   const StreamRun run = run_frames(1, cfg);
   // 160 x 120 in 40 px buckets: 4 x 3 buckets, at most 2 each.
-  EXPECT_LE(run.frames[0].stats.features_left, 24u);
-  EXPECT_GT(run.frames[0].stats.features_left, 12u);
+  EXPECT_LE(run.first_features, 24u);
+  EXPECT_GT(run.first_features, 12u);
 }
 
 TEST(StereoFrontend, CornerBufferIsCapped) {
@@ -184,6 +190,9 @@ TEST(StereoFrontend, DeferredReferenceDoesNotDependOnWhenItIsFinished) {
     const std::uint32_t reference_stereo = eager.finish_reference();
     EXPECT_GT(reference_stereo, 20u);
     EXPECT_EQ(eager.finish_reference(), reference_stereo);  // once only
+    // The frame's corners are kept for the deferred selection, then dropped (no later frame selects them).
+    EXPECT_GT(lazy.buffered_corners(CameraId::Left), 0u);
+    EXPECT_EQ(eager.buffered_corners(CameraId::Left), 0u);
     ASSERT_EQ(frames[0].quads.size(), frames[1].quads.size()) << k;
     for (std::size_t i = 0; i < frames[0].quads.size(); ++i) {
       EXPECT_EQ(frames[0].quads[i].cur_left, frames[1].quads[i].cur_left);
@@ -219,6 +228,7 @@ TEST(StereoFrontend, RetainedReferenceSpansTwoFrames) {
     }
     if (k == 1) {
       EXPECT_TRUE(fe.retain_reference());
+      EXPECT_EQ(fe.buffered_corners(CameraId::Left), 0u);  // the dropped frame's corners go with it
     }
   }
   const auto& quads = frames[2].quads;

@@ -22,9 +22,10 @@ namespace esvo::frontend {
 // corners_left / corners_right: the Arc* corners of each camera in the frame's corner window. With
 // stereo.mode = dense_row the right camera's Arc* test is not run (its corners are never used; its
 // event maps are updated all the same), so corners_right is 0 there.
-// stereo_matches: the frame's left features with a stereo match; with reference_deferred (dense row
-// stereo and dense temporal tracking) they are matched only if the frame becomes the reference
-// (StereoFrontend::finish_reference() returns the number), and stereo_matches is 0.
+// features_left / stereo_matches: the frame's left features and those with a stereo match; with
+// reference_deferred (dense row stereo and dense temporal tracking) the features are selected and
+// matched only if the frame becomes the reference (StereoFrontend::finish_reference() returns the
+// number of matches, current_left_features() then holds the features), and both are 0 here.
 // tracked_stereo_matches: dense temporal tracking, the tracked left positions with a stereo match.
 struct FrameStats {
   std::uint32_t corners_left = 0, corners_right = 0, features_left = 0, stereo_matches = 0,
@@ -74,6 +75,8 @@ class StereoFrontend {
     finish_reference();
     return prev_;
   }
+  // The left features of the last frame that selected them (with deferred references: the last
+  // finished reference).
   [[nodiscard]] const std::vector<FeaturePoint>& current_left_features() const noexcept { return left_features_; }
   [[nodiscard]] std::uint64_t dropped_corners() const noexcept { return dropped_corners_; }
   [[nodiscard]] std::size_t buffered_corners(CameraId camera) const noexcept { return cam(camera).corners.size(); }
@@ -96,6 +99,9 @@ class StereoFrontend {
   void track_dense(const std::vector<PredictedFeature>& predicted, std::int64_t t_us, FrameResult* result);
   std::uint32_t select_features(Camera& c, std::int64_t lo, std::int64_t t_us, bool bucketing,
                                 std::vector<FeaturePoint>* out);
+  // The corners of one camera in [lo, t_us) (what select_features returns, without selecting).
+  static std::uint32_t count_corners(const Camera& c, std::int64_t lo, std::int64_t t_us) noexcept;
+  void forget_corners_before(std::int64_t keep_from) noexcept;
 
   FrontendConfig config_;
   RectifiedStereoCamera rect_cam_;
@@ -108,8 +114,12 @@ class StereoFrontend {
   std::vector<FeaturePoint> right_features_;
   std::vector<StereoFeature> cur_;
   std::vector<StereoFeature> prev_;
-  bool reference_pending_ = false;  // prev_ is to be replaced by the stereo matches of left_features_
+  // The last frame's features are still to be selected (corners in [pending_lo_, reference_t_us_))
+  // and stereo matched; they then replace prev_, and the corners before pending_keep_from_ go.
+  bool reference_pending_ = false;
   std::int64_t reference_t_us_ = 0;
+  std::int64_t pending_lo_ = 0;
+  std::int64_t pending_keep_from_ = 0;
   bool have_prev_ = false;
   bool can_retain_ = false;  // the last make_frame replaced a reference (which cur_ now holds, if not deferred)
   bool have_frame_ = false;
