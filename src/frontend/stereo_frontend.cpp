@@ -32,9 +32,11 @@ void StereoFrontend::process(CameraId camera, const EventChunk& chunk, std::size
   ESVO_CHECK(begin <= end && end <= chunk.size()) << begin << ".." << end << " of " << chunk.size();
   finish_reference();  // before the maps change
   Camera& c = cam(camera);
-  if (camera == CameraId::Right && config_.stereo.mode == StereoMode::DenseRow) {
+  if ((camera == CameraId::Right && config_.stereo.mode == StereoMode::DenseRow) ||
+      (camera == CameraId::Left && !detect_left_)) {
     // Dense row stereo reads only the right event maps, never its corners: no Arc* test there
-    // (the maps are updated exactly as with it; corners_right is then 0).
+    // (the maps are updated exactly as with it; corners_right is then 0). The same on the left
+    // while detection is off (set_left_corner_detection()).
     c.maps.update_range(chunk, begin, end);
     return;
   }
@@ -130,7 +132,7 @@ FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T
   // (keyframe tracking: most frames). Dense temporal tracking reads neither the frame's features nor
   // their stereo matches, so with dense row stereo both are made only once the frame is known to
   // become the reference (finish_reference(), at the same maps and time); circular_match needs them now.
-  const bool lazy = config_.stereo.mode == StereoMode::DenseRow && config_.temporal.mode == TemporalMode::Dense;
+  const bool lazy = defers_references();
   const std::int64_t keep_from = window > 0 ? t_us - window : t_us;  // no later frame selects older corners
   if (lazy) {
     result.stats.corners_left = count_corners(left_, lo, t_us);

@@ -130,6 +130,9 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
     }
   }
   bool promote = true;  // this frame becomes the next reference
+  SE3 T_cur_ref_kept = T_last_ref_;  // this frame relative to the reference, if that is kept
+  double median_flow = 0.0;
+  const int steps_since_ref = frames_since_ref_ + 1;  // intervals between the reference and this frame
   if (!anchored_ || quiet) {
     // The first frame anchors the world; a quiet interval holds the pose. Neither attempts a motion.
     anchored_ = true;
@@ -147,7 +150,6 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
     rec.gn_iterations = me.gn_iterations;
     if (me.status == estimation::EstimateStatus::Ok) {
       const KeyframeConfig& kf = config_.keyframe;
-      double median_flow = 0.0;
       if (!me.inlier_indices.empty()) {
         std::vector<double> flow;
         flow.reserve(me.inlier_indices.size());
@@ -170,7 +172,7 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
           me.inlier_indices.size() >= static_cast<std::size_t>(kf.min_inliers) && median_flow < kf.min_flow_px) {
         promote = false;
       }
-      if (!promote) T_last_ref_ = T_cur_ref;
+      T_cur_ref_kept = T_cur_ref;
     } else {
       rec.kind = EstimateKind::Failed;
       rec.status = "failed:" + std::string(estimation::status_name(me.status));
@@ -179,13 +181,20 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
       }
       // Keyframe tracking: keep the reference, so that the next frame's estimate against it still
       // covers this interval (a failure then loses no motion); predicted at constant velocity.
+      T_cur_ref_kept = prior;
       if (config_.keyframe.retain_on_failure && config_.keyframe.min_flow_px > 0.0 &&
           frames_since_ref_ + 1 < config_.keyframe.max_frames) {
         promote = false;
-        T_last_ref_ = prior;
       }
     }
   }
+  // A frame after an interval without corner detection has no features to be a reference with.
+  if (!left_corners_on_) {
+    ++frames_without_corners_;
+    if (promote) ++late_references_;
+    promote = false;
+  }
+  if (!promote) T_last_ref_ = T_cur_ref_kept;
   if (!promote && frontend_->retain_reference()) {
     ++frames_since_ref_;
     rec.reference = false;
@@ -204,6 +213,20 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
                                      : (frame.stats.reference_deferred ? frame.stats.tracked_stereo_matches
                                                                        : frame.stats.stereo_matches);
   stage_ns_[static_cast<std::size_t>(Stage::Matching)] += clock_now() - t_finish;
+  if (config_.keyframe.corner_ahead_ratio > 0.0 && frontend_->defers_references()) {
+    // Corners through the next interval only if its frame may become the reference.
+    const KeyframeConfig& kf = config_.keyframe;
+    const double r = kf.corner_ahead_ratio;
+    bool detect = true;
+    if (rec.kind == EstimateKind::Ok && kf.min_flow_px > 0.0) {
+      const int next_steps = rec.reference ? 1 : frames_since_ref_ + 1;
+      const double predicted_flow = median_flow / steps_since_ref * next_steps;
+      detect = predicted_flow >= r * kf.min_flow_px || static_cast<double>(rec.inliers) * r < kf.min_inliers ||
+               frames_since_ref_ + 1 >= kf.max_frames;
+    }
+    left_corners_on_ = detect;
+    frontend_->set_left_corner_detection(detect);
+  }
   ++estimate_index_;
   rec.T_world_rect = T_world_rect_;
   out->push_back(std::move(rec));

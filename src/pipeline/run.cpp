@@ -217,7 +217,9 @@ RunSummary run_sequence(const config::RunConfig& config, const fs::path& output_
                  {"temporal_matches", counts.temporal},
                  {"circular_matches", counts.circular},
                  {"dropped_events", seq.source->counters().dropped_unsorted},
-                 {"frames_before_anchor", vo.frames_before_anchor()}};
+                 {"frames_before_anchor", vo.frames_before_anchor()},
+                 {"frames_without_corners", vo.frames_without_corners()},
+                 {"late_references", vo.late_references()}};
 
   // Evaluation against the reference (CLI > config > discovery), read back from the written file so
   // that `esvo-cli eval` on the outputs gives the same numbers.

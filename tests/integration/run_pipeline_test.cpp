@@ -145,6 +145,34 @@ TEST(RunPipeline, SeedChangesRansacSamples) {
   EXPECT_EQ(Json::parse(test::slurp(tmp / "s1/metrics.json"))["seed"], 1);
 }
 
+// keyframe.corner_ahead_ratio skips the left Arc* through intervals whose frame is predicted only to
+// track. Frames after such an interval never become the reference (they have no features); those
+// that would have are counted (late_references). Where none was late, the trajectory is exactly the
+// one with Arc* on every interval: the corners of tracking-only frames are never read.
+TEST(RunPipeline, CornersAheadOnlyChangeTrackingFramesCorners) {
+  test::TempDir tmp;
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "all", {"--set", "/pipeline/keyframe/corner_ahead_ratio=0"}).exit_code, 0);
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "ahead", {"--set", "/pipeline/keyframe/corner_ahead_ratio=0.75"}).exit_code, 0);
+  const Json m = Json::parse(test::slurp(tmp / "ahead/metrics.json"));
+  const auto without = m["counts"]["frames_without_corners"].get<int>();
+  const auto late = m["counts"]["late_references"].get<int>();
+  EXPECT_GT(without, m["counts"]["estimates"].get<int>() / 5) << "Arc* was hardly ever skipped";
+  EXPECT_EQ(Json::parse(test::slurp(tmp / "all/metrics.json"))["counts"]["frames_without_corners"].get<int>(), 0);
+  std::istringstream lines(test::slurp(tmp / "ahead/estimates.jsonl"));
+  std::string line;
+  int zero_corner_frames = 0;
+  while (std::getline(lines, line)) {
+    const Json e = Json::parse(line);
+    if (e["corners_left"].get<int>() != 0) continue;
+    ++zero_corner_frames;
+    EXPECT_FALSE(e["reference"].get<bool>()) << line;
+  }
+  EXPECT_EQ(zero_corner_frames, without);
+  if (late == 0) {
+    EXPECT_EQ(test::slurp(tmp / "ahead/trajectory.tum"), test::slurp(tmp / "all/trajectory.tum"));
+  }
+}
+
 TEST(RunPipeline, DsecLayoutRuns) {
   test::TempDir tmp;
   const fs::path seq = test::ensure_sim_sequence("tiny_dsec", 1.0, 7, "dsec");

@@ -207,6 +207,47 @@ TEST(StereoFrontend, DeferredReferenceDoesNotDependOnWhenItIsFinished) {
   }
 }
 
+// Without left corner detection the maps evolve exactly as with it (the corners found once it is
+// back on are the same) and no corner is kept meanwhile.
+TEST(StereoFrontend, LeftCornerDetectionOffKeepsTheMapsAndNoCorners) {
+  FrontendConfig cfg;
+  const StereoRig rig = test_rig();
+  StereoFrontend always(rig, lut_of(rig, true), lut_of(rig, false), cfg);
+  StereoFrontend toggled(rig, lut_of(rig, true), lut_of(rig, false), cfg);
+  const Pattern pattern(17, 40'000);
+  for (int k = 0; k < 3; ++k) {
+    const std::int64_t t0 = k * 100'000;
+    const EventChunk left = stream(pattern, 3 * k, 2 * k, 0, t0);
+    const EventChunk right = stream(pattern, 3 * k, 2 * k, kDisparity, t0);
+    toggled.set_left_corner_detection(k != 1);
+    std::vector<FrameResult> frames;
+    for (StereoFrontend* fe : {&always, &toggled}) {
+      fe->process(CameraId::Left, left, 0, left.size());
+      fe->process(CameraId::Right, right, 0, right.size());
+      frames.push_back(fe->make_frame(t0 + 40'100, nullptr));
+    }
+    EXPECT_GT(frames[0].stats.corners_left, 50u);
+    EXPECT_EQ(frames[1].stats.corners_left, k == 1 ? 0u : frames[0].stats.corners_left) << k;
+    const ArcStarDetector& a = always.maps(CameraId::Left);
+    const ArcStarDetector& b = toggled.maps(CameraId::Left);
+    for (int y = 0; y < kH; ++y) {
+      for (int x = 0; x < kW; ++x) {
+        const auto i = static_cast<std::size_t>(y * kW + x);
+        ASSERT_EQ(a.t_latest(i), b.t_latest(i)) << "pixel " << x << "," << y << ", frame " << k;
+        for (const bool positive : {false, true}) ASSERT_EQ(a.t_ref(x, y, positive), b.t_ref(x, y, positive));
+      }
+    }
+    if (k != 1) {
+      always.finish_reference();
+      toggled.finish_reference();
+      EXPECT_EQ(always.current_left_features().size(), toggled.current_left_features().size()) << k;
+    } else {
+      always.retain_reference();
+      toggled.retain_reference();
+    }
+  }
+}
+
 // Keyframe-style tracking: after retain_reference() the next frame is matched against the older
 // reference, so its quads span two frames of motion.
 TEST(StereoFrontend, RetainedReferenceSpansTwoFrames) {

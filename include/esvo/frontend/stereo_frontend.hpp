@@ -68,6 +68,18 @@ class StereoFrontend {
   // previous_features() call it themselves first, so results never depend on it.
   std::uint32_t finish_reference();
 
+  // Whether frames defer their feature selection and stereo matching to finish_reference() (dense
+  // row stereo with dense temporal tracking): their corners are then read only by frames that
+  // become the reference.
+  [[nodiscard]] bool defers_references() const noexcept {
+    return config_.stereo.mode == StereoMode::DenseRow && config_.temporal.mode == TemporalMode::Dense;
+  }
+  // Whether process() runs Arc* on the left camera (default on). Off, the left event maps are
+  // updated exactly as with it (so later corners are the same), but no corner is kept: a frame made
+  // after an interval without detection has no features (corners_left = 0) and must not become the
+  // reference. For callers that know the next frame will only track (see defers_references()).
+  void set_left_corner_detection(bool on) noexcept { detect_left_ = on; }
+
   // Introspection (tests, diagnostics).
   [[nodiscard]] const ArcStarDetector& maps(CameraId camera) const noexcept { return cam(camera).maps; }
   // The reference frame's stereo features (matched first if deferred).
@@ -125,6 +137,7 @@ class StereoFrontend {
   bool have_frame_ = false;
   std::int64_t last_frame_us_ = 0;
   std::uint64_t dropped_corners_ = 0;
+  bool detect_left_ = true;
 };
 
 }  // namespace esvo::frontend

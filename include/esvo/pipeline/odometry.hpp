@@ -91,6 +91,10 @@ class VisualOdometry {
   [[nodiscard]] std::uint64_t events_right() const noexcept { return events_right_; }
   // Frames built before the world was anchored (fewer than anchor_min_stereo stereo matches).
   [[nodiscard]] std::uint64_t frames_before_anchor() const noexcept { return frames_before_anchor_; }
+  // keyframe.corner_ahead_ratio: frames made after an interval without left Arc* (no features), and
+  // those of them that would have become the reference (they kept the old one instead).
+  [[nodiscard]] std::uint64_t frames_without_corners() const noexcept { return frames_without_corners_; }
+  [[nodiscard]] std::uint64_t late_references() const noexcept { return late_references_; }
 
  private:
   enum class Trigger { Count, Interval, End };
@@ -120,6 +124,8 @@ class VisualOdometry {
   SE3 T_world_ref_;
   SE3 T_last_ref_;
   int frames_since_ref_ = 0;
+  // Arc* runs on the left camera through the current interval (keyframe.corner_ahead_ratio).
+  bool left_corners_on_ = true;
   // Constant-velocity prior: the last successful motion and its duration.
   SE3 last_T_cur_prev_;
   std::int64_t last_motion_dt_us_ = 0;
@@ -129,6 +135,8 @@ class VisualOdometry {
   std::uint64_t events_left_ = 0;
   std::uint64_t events_right_ = 0;
   std::uint64_t frames_before_anchor_ = 0;
+  std::uint64_t frames_without_corners_ = 0;
+  std::uint64_t late_references_ = 0;
 };
 
 // Motion `T` over `dt_from_us`, rescaled to `dt_to_us` on the SE3 geodesic (constant velocity).

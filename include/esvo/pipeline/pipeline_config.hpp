@@ -31,6 +31,14 @@ struct KeyframeConfig {
   // Median inlier flow since the reference below this [px]: the camera is taken as standing still
   // (the estimate is replaced by no motion; hover). 0 disables it.
   double still_flow_px = 0.3;  // a failed estimate keeps the reference (the next one covers the gap)
+  // Corners only where a reference may follow (0 = off: Arc* runs through every interval). With
+  // deferred references (dense row stereo, dense tracking) only a frame that becomes the reference
+  // reads the corners of the interval before it. With this ratio r > 0, Arc* runs on the left camera
+  // through the next interval only if that frame may become one: the last estimate failed or held the
+  // pose, or its inlier flow extrapolated at constant speed to the next frame reaches r * min_flow_px,
+  // or its inliers are below min_inliers / r, or the next frame reaches max_frames. A frame that
+  // should become the reference but has no corners keeps the old one instead (and Arc* runs on).
+  double corner_ahead_ratio = 0.0;
   bool operator==(const KeyframeConfig&) const = default;
 };
 
@@ -61,6 +69,10 @@ void visit_fields(V& v, KeyframeConfig& c) {
           config::at_least(0.0));
   v.field("retain_on_failure", c.retain_on_failure,
           "after a failed estimate keep the reference (the next estimate then spans the failed interval)");
+  v.field("corner_ahead_ratio", c.corner_ahead_ratio,
+          "> 0: Arc* runs only through intervals whose frame may become the reference (predicted flow >= "
+          "ratio * min_flow_px, inliers < min_inliers / ratio, a failure, max_frames); 0 = always",
+          config::in_range(0.0, 1.0));
 }
 template <class V>
 void visit_fields(V& v, PipelineConfig& c) {
