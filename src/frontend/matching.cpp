@@ -841,6 +841,20 @@ std::optional<Vec2> search_window(const Descriptor& desc, int cu, int cv, const 
   const WindowScorer scorer(desc, sv);
   double best = -std::numeric_limits<double>::infinity();
   int bu = 0, bv = 0;
+  // SSD score (ssd_raw): the first strict maximum over the centres (u, v) of the given rows and
+  // columns, in row-major order, into (*b, *wu, *wv).
+  auto scan_ssd = [&](int v_from, int v_to, int u_from, int u_to, int s, double* b, int* wu, int* wv) {
+    for (int v = v_from; v <= v_to; v += s) {
+      for (int u = u_from; u <= u_to; u += s) {
+        const double score = window_neg_ssd(*ssd_raw, sv.at(u - kPatchRadius, v - kPatchRadius), sv.stride);
+        if (score > *b) {
+          *b = score;
+          *wu = u;
+          *wv = v;
+        }
+      }
+    }
+  };
   const int step = std::min(o.stride, std::max(o.radius_px, 1));
   if (step > 1) {
     // Approximate: the grid of step `step` through (cu, cv), then the full-resolution neighbourhood
@@ -851,17 +865,10 @@ std::optional<Vec2> search_window(const Descriptor& desc, int cu, int cv, const 
     float* dots = scratch->dots.data();
     if (gu <= u_hi && gv <= v_hi) {
       const int gu_last = gu + step * ((u_hi - gu) / step);
-      for (int v = gv; v <= v_hi; v += step) {
-        if (ssd_raw != nullptr) {
-          for (int u = gu; u <= u_hi; u += step) {
-            const double s = window_neg_ssd(*ssd_raw, sv.at(u - kPatchRadius, v - kPatchRadius), sv.stride);
-            if (s > best) {
-              best = s;
-              cbu = u;
-              cbv = v;
-            }
-          }
-        } else {
+      if (ssd_raw != nullptr) {
+        scan_ssd(gv, v_hi, gu, u_hi, step, &best, &cbu, &cbv);
+      } else {
+        for (int v = gv; v <= v_hi; v += step) {
           scorer.dots(v, gu, gu_last, dots);
           scorer.offer_row_grid(dots, gu, gu_last, v, 0, step, /*descending=*/false, &best, &cbu, &cbv);
         }
@@ -870,17 +877,10 @@ std::optional<Vec2> search_window(const Descriptor& desc, int cu, int cv, const 
     best = -std::numeric_limits<double>::infinity();
     const int nu_lo = std::max(u_lo, cbu - (step - 1)), nu_hi = std::min(u_hi, cbu + (step - 1));
     const int nv_lo = std::max(v_lo, cbv - (step - 1)), nv_hi = std::min(v_hi, cbv + (step - 1));
-    for (int v = nv_lo; v <= nv_hi; ++v) {
-      if (ssd_raw != nullptr) {
-        for (int u = nu_lo; u <= nu_hi; ++u) {
-          const double s = window_neg_ssd(*ssd_raw, sv.at(u - kPatchRadius, v - kPatchRadius), sv.stride);
-          if (s > best) {
-            best = s;
-            bu = u;
-            bv = v;
-          }
-        }
-      } else {
+    if (ssd_raw != nullptr) {
+      scan_ssd(nv_lo, nv_hi, nu_lo, nu_hi, 1, &best, &bu, &bv);
+    } else {
+      for (int v = nv_lo; v <= nv_hi; ++v) {
         scorer.dots(v, nu_lo, nu_hi, dots);
         scorer.offer_row(dots, nu_lo, nu_hi, v, /*descending=*/false, &best, &bu, &bv);
       }
@@ -893,16 +893,7 @@ std::optional<Vec2> search_window(const Descriptor& desc, int cu, int cv, const 
       return std::nullopt;
     }
   } else if (ssd_raw != nullptr) {
-    for (int v = v_lo; v <= v_hi; ++v) {
-      for (int u = u_lo; u <= u_hi; ++u) {
-        const double s = window_neg_ssd(*ssd_raw, sv.at(u - kPatchRadius, v - kPatchRadius), sv.stride);
-        if (s > best) {
-          best = s;
-          bu = u;
-          bv = v;
-        }
-      }
-    }
+    scan_ssd(v_lo, v_hi, u_lo, u_hi, 1, &best, &bu, &bv);
     if (!(window_score(desc, sv.at(bu - kPatchRadius, bv - kPatchRadius), sv.stride) >= min_zncc)) {
       return std::nullopt;
     }
