@@ -31,67 +31,74 @@ inline float bilerp(float t00, float t10, float t01, float t11, float fx, float 
 // has them. Every lane does exactly the IEEE operations of the scalar code (tau_branch_free(),
 // bilerp(); the build has -ffp-contract=off and these targets no FMA), so the values are bit-identical.
 
-// out[k] = tau_branch_free(max(t_us - t_latest(first + k), 0), true) for k in [0, n).
-[[gnu::target("avx2,avx512f,avx512dq,avx512vl")]] std::size_t raw_tau_avx512(
-    const std::int64_t* t_last, std::size_t first, std::size_t n, std::int64_t t_us, double inv_decay,
-    double steps, double limit, const float* table, float* out) noexcept {
+#define ESVO_AVX512_TARGET gnu::target("avx2,avx512f,avx512dq,avx512vl")
+
+// The constants of detail::tau_of_age() in vector registers.
+struct TauConsts {
+  __m512d inv_decay, steps, limit;
+  __m256 one;
+};
+[[ESVO_AVX512_TARGET]] inline TauConsts tau_consts(double inv_decay) noexcept {
+  return {_mm512_set1_pd(inv_decay), _mm512_set1_pd(detail::kExpSteps),
+          _mm512_set1_pd(static_cast<double>(detail::kExpRange) * detail::kExpSteps), _mm256_set1_ps(1.0F)};
+}
+
+// detail::tau_of_age(dt[k], true) of 8 ages dt >= 0.
+[[ESVO_AVX512_TARGET]] inline __m256 tau_of_age8(__m512i dt, const TauConsts& c, const float* table) noexcept {
+  const __m512d x = _mm512_mul_pd(_mm512_mul_pd(_mm512_cvtepi64_pd(dt), c.inv_decay), c.steps);
+  // std::min(x, limit) = limit < x ? limit : x
+  const __m512d xc = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(c.limit, x, _CMP_LT_OQ), x, c.limit);
+  const __m256i ki = _mm512_cvttpd_epi32(xc);
+  const __m256 frac = _mm512_cvtpd_ps(_mm512_sub_pd(xc, _mm512_cvtepi32_pd(ki)));
+  // table[k] and table[k + 1] by one 64-bit gather (the low and high half of each lane)
+  const __m512i pair = _mm512_i32gather_epi64(ki, table, 4);
+  const __m256 t0 = _mm256_castsi256_ps(_mm512_cvtepi64_epi32(pair));
+  const __m256 t1 = _mm256_castsi256_ps(_mm512_cvtepi64_epi32(_mm512_srli_epi64(pair, 32)));
+  const __m256 value = _mm256_add_ps(t0, _mm256_mul_ps(frac, _mm256_sub_ps(t1, t0)));
+  const __m256 scale = _mm256_maskz_mov_ps(_mm512_cmp_pd_mask(x, c.limit, _CMP_LT_OQ), c.one);
+  return _mm256_mul_ps(value, scale);
+}
+
+// out[k] = tau_of_age(max(t_us - max(t_last[2k], t_last[2k + 1]), 0), true) for k in [0, n); returns
+// how many it did (a multiple of 8).
+[[ESVO_AVX512_TARGET]] std::size_t raw_tau_avx512(const std::int64_t* t_last, std::size_t n, std::int64_t t_us,
+                                                  double inv_decay, const float* table, float* out) noexcept {
   const __m512i even = _mm512_setr_epi64(0, 2, 4, 6, 8, 10, 12, 14);
   const __m512i odd = _mm512_setr_epi64(1, 3, 5, 7, 9, 11, 13, 15);
   const __m512i vt = _mm512_set1_epi64(t_us), zero = _mm512_setzero_si512();
-  const __m512d vinv = _mm512_set1_pd(inv_decay), vsteps = _mm512_set1_pd(steps), vlimit = _mm512_set1_pd(limit);
-  const __m256 one = _mm256_set1_ps(1.0F);
+  const TauConsts c = tau_consts(inv_decay);
   std::size_t k = 0;
   for (; k + 8 <= n; k += 8) {
-    const std::int64_t* p = t_last + 2 * (first + k);
+    const std::int64_t* p = t_last + 2 * k;
     const __m512i a = _mm512_loadu_si512(p), b = _mm512_loadu_si512(p + 8);
     const __m512i latest = _mm512_max_epi64(_mm512_permutex2var_epi64(a, even, b), _mm512_permutex2var_epi64(a, odd, b));
     const __m512i dt = _mm512_max_epi64(_mm512_sub_epi64(vt, latest), zero);
-    const __m512d x = _mm512_mul_pd(_mm512_mul_pd(_mm512_cvtepi64_pd(dt), vinv), vsteps);
-    // std::min(x, limit) = limit < x ? limit : x
-    const __m512d xc = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(vlimit, x, _CMP_LT_OQ), x, vlimit);
-    const __m256i ki = _mm512_cvttpd_epi32(xc);
-    const __m256 frac = _mm512_cvtpd_ps(_mm512_sub_pd(xc, _mm512_cvtepi32_pd(ki)));
-    const __m256 t0 = _mm256_i32gather_ps(table, ki, 4), t1 = _mm256_i32gather_ps(table + 1, ki, 4);
-    const __m256 value = _mm256_add_ps(t0, _mm256_mul_ps(frac, _mm256_sub_ps(t1, t0)));
-    const __m256 scale = _mm256_maskz_mov_ps(_mm512_cmp_pd_mask(x, vlimit, _CMP_LT_OQ), one);
-    _mm256_storeu_ps(out + k, _mm256_mul_ps(value, scale));
+    _mm256_storeu_ps(out + k, tau_of_age8(dt, c, table));
   }
   return k;
 }
 
-// out[k] = tau_branch_free(ages[k], true) for k in [0, n) (ages >= 0); returns how many it did.
-[[gnu::target("avx2,avx512f,avx512dq,avx512vl")]] std::size_t tau_of_ages_avx512(
-    const std::int64_t* ages, std::size_t n, double inv_decay, double steps, double limit, const float* table,
-    float* out) noexcept {
-  const __m512d vinv = _mm512_set1_pd(inv_decay), vsteps = _mm512_set1_pd(steps), vlimit = _mm512_set1_pd(limit);
-  const __m256 one = _mm256_set1_ps(1.0F);
+// out[k] = tau_of_age(ages[k], true) for k in [0, n) (ages >= 0); returns how many it did.
+[[ESVO_AVX512_TARGET]] std::size_t tau_of_ages_avx512(const std::int64_t* ages, std::size_t n, double inv_decay,
+                                                      const float* table, float* out) noexcept {
+  const TauConsts c = tau_consts(inv_decay);
   std::size_t k = 0;
-  for (; k + 8 <= n; k += 8) {
-    const __m512i dt = _mm512_loadu_si512(ages + k);
-    const __m512d x = _mm512_mul_pd(_mm512_mul_pd(_mm512_cvtepi64_pd(dt), vinv), vsteps);
-    const __m512d xc = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(vlimit, x, _CMP_LT_OQ), x, vlimit);
-    const __m256i ki = _mm512_cvttpd_epi32(xc);
-    const __m256 frac = _mm512_cvtpd_ps(_mm512_sub_pd(xc, _mm512_cvtepi32_pd(ki)));
-    const __m256 t0 = _mm256_i32gather_ps(table, ki, 4), t1 = _mm256_i32gather_ps(table + 1, ki, 4);
-    const __m256 value = _mm256_add_ps(t0, _mm256_mul_ps(frac, _mm256_sub_ps(t1, t0)));
-    const __m256 scale = _mm256_maskz_mov_ps(_mm512_cmp_pd_mask(x, vlimit, _CMP_LT_OQ), one);
-    _mm256_storeu_ps(out + k, _mm256_mul_ps(value, scale));
-  }
+  for (; k + 8 <= n; k += 8) _mm256_storeu_ps(out + k, tau_of_age8(_mm512_loadu_si512(ages + k), c, table));
   return k;
 }
 
 // dst[q] = bilerp of the cell of rect pixel q (cell[q] < 0: 0) for q in [0, n); `tau` is the raw tau
-// of raw pixels from `base` on, row stride rw. Returns how many pixels it did (a multiple of 8).
+// of the raw image (row stride rw). Returns how many pixels it did (a multiple of 8).
 [[gnu::target("avx2")]] int bilerp_avx2(const std::int32_t* cell, const float* fx, const float* fy, int n,
-                                        const float* tau, std::int32_t base, std::int32_t rw, float* dst) noexcept {
-  const __m256i vbase = _mm256_set1_epi32(base), minus_one = _mm256_set1_epi32(-1);
+                                        const float* tau, std::int32_t rw, float* dst) noexcept {
+  const __m256i minus_one = _mm256_set1_epi32(-1);
   const __m256 zero = _mm256_setzero_ps();
   int q = 0;
   for (; q + 8 <= n; q += 8) {
     const __m256i c = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(cell + q));
     const __m256i valid = _mm256_cmpgt_epi32(c, minus_one);
     const __m256 mask = _mm256_castsi256_ps(valid);
-    const __m256i off = _mm256_and_si256(_mm256_sub_epi32(c, vbase), valid);  // 0 where invalid
+    const __m256i off = _mm256_and_si256(c, valid);  // 0 where invalid
     const __m256 t00 = _mm256_mask_i32gather_ps(zero, tau, off, mask, 4);
     const __m256 t10 = _mm256_mask_i32gather_ps(zero, tau + 1, off, mask, 4);
     const __m256 t01 = _mm256_mask_i32gather_ps(zero, tau + rw, off, mask, 4);
@@ -105,6 +112,64 @@ inline float bilerp(float t00, float t10, float t01, float t11, float fx, float 
   return q;
 }
 
+// bilerp_avx2() in blocks of 16 pixels: a planned block (detail::BilerpBlock, rows > 0) takes its
+// four corner values from runs of 32 raw values of its rows by permutation; the others gather. Same
+// values, same arithmetic: same bits. Returns how many pixels it did.
+[[ESVO_AVX512_TARGET]] int bilerp_avx512(const std::int32_t* cell,
+                                                                     const detail::BilerpBlock* blocks,
+                                                                     const float* fx, const float* fy, int n,
+                                                                     const float* tau, std::int32_t rw,
+                                                                     float* dst) noexcept {
+  const __m512i one = _mm512_set1_epi32(1), minus_one = _mm512_set1_epi32(-1), vrw = _mm512_set1_epi32(rw);
+  const __m512 zero = _mm512_setzero_ps();
+  int q = 0;
+  for (int i = 0; q + detail::kBilerpBlock <= n; ++i, q += detail::kBilerpBlock) {
+    const __m512i c = _mm512_loadu_si512(cell + q);
+    const detail::BilerpBlock& blk = blocks[i];
+    __m512 t00, t10, t01, t11;
+    __mmask16 valid = 0xFFFF;
+    if (blk.rows > 0) {
+      // Column of each cell within the runs: c - base - d * rw for a cell d rows below the first.
+      __m512i o = _mm512_sub_epi32(c, _mm512_set1_epi32(blk.base));
+      for (int r = 1; r < blk.rows; ++r) o = _mm512_mask_sub_epi32(o, blk.below[r - 1], o, vrw);
+      const __m512i o1 = _mm512_add_epi32(o, one);
+      const float* run = tau + blk.base;
+      __m512 lo = _mm512_loadu_ps(run), hi = _mm512_loadu_ps(run + 16);
+      t00 = _mm512_permutex2var_ps(lo, o, hi);
+      t10 = _mm512_permutex2var_ps(lo, o1, hi);
+      run += rw;
+      lo = _mm512_loadu_ps(run);
+      hi = _mm512_loadu_ps(run + 16);
+      t01 = _mm512_permutex2var_ps(lo, o, hi);
+      t11 = _mm512_permutex2var_ps(lo, o1, hi);
+      for (int r = 1; r < blk.rows; ++r) {
+        // Cells in rows >= r below the first: their top corners are in this run, their bottom ones next.
+        const __mmask16 k = blk.below[r - 1];
+        t00 = _mm512_mask_mov_ps(t00, k, t01);
+        t10 = _mm512_mask_mov_ps(t10, k, t11);
+        run += rw;
+        lo = _mm512_loadu_ps(run);
+        hi = _mm512_loadu_ps(run + 16);
+        t01 = _mm512_mask_mov_ps(t01, k, _mm512_permutex2var_ps(lo, o, hi));
+        t11 = _mm512_mask_mov_ps(t11, k, _mm512_permutex2var_ps(lo, o1, hi));
+      }
+    } else {
+      valid = _mm512_cmpgt_epi32_mask(c, minus_one);
+      t00 = _mm512_mask_i32gather_ps(zero, valid, c, tau, 4);
+      t10 = _mm512_mask_i32gather_ps(zero, valid, c, tau + 1, 4);
+      t01 = _mm512_mask_i32gather_ps(zero, valid, c, tau + rw, 4);
+      t11 = _mm512_mask_i32gather_ps(zero, valid, c, tau + rw + 1, 4);
+    }
+    const __m512 vfx = _mm512_loadu_ps(fx + q), vfy = _mm512_loadu_ps(fy + q);
+    const __m512 top = _mm512_add_ps(t00, _mm512_mul_ps(vfx, _mm512_sub_ps(t10, t00)));
+    const __m512 bottom = _mm512_add_ps(t01, _mm512_mul_ps(vfx, _mm512_sub_ps(t11, t01)));
+    const __m512 value = _mm512_add_ps(top, _mm512_mul_ps(vfy, _mm512_sub_ps(bottom, top)));
+    _mm512_storeu_ps(dst + q, _mm512_maskz_mov_ps(valid, value));
+  }
+  return q;
+}
+
+#undef ESVO_AVX512_TARGET
 #pragma GCC diagnostic pop
 
 bool cpu_has_avx512_tau() noexcept {
@@ -113,6 +178,17 @@ bool cpu_has_avx512_tau() noexcept {
 }
 #endif
 
+}  // namespace
+
+namespace {
+// The fastest kernels this CPU runs.
+detail::SurfaceIsa best_isa() noexcept {
+  using detail::SurfaceIsa;
+  for (const SurfaceIsa isa : {SurfaceIsa::Avx512, SurfaceIsa::Avx2}) {
+    if (detail::surface_isa_available(isa)) return isa;
+  }
+  return SurfaceIsa::Scalar;
+}
 }  // namespace
 
 double zncc(const float* a, const float* b, int n) noexcept {
@@ -163,6 +239,114 @@ void box3(const float* in, int cols, int rows, float* out) noexcept {
   }
 }
 
+namespace detail {
+
+bool surface_isa_available(SurfaceIsa isa) noexcept {
+  switch (isa) {
+    case SurfaceIsa::Scalar:
+      return true;
+#if defined(ESVO_TAU_SIMD)
+    case SurfaceIsa::Avx2:
+      return __builtin_cpu_supports("avx2");
+    case SurfaceIsa::Avx512:
+      return cpu_has_avx512_tau();
+#endif
+    default:
+      return false;
+  }
+}
+
+float tau_of_age(std::int64_t dt, bool valid, double inv_decay, const float* table) noexcept {
+  constexpr double kLimit = static_cast<double>(kExpRange) * kExpSteps;
+  const double x = static_cast<double>(dt) * inv_decay * kExpSteps;
+  const double xc = std::min(x, kLimit);  // table index <= kLimit (the table has kLimit + 2 entries)
+  const int k = static_cast<int>(xc);     // = the size_t conversion of tau_raw(), without its branches
+  const float frac = static_cast<float>(xc - static_cast<double>(k));
+  const auto i = static_cast<std::size_t>(k);
+  const float value = table[i] + frac * (table[i + 1] - table[i]);
+  // value * 1 = value, value * 0 = +0 (what tau_raw() returns): a select the compiler keeps branch-free
+  return value * static_cast<float>(valid & (x < kLimit));
+}
+
+void raw_tau_row(SurfaceIsa isa, const std::int64_t* t_last, std::size_t n, std::int64_t t_us, double inv_decay,
+                 const float* table, float* out) noexcept {
+  std::size_t k = 0;
+#if defined(ESVO_TAU_SIMD)
+  if (isa == SurfaceIsa::Avx512) k = raw_tau_avx512(t_last, n, t_us, inv_decay, table, out);
+#else
+  (void)isa;
+#endif
+  for (; k < n; ++k) {
+    const std::int64_t tl = std::max(t_last[2 * k], t_last[2 * k + 1]);
+    out[k] = tau_of_age(std::max<std::int64_t>(t_us - tl, 0), true, inv_decay, table);
+  }
+}
+
+void tau_of_ages(SurfaceIsa isa, const std::int64_t* ages, std::size_t n, double inv_decay, const float* table,
+                 float* out) noexcept {
+  std::size_t k = 0;
+#if defined(ESVO_TAU_SIMD)
+  if (isa == SurfaceIsa::Avx512) k = tau_of_ages_avx512(ages, n, inv_decay, table, out);
+#else
+  (void)isa;
+#endif
+  for (; k < n; ++k) out[k] = tau_of_age(ages[k], true, inv_decay, table);
+}
+
+void plan_bilerp_blocks(const std::int32_t* cell, int n, std::int32_t rw, std::size_t tau_size,
+                        BilerpBlock* out) noexcept {
+  for (int i = 0; (i + 1) * kBilerpBlock <= n; ++i) {
+    const std::int32_t* c = cell + static_cast<std::ptrdiff_t>(i) * kBilerpBlock;
+    BilerpBlock& blk = out[i];
+    blk = BilerpBlock{};
+    if (rw <= 0 || *std::min_element(c, c + kBilerpBlock) < 0) continue;
+    int x0 = c[0] % rw, x1 = x0, y0 = c[0] / rw, y1 = y0;
+    for (int k = 1; k < kBilerpBlock; ++k) {
+      x0 = std::min(x0, c[k] % rw);
+      x1 = std::max(x1, c[k] % rw);
+      y0 = std::min(y0, c[k] / rw);
+      y1 = std::max(y1, c[k] / rw);
+    }
+    const int rows = y1 - y0 + 1;
+    const std::size_t base = static_cast<std::size_t>(y0) * static_cast<std::size_t>(rw) + static_cast<std::size_t>(x0);
+    if (x1 - x0 > kBilerpRun - 2 || rows > kBilerpMaxRows ||
+        base + static_cast<std::size_t>(rows) * static_cast<std::size_t>(rw) + kBilerpRun > tau_size) {
+      continue;
+    }
+    blk.base = static_cast<std::int32_t>(base);
+    blk.rows = static_cast<std::uint8_t>(rows);
+    for (int k = 0; k < kBilerpBlock; ++k) {
+      for (int r = 1; r < rows; ++r) {
+        if (c[k] / rw >= y0 + r) blk.below[r - 1] = static_cast<std::uint16_t>(blk.below[r - 1] | (1U << k));
+      }
+    }
+  }
+}
+
+void bilerp_row(SurfaceIsa isa, const std::int32_t* cell, const BilerpBlock* blocks, const float* fx,
+                const float* fy, int n, const float* tau, std::int32_t rw, float* dst) noexcept {
+  int q = 0;
+#if defined(ESVO_TAU_SIMD)
+  if (isa == SurfaceIsa::Avx512) q = bilerp_avx512(cell, blocks, fx, fy, n, tau, rw, dst);
+  if (isa != SurfaceIsa::Scalar) q += bilerp_avx2(cell + q, fx + q, fy + q, n - q, tau, rw, dst + q);
+#else
+  (void)isa;
+  (void)blocks;
+#endif
+  const auto w = static_cast<std::size_t>(rw);
+  for (; q < n; ++q) {
+    const std::int32_t c = cell[q];
+    if (c < 0) {
+      dst[q] = 0.0F;
+      continue;
+    }
+    const float* p = tau + c;
+    dst[q] = bilerp(p[0], p[1], p[w], p[w + 1], fx[q], fy[q]);
+  }
+}
+
+}  // namespace detail
+
 RectifiedTimeSurface::RectifiedTimeSurface(const RectificationLut& lut, SensorSize raw_size,
                                            const TimeSurfaceConfig& config)
     : rect_size_(lut.rect_size()),
@@ -174,7 +358,7 @@ RectifiedTimeSurface::RectifiedTimeSurface(const RectificationLut& lut, SensorSi
                                          << lut.raw_size().height_px << ", maps " << raw_size.width_px << "x"
                                          << raw_size.height_px;
   ESVO_CHECK(config.decay_us > 0) << "decay " << config.decay_us;
-  exp_table_.resize(static_cast<std::size_t>(kExpRange * kExpSteps) + 2);
+  exp_table_.resize(detail::kExpTableSize);
   for (std::size_t k = 0; k < exp_table_.size(); ++k) {
     exp_table_[k] = static_cast<float>(std::exp(-static_cast<double>(k) / kExpSteps));
   }
@@ -237,8 +421,18 @@ RectifiedTimeSurface::RectifiedTimeSurface(const RectificationLut& lut, SensorSi
     }
     // The raw tau of the whole raw image, computed row by row when first needed in a frame (rows
     // of tiles share raw rows).
-    raw_tau_.assign(static_cast<std::size_t>(raw_size.height_px) * static_cast<std::size_t>(raw_width_), 0.0F);
+    // (padded so that the blocks at the image's end can read their runs too).
+    raw_tau_.assign(static_cast<std::size_t>(raw_size.height_px) * static_cast<std::size_t>(raw_width_) +
+                        detail::kBilerpRun,
+                    0.0F);
     raw_row_stamp_.assign(static_cast<std::size_t>(raw_size.height_px), 0U);
+    blocks_per_row_ = w / detail::kBilerpBlock;
+    cell_blocks_.assign(static_cast<std::size_t>(h) * static_cast<std::size_t>(blocks_per_row_), {});
+    for (int v = 0; v < h; ++v) {
+      detail::plan_bilerp_blocks(cell_index_.data() + static_cast<std::ptrdiff_t>(v) * w, w, raw_width_,
+                                 raw_tau_.size(),
+                                 cell_blocks_.data() + static_cast<std::ptrdiff_t>(v) * blocks_per_row_);
+    }
   }
 }
 
@@ -254,15 +448,7 @@ float RectifiedTimeSurface::tau_raw(const ArcStarDetector& maps, std::int64_t t_
 }
 
 float RectifiedTimeSurface::tau_branch_free(std::int64_t dt, bool valid) const noexcept {
-  constexpr double kLimit = kExpRange * kExpSteps;
-  const double x = static_cast<double>(dt) * inv_decay_ * kExpSteps;
-  const double xc = std::min(x, kLimit);  // table index <= kLimit (the table has kLimit + 2 entries)
-  const int k = static_cast<int>(xc);     // = the size_t conversion of tau_raw(), without its branches
-  const float frac = static_cast<float>(xc - static_cast<double>(k));
-  const float value = exp_table_[static_cast<std::size_t>(k)] +
-                      frac * (exp_table_[static_cast<std::size_t>(k) + 1] - exp_table_[static_cast<std::size_t>(k)]);
-  // value * 1 = value, value * 0 = +0 (what tau_raw() returns): a select the compiler keeps branch-free
-  return value * static_cast<float>(valid & (x < kLimit));
+  return detail::tau_of_age(dt, valid, inv_decay_, exp_table_.data());
 }
 
 float RectifiedTimeSurface::tau(const ArcStarDetector& maps, std::int64_t t_us, std::size_t j) const noexcept {
@@ -314,11 +500,7 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
       return;
     }
     const auto rw = static_cast<std::size_t>(raw_width_);
-    constexpr std::size_t base = 0;  // raw_tau_ holds the whole raw image
-#if defined(ESVO_TAU_SIMD)
-    static const bool kAvx512 = cpu_has_avx512_tau();
-    static const bool kAvx2 = __builtin_cpu_supports("avx2");
-#endif
+    static const detail::SurfaceIsa kIsa = best_isa();
     for (int r = lo; r <= hi;) {
       if (raw_row_stamp_[static_cast<std::size_t>(r)] == frame_) {
         ++r;
@@ -329,40 +511,18 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
       for (int q = r; q <= r_end; ++q) raw_row_stamp_[static_cast<std::size_t>(q)] = frame_;
       const std::size_t first = static_cast<std::size_t>(r) * rw;
       const std::size_t n = static_cast<std::size_t>(r_end - r + 1) * rw;
-      float* out = raw_tau_.data() + first;
-      std::size_t k = 0;
-#if defined(ESVO_TAU_SIMD)
-      if (kAvx512) {
-        k = raw_tau_avx512(maps.t_last_data(), first, n, t_us, inv_decay_, kExpSteps, kExpRange * kExpSteps,
-                           exp_table_.data(), out);
-      }
-#endif
-      for (; k < n; ++k) {
-        out[k] = tau_branch_free(std::max<std::int64_t>(t_us - maps.t_latest(first + k), 0), true);
-      }
+      detail::raw_tau_row(kIsa, maps.t_last_data() + 2 * first, n, t_us, inv_decay_, exp_table_.data(),
+                          raw_tau_.data() + first);
       r = r_end + 1;
     }
+    const int u0 = tx * kTileW;  // a multiple of kBilerpBlock: the tile's blocks are the row's
     for (int v = ty * kTileH; v < v_end; ++v) {
-      const std::size_t row = static_cast<std::size_t>(v) * static_cast<std::size_t>(w);
-      int u = tx * kTileW;
-#if defined(ESVO_TAU_SIMD)
-      if (kAvx2) {
-        const std::size_t j0 = row + static_cast<std::size_t>(u);
-        u += bilerp_avx2(cell_index_.data() + j0, cell_fx_.data() + j0, cell_fy_.data() + j0, u_end - u,
-                         raw_tau_.data(), static_cast<std::int32_t>(base), static_cast<std::int32_t>(rw),
-                         dst + j0);
-      }
-#endif
-      for (; u < u_end; ++u) {
-        const std::size_t j = row + static_cast<std::size_t>(u);
-        const std::int32_t c = cell_index_[j];
-        if (c < 0) {
-          dst[j] = 0.0F;
-          continue;
-        }
-        const float* p = raw_tau_.data() + (static_cast<std::size_t>(c) - base);
-        dst[j] = bilerp(p[0], p[1], p[rw], p[rw + 1], cell_fx_[j], cell_fy_[j]);
-      }
+      const std::size_t j0 = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u0);
+      detail::bilerp_row(kIsa, cell_index_.data() + j0,
+                         cell_blocks_.data() + static_cast<std::ptrdiff_t>(v) * blocks_per_row_ +
+                             u0 / detail::kBilerpBlock,
+                         cell_fx_.data() + j0, cell_fy_.data() + j0, u_end - u0, raw_tau_.data(),
+                         static_cast<std::int32_t>(rw), dst + j0);
     }
     return;
   }
@@ -394,9 +554,8 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
           const std::int64_t tl = maps.t_latest(static_cast<std::size_t>(i >= 0 ? i : 0));
           ages[q] = i >= 0 ? std::max<std::int64_t>(t_us - tl, 0) : kNever;
         }
-        const int done = static_cast<int>(tau_of_ages_avx512(ages, static_cast<std::size_t>(n), inv_decay_, kExpSteps,
-                                                             kExpRange * kExpSteps, exp_table_.data(), dst + j0));
-        for (int q = done; q < n; ++q) dst[j0 + static_cast<std::size_t>(q)] = tau_branch_free(ages[q], true);
+        detail::tau_of_ages(detail::SurfaceIsa::Avx512, ages, static_cast<std::size_t>(n), inv_decay_,
+                            exp_table_.data(), dst + j0);
         u += n;
       }
       continue;

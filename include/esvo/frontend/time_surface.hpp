@@ -47,6 +47,49 @@ void box3(const float* in, int cols, int rows, float* out) noexcept;
 // normalize_patch's (its standard deviation 1e-4).
 inline constexpr double kFlatWindowSs = 1e-8 * kPatchSize;
 
+namespace detail {
+// The vector kernels behind RectifiedTimeSurface's memo (tests compare them with the scalar code).
+enum class SurfaceIsa { Scalar, Avx2, Avx512 };
+// Whether this CPU runs `isa` (Scalar: always; Avx512: AVX-512F/DQ/VL with AVX2).
+[[nodiscard]] bool surface_isa_available(SurfaceIsa isa) noexcept;
+
+// tau from the table of exp(-k / kExpSteps), k in [0, kExpTableSize), with linear interpolation:
+// tau_of_age(dt) for an age dt >= 0 (branch-free; 0 beyond kExpRange decay constants or unless valid).
+inline constexpr int kExpRange = 20;
+inline constexpr int kExpSteps = 256;
+inline constexpr std::size_t kExpTableSize = static_cast<std::size_t>(kExpRange) * kExpSteps + 2;
+[[nodiscard]] float tau_of_age(std::int64_t dt, bool valid, double inv_decay, const float* table) noexcept;
+// out[k] = tau_of_age(max(t_us - max(t_last[2k], t_last[2k + 1]), 0), true) for k in [0, n) (t_last as
+// ArcStarDetector::t_last_data(); |t_us|, |t_last| < 2^61). Every ISA gives the same bits.
+void raw_tau_row(SurfaceIsa isa, const std::int64_t* t_last, std::size_t n, std::int64_t t_us, double inv_decay,
+                 const float* table, float* out) noexcept;
+// out[k] = tau_of_age(ages[k], true) for k in [0, n) (ages >= 0). Every ISA gives the same bits.
+void tau_of_ages(SurfaceIsa isa, const std::int64_t* ages, std::size_t n, double inv_decay, const float* table,
+                 float* out) noexcept;
+
+inline constexpr int kBilerpBlock = 16;     // rect pixels per block of bilerp_row()'s AVX-512 path
+inline constexpr int kBilerpMaxRows = 4;    // raw rows of top-left corners a block may span
+inline constexpr int kBilerpRun = 32;       // raw values per row a block reads (cells' x within 30)
+// How a block of kBilerpBlock rect pixels reads its cells' corners. rows = 0: by gathers. Else every
+// cell is valid, its top-left corner lies in raw rows y0 .. y0 + rows - 1 and columns x0 .. x0 + 30
+// (base = y0 * rw + x0), and `below[k]` has bit i set if pixel i's corner lies in a row > y0 + k:
+// the block loads runs of kBilerpRun values at base + r * rw (r = 0 .. rows) and permutes them.
+struct BilerpBlock {
+  std::int32_t base = 0;
+  std::uint16_t below[kBilerpMaxRows - 1] = {};
+  std::uint8_t rows = 0;
+};
+// The n / kBilerpBlock full blocks of cells cell[0, n) (raw row stride rw), their runs within
+// [0, tau_size) (else rows = 0).
+void plan_bilerp_blocks(const std::int32_t* cell, int n, std::int32_t rw, std::size_t tau_size,
+                        BilerpBlock* out) noexcept;
+// dst[q] = the bilinear interpolation at (fx[q], fy[q]) of tau[c], tau[c + 1], tau[c + rw], tau[c + rw + 1],
+// c = cell[q] (0 where c < 0), for q in [0, n). `blocks` (used by Avx512): plan_bilerp_blocks() of the
+// same cells, rw and tau. Every ISA gives the same bits.
+void bilerp_row(SurfaceIsa isa, const std::int32_t* cell, const BilerpBlock* blocks, const float* fx,
+                const float* fy, int n, const float* tau, std::int32_t rw, float* dst) noexcept;
+}  // namespace detail
+
 // One frame's memoised surface of one camera, in absolute rectified pixels (index v * stride + u).
 // Valid until the next call on the surface with other maps, maps generation or time.
 struct SurfaceView {
@@ -99,13 +142,15 @@ class RectifiedTimeSurface {
 
  private:
   SensorSize rect_size_;
-  static constexpr int kExpRange = 20;    // tau = 0 beyond 20 decay constants (e^-20 = 2e-9)
-  static constexpr int kExpSteps = 256;   // table entries per decay constant
+  static constexpr int kExpRange = detail::kExpRange;  // tau = 0 beyond 20 decay constants (e^-20 = 2e-9)
+  static constexpr int kExpSteps = detail::kExpSteps;  // table entries per decay constant
   std::vector<std::int32_t> raw_index_;
   // Bilinear sampling: top-left raw pixel of the 2x2 cell (-1: none) and the weights along x / y.
   bool bilinear_ = false;
   std::vector<std::int32_t> cell_index_;
   std::vector<float> cell_fx_, cell_fy_;
+  std::vector<detail::BilerpBlock> cell_blocks_;  // per rect row, its full blocks (detail::plan_bilerp_blocks)
+  int blocks_per_row_ = 0;
   int raw_width_ = 0;
   std::vector<std::pair<int, int>> cell_rows_;  // per row of tiles: raw rows [lo, hi] its cells read
   mutable std::vector<float> raw_tau_;          // raw tau per raw pixel (bilinear; rows valid per stamp)
@@ -149,5 +194,6 @@ class RectifiedTimeSurface {
   double inv_decay_ = 0.0;
   bool smooth_ = true;
 };
+
 
 }  // namespace esvo::frontend
