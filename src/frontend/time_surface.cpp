@@ -577,6 +577,9 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
 
 // Values of the tile: box3 of tau (the 3x3 sum in box3's order, times 1/9) where the 3x3 lies inside
 // the image (0 on the image border, which no descriptor reads), else tau itself.
+// Compiled for AVX-512 CPUs too (16 pixels per vector instead of SSE's 4; the same float additions
+// per pixel in the same order: bit-identical).
+[[gnu::target_clones("arch=x86-64-v4", "default")]]
 void RectifiedTimeSurface::ensure_values(int tx, int ty) const {
   const std::size_t tile = static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
   if (value_stamp_[tile] == frame_) return;
