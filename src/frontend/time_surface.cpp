@@ -27,9 +27,9 @@ inline float bilerp(float t00, float t10, float t01, float t11, float fx, float 
 // GCC 12 warns inside its own AVX-512 headers (_mm512_undefined_* operands of masked builtins).
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-// The loops of ensure_tau()'s bilinear path in vector lanes, chosen at run time where the CPU
-// has them. Every lane does exactly the IEEE operations of the scalar code (tau_branch_free(),
-// bilerp(); the build has -ffp-contract=off and these targets no FMA), so the values are bit-identical.
+// The loops of ensure_tau() in vector lanes, chosen at run time where the CPU has them. Every lane
+// does exactly the IEEE operations of the scalar code (detail::tau_of_age(), bilerp(); the build has
+// -ffp-contract=off and these targets no FMA) on the same values, so the results are bit-identical.
 
 #define ESVO_AVX512_TARGET gnu::target("avx2,avx512f,avx512dq,avx512vl")
 
@@ -75,15 +75,6 @@ struct TauConsts {
     const __m512i dt = _mm512_max_epi64(_mm512_sub_epi64(vt, latest), zero);
     _mm256_storeu_ps(out + k, tau_of_age8(dt, c, table));
   }
-  return k;
-}
-
-// out[k] = tau_of_age(ages[k], true) for k in [0, n) (ages >= 0); returns how many it did.
-[[ESVO_AVX512_TARGET]] std::size_t tau_of_ages_avx512(const std::int64_t* ages, std::size_t n, double inv_decay,
-                                                      const float* table, float* out) noexcept {
-  const TauConsts c = tau_consts(inv_decay);
-  std::size_t k = 0;
-  for (; k + 8 <= n; k += 8) _mm256_storeu_ps(out + k, tau_of_age8(_mm512_loadu_si512(ages + k), c, table));
   return k;
 }
 
@@ -165,6 +156,35 @@ struct TauConsts {
     const __m512 bottom = _mm512_add_ps(t01, _mm512_mul_ps(vfx, _mm512_sub_ps(t11, t01)));
     const __m512 value = _mm512_add_ps(top, _mm512_mul_ps(vfy, _mm512_sub_ps(bottom, top)));
     _mm512_storeu_ps(dst + q, _mm512_maskz_mov_ps(valid, value));
+  }
+  return q;
+}
+
+// dst[q] = tau[index[q]] (0 where index[q] < 0) in blocks of 16 pixels, planned blocks by permutations
+// of runs of tau as in bilerp_avx512(). Returns how many pixels it did.
+[[ESVO_AVX512_TARGET]] int nearest_avx512(const std::int32_t* index, const detail::BilerpBlock* blocks, int n,
+                                          const float* tau, std::int32_t rw, float* dst) noexcept {
+  const __m512i minus_one = _mm512_set1_epi32(-1), vrw = _mm512_set1_epi32(rw);
+  const __m512 zero = _mm512_setzero_ps();
+  int q = 0;
+  for (int i = 0; q + detail::kBilerpBlock <= n; ++i, q += detail::kBilerpBlock) {
+    const __m512i c = _mm512_loadu_si512(index + q);
+    const detail::BilerpBlock& blk = blocks[i];
+    __m512 t;
+    if (blk.rows > 0) {
+      __m512i o = _mm512_sub_epi32(c, _mm512_set1_epi32(blk.base));
+      for (int r = 1; r < blk.rows; ++r) o = _mm512_mask_sub_epi32(o, blk.below[r - 1], o, vrw);
+      const float* run = tau + blk.base;
+      t = _mm512_permutex2var_ps(_mm512_loadu_ps(run), o, _mm512_loadu_ps(run + 16));
+      for (int r = 1; r < blk.rows; ++r) {
+        run += rw;
+        t = _mm512_mask_mov_ps(t, blk.below[r - 1],
+                               _mm512_permutex2var_ps(_mm512_loadu_ps(run), o, _mm512_loadu_ps(run + 16)));
+      }
+    } else {
+      t = _mm512_mask_i32gather_ps(zero, _mm512_cmpgt_epi32_mask(c, minus_one), c, tau, 4);
+    }
+    _mm512_storeu_ps(dst + q, t);
   }
   return q;
 }
@@ -282,15 +302,17 @@ void raw_tau_row(SurfaceIsa isa, const std::int64_t* t_last, std::size_t n, std:
   }
 }
 
-void tau_of_ages(SurfaceIsa isa, const std::int64_t* ages, std::size_t n, double inv_decay, const float* table,
-                 float* out) noexcept {
-  std::size_t k = 0;
+void nearest_row(SurfaceIsa isa, const std::int32_t* index, const BilerpBlock* blocks, int n, const float* tau,
+                 std::int32_t rw, float* dst) noexcept {
+  int q = 0;
 #if defined(ESVO_TAU_SIMD)
-  if (isa == SurfaceIsa::Avx512) k = tau_of_ages_avx512(ages, n, inv_decay, table, out);
+  if (isa == SurfaceIsa::Avx512) q = nearest_avx512(index, blocks, n, tau, rw, dst);
 #else
   (void)isa;
+  (void)blocks;
+  (void)rw;
 #endif
-  for (; k < n; ++k) out[k] = tau_of_age(ages[k], true, inv_decay, table);
+  for (; q < n; ++q) dst[q] = index[q] >= 0 ? tau[index[q]] : 0.0F;
 }
 
 void plan_bilerp_blocks(const std::int32_t* cell, int n, std::int32_t rw, std::size_t tau_size,
@@ -404,35 +426,34 @@ RectifiedTimeSurface::RectifiedTimeSurface(const RectificationLut& lut, SensorSi
           static_cast<std::int32_t>(y * raw_size.width_px + x);
     }
   }
-  if (bilinear_) {
-    // Raw rows read by each row of tiles (cells: rows r and r + 1), so that ensure_tau computes the
-    // raw tau of those rows once instead of four times per rectified pixel.
-    cell_rows_.assign(static_cast<std::size_t>(tiles_y_), {raw_size.height_px, -1});
-    for (int ty = 0; ty < tiles_y_; ++ty) {
-      auto& [lo, hi] = cell_rows_[static_cast<std::size_t>(ty)];
-      for (int v = ty * kTileH; v < std::min(h, (ty + 1) * kTileH); ++v) {
-        for (int u = 0; u < w; ++u) {
-          const std::int32_t c = cell_index_[static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u)];
-          if (c < 0) continue;
-          lo = std::min(lo, c / raw_width_);
-          hi = std::max(hi, c / raw_width_ + 1);
-        }
+  // Raw rows read by each row of tiles (bilinear cells: rows r and r + 1), so that ensure_tau computes
+  // the raw tau of those rows once per raw pixel (instead of once per rectified pixel, four times
+  // for bilinear sampling) in long sequential runs, then reads it by rectified pixel.
+  const std::vector<std::int32_t>& sample = bilinear_ ? cell_index_ : raw_index_;
+  const int below = bilinear_ ? 1 : 0;
+  cell_rows_.assign(static_cast<std::size_t>(tiles_y_), {raw_size.height_px, -1});
+  for (int ty = 0; ty < tiles_y_; ++ty) {
+    auto& [lo, hi] = cell_rows_[static_cast<std::size_t>(ty)];
+    for (int v = ty * kTileH; v < std::min(h, (ty + 1) * kTileH); ++v) {
+      for (int u = 0; u < w; ++u) {
+        const std::int32_t c = sample[static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u)];
+        if (c < 0) continue;
+        lo = std::min(lo, c / raw_width_);
+        hi = std::max(hi, c / raw_width_ + below);
       }
     }
-    // The raw tau of the whole raw image, computed row by row when first needed in a frame (rows
-    // of tiles share raw rows).
-    // (padded so that the blocks at the image's end can read their runs too).
-    raw_tau_.assign(static_cast<std::size_t>(raw_size.height_px) * static_cast<std::size_t>(raw_width_) +
-                        detail::kBilerpRun,
-                    0.0F);
-    raw_row_stamp_.assign(static_cast<std::size_t>(raw_size.height_px), 0U);
-    blocks_per_row_ = w / detail::kBilerpBlock;
-    cell_blocks_.assign(static_cast<std::size_t>(h) * static_cast<std::size_t>(blocks_per_row_), {});
-    for (int v = 0; v < h; ++v) {
-      detail::plan_bilerp_blocks(cell_index_.data() + static_cast<std::ptrdiff_t>(v) * w, w, raw_width_,
-                                 raw_tau_.size(),
-                                 cell_blocks_.data() + static_cast<std::ptrdiff_t>(v) * blocks_per_row_);
-    }
+  }
+  // The raw tau of the whole raw image, computed row by row when first needed in a frame (rows
+  // of tiles share raw rows), padded so that the blocks at the image's end can read their runs too.
+  raw_tau_.assign(static_cast<std::size_t>(raw_size.height_px) * static_cast<std::size_t>(raw_width_) +
+                      detail::kBilerpRun,
+                  0.0F);
+  raw_row_stamp_.assign(static_cast<std::size_t>(raw_size.height_px), 0U);
+  blocks_per_row_ = w / detail::kBilerpBlock;
+  cell_blocks_.assign(static_cast<std::size_t>(h) * static_cast<std::size_t>(blocks_per_row_), {});
+  for (int v = 0; v < h; ++v) {
+    detail::plan_bilerp_blocks(sample.data() + static_cast<std::ptrdiff_t>(v) * w, w, raw_width_, raw_tau_.size(),
+                               cell_blocks_.data() + static_cast<std::ptrdiff_t>(v) * blocks_per_row_);
   }
 }
 
@@ -445,10 +466,6 @@ float RectifiedTimeSurface::tau_raw(const ArcStarDetector& maps, std::int64_t t_
   const auto k = static_cast<std::size_t>(x);
   const float frac = static_cast<float>(x - static_cast<double>(k));
   return exp_table_[k] + frac * (exp_table_[k + 1] - exp_table_[k]);
-}
-
-float RectifiedTimeSurface::tau_branch_free(std::int64_t dt, bool valid) const noexcept {
-  return detail::tau_of_age(dt, valid, inv_decay_, exp_table_.data());
 }
 
 float RectifiedTimeSurface::tau(const ArcStarDetector& maps, std::int64_t t_us, std::size_t j) const noexcept {
@@ -489,88 +506,41 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
   float* dst = smooth_ ? tau_.data() : value_.data();
   const ArcStarDetector& maps = *frame_maps_;
   const std::int64_t t_us = frame_t_;
-  const std::size_t prefetch_ahead = 16;
-  if (bilinear_) {
-    // tau of the raw rows under this row of tiles, once per raw pixel; then tau()'s interpolation.
-    const auto [lo, hi] = cell_rows_[static_cast<std::size_t>(ty)];
-    if (lo > hi) {
-      for (int v = ty * kTileH; v < v_end; ++v) {
-        std::fill(dst + static_cast<std::ptrdiff_t>(v) * w + tx * kTileW, dst + static_cast<std::ptrdiff_t>(v) * w + u_end, 0.0F);
-      }
-      return;
-    }
-    const auto rw = static_cast<std::size_t>(raw_width_);
-    static const detail::SurfaceIsa kIsa = best_isa();
-    for (int r = lo; r <= hi;) {
-      if (raw_row_stamp_[static_cast<std::size_t>(r)] == frame_) {
-        ++r;
-        continue;
-      }
-      int r_end = r;  // the run of rows [r, r_end] not yet computed in this frame
-      while (r_end + 1 <= hi && raw_row_stamp_[static_cast<std::size_t>(r_end + 1)] != frame_) ++r_end;
-      for (int q = r; q <= r_end; ++q) raw_row_stamp_[static_cast<std::size_t>(q)] = frame_;
-      const std::size_t first = static_cast<std::size_t>(r) * rw;
-      const std::size_t n = static_cast<std::size_t>(r_end - r + 1) * rw;
-      detail::raw_tau_row(kIsa, maps.t_last_data() + 2 * first, n, t_us, inv_decay_, exp_table_.data(),
-                          raw_tau_.data() + first);
-      r = r_end + 1;
-    }
-    const int u0 = tx * kTileW;  // a multiple of kBilerpBlock: the tile's blocks are the row's
+  // tau of the raw rows under this row of tiles, once per raw pixel; then tau()'s sampling of them.
+  const auto [lo, hi] = cell_rows_[static_cast<std::size_t>(ty)];
+  if (lo > hi) {
     for (int v = ty * kTileH; v < v_end; ++v) {
-      const std::size_t j0 = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u0);
-      detail::bilerp_row(kIsa, cell_index_.data() + j0,
-                         cell_blocks_.data() + static_cast<std::ptrdiff_t>(v) * blocks_per_row_ +
-                             u0 / detail::kBilerpBlock,
-                         cell_fx_.data() + j0, cell_fy_.data() + j0, u_end - u0, raw_tau_.data(),
-                         static_cast<std::int32_t>(rw), dst + j0);
+      std::fill(dst + static_cast<std::ptrdiff_t>(v) * w + tx * kTileW, dst + static_cast<std::ptrdiff_t>(v) * w + u_end, 0.0F);
     }
     return;
   }
-  // tau() without branches (the pattern of old / recent / unmapped pixels is unpredictable).
-  // The map reads stay scalar with their prefetch (an AVX-512 gather version was slower); with
-  // AVX-512 the ages go through a buffer and the arithmetic runs in vector lanes. An unmapped pixel
-  // gets an age beyond the table instead of valid = false: both give exactly +0 (value * 0).
-#if defined(ESVO_TAU_SIMD)
-  static const bool kAvx512 = cpu_has_avx512_tau();
-  constexpr std::int64_t kNever = std::int64_t{1} << 62;  // x = kNever / decay * 256 >= the table's range
-  constexpr int kChunk = 64;
-  std::int64_t ages[kChunk];
-#endif
-  for (int v = ty * kTileH; v < v_end; ++v) {
-    const std::size_t row = static_cast<std::size_t>(v) * static_cast<std::size_t>(w);
-    int u = tx * kTileW;
-#if defined(ESVO_TAU_SIMD)
-    if (kAvx512 && static_cast<double>(kNever) * inv_decay_ * kExpSteps >= kExpRange * kExpSteps) {
-      while (u < u_end) {
-        const int n = std::min(kChunk, u_end - u);
-        const std::size_t j0 = row + static_cast<std::size_t>(u);
-        for (int q = 0; q < n; ++q) {
-          const std::size_t j = j0 + static_cast<std::size_t>(q);
-          if (j + prefetch_ahead < raw_index_.size()) {
-            const std::int32_t ahead = raw_index_[j + prefetch_ahead];
-            maps.prefetch_latest(static_cast<std::size_t>(ahead >= 0 ? ahead : 0));
-          }
-          const std::int32_t i = raw_index_[j];
-          const std::int64_t tl = maps.t_latest(static_cast<std::size_t>(i >= 0 ? i : 0));
-          ages[q] = i >= 0 ? std::max<std::int64_t>(t_us - tl, 0) : kNever;
-        }
-        detail::tau_of_ages(detail::SurfaceIsa::Avx512, ages, static_cast<std::size_t>(n), inv_decay_,
-                            exp_table_.data(), dst + j0);
-        u += n;
-      }
+  const auto rw = static_cast<std::size_t>(raw_width_);
+  static const detail::SurfaceIsa kIsa = best_isa();
+  for (int r = lo; r <= hi;) {
+    if (raw_row_stamp_[static_cast<std::size_t>(r)] == frame_) {
+      ++r;
       continue;
     }
-#endif
-    for (; u < u_end; ++u) {
-      const std::size_t j = row + static_cast<std::size_t>(u);
-      if (j + prefetch_ahead < raw_index_.size()) {
-        const std::int32_t ahead = raw_index_[j + prefetch_ahead];
-        maps.prefetch_latest(static_cast<std::size_t>(ahead >= 0 ? ahead : 0));
-      }
-      const std::int32_t i = raw_index_[j];
-      const std::int64_t tl = maps.t_latest(static_cast<std::size_t>(i >= 0 ? i : 0));
-      // no overflow: |t|, |tl| < 2^61
-      dst[j] = tau_branch_free(std::max<std::int64_t>(t_us - tl, 0), i >= 0);
+    int r_end = r;  // the run of rows [r, r_end] not yet computed in this frame
+    while (r_end + 1 <= hi && raw_row_stamp_[static_cast<std::size_t>(r_end + 1)] != frame_) ++r_end;
+    for (int q = r; q <= r_end; ++q) raw_row_stamp_[static_cast<std::size_t>(q)] = frame_;
+    const std::size_t first = static_cast<std::size_t>(r) * rw;
+    const std::size_t n = static_cast<std::size_t>(r_end - r + 1) * rw;
+    detail::raw_tau_row(kIsa, maps.t_last_data() + 2 * first, n, t_us, inv_decay_, exp_table_.data(),
+                        raw_tau_.data() + first);
+    r = r_end + 1;
+  }
+  const int u0 = tx * kTileW;  // a multiple of kBilerpBlock: the tile's blocks are the row's
+  for (int v = ty * kTileH; v < v_end; ++v) {
+    const std::size_t j0 = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u0);
+    const detail::BilerpBlock* blocks =
+        cell_blocks_.data() + static_cast<std::ptrdiff_t>(v) * blocks_per_row_ + u0 / detail::kBilerpBlock;
+    if (bilinear_) {
+      detail::bilerp_row(kIsa, cell_index_.data() + j0, blocks, cell_fx_.data() + j0, cell_fy_.data() + j0,
+                         u_end - u0, raw_tau_.data(), static_cast<std::int32_t>(rw), dst + j0);
+    } else {
+      detail::nearest_row(kIsa, raw_index_.data() + j0, blocks, u_end - u0, raw_tau_.data(),
+                          static_cast<std::int32_t>(rw), dst + j0);
     }
   }
 }

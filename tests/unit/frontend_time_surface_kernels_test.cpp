@@ -198,7 +198,77 @@ TEST(TimeSurfaceKernels, BilerpPlanDescribesTheCells) {
 }
 
 // -------------------------------------------------------------------------------------------------
-// raw_tau_row / tau_of_ages
+// nearest_row
+
+// Nearest raw pixels of a distorted rectified row (any raw pixel, the last column and row included).
+std::vector<std::int32_t> nearest_indices(int n, int rw, int rh, double x0, double slope, double y0, double bend) {
+  std::vector<std::int32_t> out;
+  for (int u = 0; u < n; ++u) {
+    const double t = u - n / 2.0;
+    const long x = std::lround(x0 + slope * u), y = std::lround(y0 + bend * t * t);
+    out.push_back(x >= 0 && y >= 0 && x < rw && y < rh ? static_cast<std::int32_t>(y * rw + x) : -1);
+  }
+  return out;
+}
+
+int nearest_mismatches(const std::vector<std::int32_t>& index, const std::vector<float>& tau, int rw,
+                       std::vector<int>* planned) {
+  const int n = static_cast<int>(index.size());
+  std::vector<detail::BilerpBlock> blocks(static_cast<std::size_t>(n / detail::kBilerpBlock));
+  detail::plan_bilerp_blocks(index.data(), n, rw, tau.size(), blocks.data());
+  for (const auto& b : blocks) ++(*planned)[b.rows];
+  int mismatches = 0;
+  std::vector<SurfaceIsa> isas = vector_isas();
+  isas.push_back(SurfaceIsa::Scalar);
+  for (const SurfaceIsa isa : isas) {
+    std::vector<float> got(static_cast<std::size_t>(n), -1.0F);
+    detail::nearest_row(isa, index.data(), blocks.data(), n, tau.data(), rw, got.data());
+    for (int q = 0; q < n; ++q) {
+      const std::int32_t i = index[static_cast<std::size_t>(q)];
+      const float want = i >= 0 ? tau[static_cast<std::size_t>(i)] : 0.0F;
+      if (!same_bits(got[static_cast<std::size_t>(q)], want)) {
+        ADD_FAILURE() << name(isa) << " pixel " << q << " of " << n;
+        ++mismatches;
+      }
+    }
+  }
+  return mismatches;
+}
+
+TEST(TimeSurfaceKernels, NearestOfDistortedRowsIsBitIdentical) {
+  const int rw = 640, rh = 480;
+  Rng rng(10);
+  const std::vector<float> tau = random_tau(static_cast<std::size_t>(rw) * rh + detail::kBilerpRun, rng);
+  std::vector<int> planned(detail::kBilerpMaxRows + 1, 0);
+  int mismatches = 0;
+  for (int k = 0; k < 200; ++k) {
+    const int n = 600 + static_cast<int>(rng.uniform_index(60));
+    const double slope = 0.6 + 0.8 * rng.uniform01();
+    const double bend = (k % 2 == 0 ? 1.0 : -1.0) * 1e-4 * static_cast<double>(rng.uniform_index(8));
+    const double x0 = -20.0 + 40.0 * rng.uniform01();
+    const double y0 = -5.0 + (rh + 10.0) * rng.uniform01();  // rows near and beyond both image edges
+    mismatches += nearest_mismatches(nearest_indices(n, rw, rh, x0, slope, y0, bend), tau, rw, &planned);
+  }
+  EXPECT_EQ(mismatches, 0);
+  for (int rows = 0; rows <= detail::kBilerpMaxRows; ++rows) EXPECT_GT(planned[static_cast<std::size_t>(rows)], 0) << rows;
+}
+
+TEST(TimeSurfaceKernels, NearestAtTheEndOfTheRawImage) {
+  // The last raw pixels (last row, last column): no read past tau with or without padding.
+  const int rw = 64, rh = 8;
+  Rng rng(11);
+  for (const std::size_t pad : {std::size_t{0}, static_cast<std::size_t>(detail::kBilerpRun)}) {
+    const std::vector<float> tau = random_tau(static_cast<std::size_t>(rw) * rh + pad, rng);
+    std::vector<std::int32_t> index;
+    for (int q = 0; q < 50; ++q) index.push_back((rh - 1) * rw + std::min(q + 20, rw - 1));
+    index[7] = -1;  // an invalid pixel in the first block
+    std::vector<int> planned(detail::kBilerpMaxRows + 1, 0);
+    EXPECT_EQ(nearest_mismatches(index, tau, rw, &planned), 0) << "pad " << pad;
+  }
+}
+
+// -------------------------------------------------------------------------------------------------
+// raw_tau_row
 
 std::vector<float> random_table(Rng& rng) {
   std::vector<float> t(detail::kExpTableSize);
@@ -228,18 +298,25 @@ std::vector<std::int64_t> ages_for(std::int64_t decay_us, Rng& rng, int n) {
   return ages;
 }
 
-TEST(TimeSurfaceKernels, TauOfAgesIsBitIdentical) {
+TEST(TimeSurfaceKernels, RawTauAtTheTableEdgesIsBitIdentical) {
   Rng rng(8);
   const std::vector<float> table = random_table(rng);
+  const std::int64_t t_us = 1'000'000'000;
   for (const std::int64_t decay_us : {std::int64_t{30'000}, std::int64_t{60'000}, std::int64_t{7}}) {
     const double inv_decay = 1.0 / static_cast<double>(decay_us);
-    const std::vector<std::int64_t> ages = ages_for(decay_us, rng, 1003);  // not a multiple of 8
+    std::vector<std::int64_t> ages = ages_for(decay_us, rng, 1003);  // not a multiple of 8
+    std::vector<std::int64_t> t_last;
+    for (std::int64_t& age : ages) {
+      age = std::min(age, std::int64_t{1} << 60);
+      t_last.push_back(t_us - age);
+      t_last.push_back(t_us - age);
+    }
     for (const std::size_t n : {ages.size(), std::size_t{5}, std::size_t{0}}) {
       std::vector<SurfaceIsa> isas = vector_isas();
       isas.push_back(SurfaceIsa::Scalar);
       for (const SurfaceIsa isa : isas) {
         std::vector<float> got(n + 1, -1.0F);
-        detail::tau_of_ages(isa, ages.data(), n, inv_decay, table.data(), got.data());
+        detail::raw_tau_row(isa, t_last.data(), n, t_us, inv_decay, table.data(), got.data());
         int mismatches = 0;
         for (std::size_t k = 0; k < n; ++k) mismatches += same_bits(got[k], tau_reference(ages[k], inv_decay, table)) ? 0 : 1;
         EXPECT_EQ(mismatches, 0) << name(isa) << " decay " << decay_us << " n " << n;

@@ -63,9 +63,6 @@ inline constexpr std::size_t kExpTableSize = static_cast<std::size_t>(kExpRange)
 // ArcStarDetector::t_last_data(); |t_us|, |t_last| < 2^61). Every ISA gives the same bits.
 void raw_tau_row(SurfaceIsa isa, const std::int64_t* t_last, std::size_t n, std::int64_t t_us, double inv_decay,
                  const float* table, float* out) noexcept;
-// out[k] = tau_of_age(ages[k], true) for k in [0, n) (ages >= 0). Every ISA gives the same bits.
-void tau_of_ages(SurfaceIsa isa, const std::int64_t* ages, std::size_t n, double inv_decay, const float* table,
-                 float* out) noexcept;
 
 inline constexpr int kBilerpBlock = 16;     // rect pixels per block of bilerp_row()'s AVX-512 path
 inline constexpr int kBilerpMaxRows = 4;    // raw rows of top-left corners a block may span
@@ -88,6 +85,10 @@ void plan_bilerp_blocks(const std::int32_t* cell, int n, std::int32_t rw, std::s
 // same cells, rw and tau. Every ISA gives the same bits.
 void bilerp_row(SurfaceIsa isa, const std::int32_t* cell, const BilerpBlock* blocks, const float* fx,
                 const float* fy, int n, const float* tau, std::int32_t rw, float* dst) noexcept;
+// dst[q] = tau[index[q]] (0 where index[q] < 0) for q in [0, n) (nearest sampling); `blocks`: as for
+// bilerp_row(), planned from the same indices (conservatively: a planned block may read one run more).
+void nearest_row(SurfaceIsa isa, const std::int32_t* index, const BilerpBlock* blocks, int n, const float* tau,
+                 std::int32_t rw, float* dst) noexcept;
 }  // namespace detail
 
 // One frame's memoised surface of one camera, in absolute rectified pixels (index v * stride + u).
@@ -149,11 +150,12 @@ class RectifiedTimeSurface {
   bool bilinear_ = false;
   std::vector<std::int32_t> cell_index_;
   std::vector<float> cell_fx_, cell_fy_;
-  std::vector<detail::BilerpBlock> cell_blocks_;  // per rect row, its full blocks (detail::plan_bilerp_blocks)
+  std::vector<detail::BilerpBlock> cell_blocks_;  // per rect row, its full blocks of cells (bilinear) or raw
+                                                  // indices (nearest): detail::plan_bilerp_blocks
   int blocks_per_row_ = 0;
   int raw_width_ = 0;
   std::vector<std::pair<int, int>> cell_rows_;  // per row of tiles: raw rows [lo, hi] its cells read
-  mutable std::vector<float> raw_tau_;          // raw tau per raw pixel (bilinear; rows valid per stamp)
+  mutable std::vector<float> raw_tau_;          // raw tau per raw pixel (rows valid per stamp)
   mutable std::vector<std::uint32_t> raw_row_stamp_;  // per raw row: the frame_ its raw_tau_ is for
   std::vector<float> exp_table_;          // exp(-k / kExpSteps)
   // Memo of tau per rectified pixel for one (maps, maps generation, t) — overlapping searches of one
@@ -172,8 +174,6 @@ class RectifiedTimeSurface {
   void begin_frame(const ArcStarDetector& maps, std::int64_t t_us) const;
   [[nodiscard]] float tau(const ArcStarDetector& maps, std::int64_t t_us, std::size_t j) const noexcept;
   [[nodiscard]] float tau_raw(const ArcStarDetector& maps, std::int64_t t_us, std::size_t pixel) const noexcept;
-  // tau_raw()'s value for an age dt >= 0 without branches; 0 unless `valid` (same bits as tau_raw()).
-  [[nodiscard]] float tau_branch_free(std::int64_t dt, bool valid) const noexcept;
   void ensure_tau(int tx, int ty) const;
   void ensure_values(int tx, int ty) const;
   void ensure_windows(int tx, int ty) const;
