@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include "esvo/common/rng.hpp"
@@ -114,18 +115,22 @@ TEST_P(SurfaceMemo, ValuesAndWindowSumsAreThoseOfBlocks) {
 TEST(SurfaceMemoBilinear, ValuesAreThoseOfBlocks) {
   // Bilinear sampling through a rectification with fractional raw positions (a rotation and a shifted
   // principal point; some rectified pixels fall outside the raw image): the memo (vectorised where
-  // the CPU allows) holds bit for bit the values of block() (scalar tau() per pixel).
+  // the CPU allows) holds bit for bit the values of block() (scalar tau() per pixel). The same with
+  // nearest sampling.
   const SensorSize s{77, 43};
   ArcStarDetector maps(s, 5'000);
   random_maps(maps, 200'000, 12);
   const CameraModel cam(s, {200.0, 200.0, s.width_px / 2.0, s.height_px / 2.0}, DistortionModel::None, {});
   const RectificationLut lut(cam, SO3::exp(Vec3(0.004, -0.006, 0.02)), {201.0, 199.0, s.width_px / 2.0 + 0.37,
                                                                       s.height_px / 2.0 - 0.21}, s);
-  for (const DescriptorSmoothing smoothing : {DescriptorSmoothing::None, DescriptorSmoothing::Box3}) {
+  for (const auto& [smoothing, sampling] :
+       {std::pair{DescriptorSmoothing::None, TimeSurfaceSampling::Bilinear},
+        std::pair{DescriptorSmoothing::Box3, TimeSurfaceSampling::Bilinear},
+        std::pair{DescriptorSmoothing::Box3, TimeSurfaceSampling::Nearest}}) {
     TimeSurfaceConfig cfg;
     cfg.decay_us = 30'000;
     cfg.smoothing = smoothing;
-    cfg.sampling = TimeSurfaceSampling::Bilinear;
+    cfg.sampling = sampling;
     const RectifiedTimeSurface ts(lut, s, cfg);
     const int m = ts.margin();
     for (const std::int64_t t : {std::int64_t{150'000}, std::int64_t{210'000}, std::int64_t{2'000'000}}) {

@@ -195,5 +195,4 @@ class RectifiedTimeSurface {
   bool smooth_ = true;
 };
 
-
 }  // namespace esvo::frontend
