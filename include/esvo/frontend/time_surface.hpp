@@ -168,9 +168,12 @@ class RectifiedTimeSurface {
   mutable std::int64_t cache_t_ = 0;
   // Tile memo (kTileW x kTileH pixels) of the values and window statistics, keyed like the pixel memo.
   // Tiles span whole rows of the usual sensors (measured: faster than 8x8 or 16x8 tiles, because the
-  // raw maps are then read in long sequential runs, which the hardware prefetcher follows).
+  // raw maps are then read in long sequential runs, which the hardware prefetcher follows), and 32
+  // rows (the matchers read nearly every tile of a frame; a window tile's row sums cover its rows + 4,
+  // so taller tiles compute fewer of them twice: windows of a whole MVSEC / DSEC frame 7 % faster
+  // than with 8 rows).
   static constexpr int kTileW = 1024;
-  static constexpr int kTileH = 8;
+  static constexpr int kTileH = 32;
   void begin_frame(const ArcStarDetector& maps, std::int64_t t_us) const;
   [[nodiscard]] float tau(const ArcStarDetector& maps, std::int64_t t_us, std::size_t j) const noexcept;
   [[nodiscard]] float tau_raw(const ArcStarDetector& maps, std::int64_t t_us, std::size_t pixel) const noexcept;
