@@ -47,6 +47,50 @@ void box3(const float* in, int cols, int rows, float* out) noexcept;
 // normalize_patch's (its standard deviation 1e-4).
 inline constexpr double kFlatWindowSs = 1e-8 * kPatchSize;
 
+namespace detail {
+// The vector kernels behind RectifiedTimeSurface's memo (tests compare them with the scalar code).
+enum class SurfaceIsa { Scalar, Avx2, Avx512 };
+// Whether this CPU runs `isa` (Scalar: always; Avx512: AVX-512F/DQ/VL with AVX2).
+[[nodiscard]] bool surface_isa_available(SurfaceIsa isa) noexcept;
+
+// tau from the table of exp(-k / kExpSteps), k in [0, kExpTableSize), with linear interpolation:
+// tau_of_age(dt) for an age dt >= 0 (branch-free; 0 beyond kExpRange decay constants or unless valid).
+inline constexpr int kExpRange = 20;
+inline constexpr int kExpSteps = 256;
+inline constexpr std::size_t kExpTableSize = static_cast<std::size_t>(kExpRange) * kExpSteps + 2;
+[[nodiscard]] float tau_of_age(std::int64_t dt, bool valid, double inv_decay, const float* table) noexcept;
+// out[k] = tau_of_age(max(t_us - max(t_last[2k], t_last[2k + 1]), 0), true) for k in [0, n) (t_last as
+// ArcStarDetector::t_last_data(); |t_us|, |t_last| < 2^61). Every ISA gives the same bits.
+void raw_tau_row(SurfaceIsa isa, const std::int64_t* t_last, std::size_t n, std::int64_t t_us, double inv_decay,
+                 const float* table, float* out) noexcept;
+
+inline constexpr int kBilerpBlock = 16;     // rect pixels per block of bilerp_row()'s AVX-512 path
+inline constexpr int kBilerpMaxRows = 4;    // raw rows of top-left corners a block may span
+inline constexpr int kBilerpRun = 32;       // raw values per row a block reads (cells' x within 30)
+// How a block of kBilerpBlock rect pixels reads its cells' corners. rows = 0: by gathers. Else every
+// cell is valid, its top-left corner lies in raw rows y0 .. y0 + rows - 1 and columns x0 .. x0 + 30
+// (base = y0 * rw + x0), and `below[k]` has bit i set if pixel i's corner lies in a row > y0 + k:
+// the block loads runs of kBilerpRun values at base + r * rw (r = 0 .. rows) and permutes them.
+struct BilerpBlock {
+  std::int32_t base = 0;
+  std::uint16_t below[kBilerpMaxRows - 1] = {};
+  std::uint8_t rows = 0;
+};
+// The n / kBilerpBlock full blocks of cells cell[0, n) (raw row stride rw), their runs within
+// [0, tau_size) (else rows = 0).
+void plan_bilerp_blocks(const std::int32_t* cell, int n, std::int32_t rw, std::size_t tau_size,
+                        BilerpBlock* out) noexcept;
+// dst[q] = the bilinear interpolation at (fx[q], fy[q]) of tau[c], tau[c + 1], tau[c + rw], tau[c + rw + 1],
+// c = cell[q] (0 where c < 0), for q in [0, n). `blocks` (used by Avx512): plan_bilerp_blocks() of the
+// same cells, rw and tau. Every ISA gives the same bits.
+void bilerp_row(SurfaceIsa isa, const std::int32_t* cell, const BilerpBlock* blocks, const float* fx,
+                const float* fy, int n, const float* tau, std::int32_t rw, float* dst) noexcept;
+// dst[q] = tau[index[q]] (0 where index[q] < 0) for q in [0, n) (nearest sampling); `blocks`: as for
+// bilerp_row(), planned from the same indices (conservatively: a planned block may read one run more).
+void nearest_row(SurfaceIsa isa, const std::int32_t* index, const BilerpBlock* blocks, int n, const float* tau,
+                 std::int32_t rw, float* dst) noexcept;
+}  // namespace detail
+
 // One frame's memoised surface of one camera, in absolute rectified pixels (index v * stride + u).
 // Valid until the next call on the surface with other maps, maps generation or time.
 struct SurfaceView {
@@ -99,16 +143,19 @@ class RectifiedTimeSurface {
 
  private:
   SensorSize rect_size_;
-  static constexpr int kExpRange = 20;    // tau = 0 beyond 20 decay constants (e^-20 = 2e-9)
-  static constexpr int kExpSteps = 256;   // table entries per decay constant
+  static constexpr int kExpRange = detail::kExpRange;  // tau = 0 beyond 20 decay constants (e^-20 = 2e-9)
+  static constexpr int kExpSteps = detail::kExpSteps;  // table entries per decay constant
   std::vector<std::int32_t> raw_index_;
   // Bilinear sampling: top-left raw pixel of the 2x2 cell (-1: none) and the weights along x / y.
   bool bilinear_ = false;
   std::vector<std::int32_t> cell_index_;
   std::vector<float> cell_fx_, cell_fy_;
+  std::vector<detail::BilerpBlock> cell_blocks_;  // per rect row, its full blocks of cells (bilinear) or raw
+                                                  // indices (nearest): detail::plan_bilerp_blocks
+  int blocks_per_row_ = 0;
   int raw_width_ = 0;
   std::vector<std::pair<int, int>> cell_rows_;  // per row of tiles: raw rows [lo, hi] its cells read
-  mutable std::vector<float> raw_tau_;          // raw tau per raw pixel (bilinear; rows valid per stamp)
+  mutable std::vector<float> raw_tau_;          // raw tau per raw pixel (rows valid per stamp)
   mutable std::vector<std::uint32_t> raw_row_stamp_;  // per raw row: the frame_ its raw_tau_ is for
   std::vector<float> exp_table_;          // exp(-k / kExpSteps)
   // Memo of tau per rectified pixel for one (maps, maps generation, t) — overlapping searches of one
@@ -121,14 +168,15 @@ class RectifiedTimeSurface {
   mutable std::int64_t cache_t_ = 0;
   // Tile memo (kTileW x kTileH pixels) of the values and window statistics, keyed like the pixel memo.
   // Tiles span whole rows of the usual sensors (measured: faster than 8x8 or 16x8 tiles, because the
-  // raw maps are then read in long sequential runs, which the hardware prefetcher follows).
+  // raw maps are then read in long sequential runs, which the hardware prefetcher follows), and 32
+  // rows (the matchers read nearly every tile of a frame; a window tile's row sums cover its rows + 4,
+  // so taller tiles compute fewer of them twice: windows of a whole MVSEC / DSEC frame 7 % faster
+  // than with 8 rows).
   static constexpr int kTileW = 1024;
-  static constexpr int kTileH = 8;
+  static constexpr int kTileH = 32;
   void begin_frame(const ArcStarDetector& maps, std::int64_t t_us) const;
   [[nodiscard]] float tau(const ArcStarDetector& maps, std::int64_t t_us, std::size_t j) const noexcept;
   [[nodiscard]] float tau_raw(const ArcStarDetector& maps, std::int64_t t_us, std::size_t pixel) const noexcept;
-  // tau_raw()'s value for an age dt >= 0 without branches; 0 unless `valid` (same bits as tau_raw()).
-  [[nodiscard]] float tau_branch_free(std::int64_t dt, bool valid) const noexcept;
   void ensure_tau(int tx, int ty) const;
   void ensure_values(int tx, int ty) const;
   void ensure_windows(int tx, int ty) const;
