@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <initializer_list>
+#include <utility>
 #include <vector>
 
 #include "esvo/common/rng.hpp"
@@ -84,6 +86,21 @@ StreamRun run_frames(int frames, const FrontendConfig& cfg, std::size_t max_chun
     EXPECT_LE(fe.buffered_corners(CameraId::Left), static_cast<std::size_t>(cfg.features.max_buffered_corners));
   }
   return run;
+}
+
+// Frame k of run_frames' stream, fed whole to each frontend in turn; their frames, in that order.
+std::vector<FrameResult> feed_frame(int k, std::initializer_list<StereoFrontend*> frontends) {
+  const Pattern pattern(17, 40'000);
+  const std::int64_t t0 = k * 100'000;
+  const EventChunk left = stream(pattern, 3 * k, 2 * k, 0, t0);
+  const EventChunk right = stream(pattern, 3 * k, 2 * k, kDisparity, t0);
+  std::vector<FrameResult> frames;
+  for (StereoFrontend* fe : frontends) {
+    fe->process(CameraId::Left, left, 0, left.size());
+    fe->process(CameraId::Right, right, 0, right.size());
+    frames.push_back(fe->make_frame(t0 + 40'100, nullptr));
+  }
+  return frames;
 }
 
 TEST(StereoFrontend, StereoMatchesAtTheKnownDisparity) {
@@ -176,17 +193,8 @@ TEST(StereoFrontend, DeferredReferenceDoesNotDependOnWhenItIsFinished) {
   const StereoRig rig = test_rig();
   StereoFrontend eager(rig, lut_of(rig, true), lut_of(rig, false), cfg);
   StereoFrontend lazy(rig, lut_of(rig, true), lut_of(rig, false), cfg);
-  const Pattern pattern(17, 40'000);
   for (int k = 0; k < 3; ++k) {
-    const std::int64_t t0 = k * 100'000;
-    const EventChunk left = stream(pattern, 3 * k, 2 * k, 0, t0);
-    const EventChunk right = stream(pattern, 3 * k, 2 * k, kDisparity, t0);
-    std::vector<FrameResult> frames;
-    for (StereoFrontend* fe : {&eager, &lazy}) {
-      fe->process(CameraId::Left, left, 0, left.size());
-      fe->process(CameraId::Right, right, 0, right.size());
-      frames.push_back(fe->make_frame(t0 + 40'100, nullptr));
-    }
+    const std::vector<FrameResult> frames = feed_frame(k, {&eager, &lazy});
     const std::uint32_t reference_stereo = eager.finish_reference();
     EXPECT_GT(reference_stereo, 20u);
     EXPECT_EQ(eager.finish_reference(), reference_stereo);  // once only
@@ -214,18 +222,9 @@ TEST(StereoFrontend, LeftCornerDetectionOffKeepsTheMapsAndNoCorners) {
   const StereoRig rig = test_rig();
   StereoFrontend always(rig, lut_of(rig, true), lut_of(rig, false), cfg);
   StereoFrontend toggled(rig, lut_of(rig, true), lut_of(rig, false), cfg);
-  const Pattern pattern(17, 40'000);
   for (int k = 0; k < 3; ++k) {
-    const std::int64_t t0 = k * 100'000;
-    const EventChunk left = stream(pattern, 3 * k, 2 * k, 0, t0);
-    const EventChunk right = stream(pattern, 3 * k, 2 * k, kDisparity, t0);
     toggled.set_left_corner_detection(k != 1);
-    std::vector<FrameResult> frames;
-    for (StereoFrontend* fe : {&always, &toggled}) {
-      fe->process(CameraId::Left, left, 0, left.size());
-      fe->process(CameraId::Right, right, 0, right.size());
-      frames.push_back(fe->make_frame(t0 + 40'100, nullptr));
-    }
+    const std::vector<FrameResult> frames = feed_frame(k, {&always, &toggled});
     EXPECT_GT(frames[0].stats.corners_left, 50u);
     EXPECT_EQ(frames[1].stats.corners_left, k == 1 ? 0u : frames[0].stats.corners_left) << k;
     const ArcStarDetector& a = always.maps(CameraId::Left);
@@ -255,15 +254,9 @@ TEST(StereoFrontend, RetainedReferenceSpansTwoFrames) {
   cfg.temporal.search_radius_px = 12.0;  // no prediction: the two-frame shift (6, 4) must be in range
   const StereoRig rig = test_rig();
   StereoFrontend fe(rig, lut_of(rig, true), lut_of(rig, false), cfg);
-  const Pattern pattern(17, 40'000);
   std::vector<FrameResult> frames;
   for (int k = 0; k < 3; ++k) {
-    const std::int64_t t0 = k * 100'000;
-    const EventChunk left = stream(pattern, 3 * k, 2 * k, 0, t0);
-    const EventChunk right = stream(pattern, 3 * k, 2 * k, kDisparity, t0);
-    fe.process(CameraId::Left, left, 0, left.size());
-    fe.process(CameraId::Right, right, 0, right.size());
-    frames.push_back(fe.make_frame(t0 + 40'100, nullptr));
+    frames.push_back(std::move(feed_frame(k, {&fe}).front()));
     if (k == 0) {
       EXPECT_FALSE(fe.retain_reference());  // nothing to keep yet
     }
