@@ -10,6 +10,7 @@
 #include "esvo/common/rng.hpp"
 #include "esvo/estimation/hypothesis_lanes.hpp"
 #include "esvo/estimation/small_solve.hpp"
+#include "support/lanes_isa.hpp"
 #include "support/stereo_pose_problem.hpp"
 
 namespace esvo::estimation {
@@ -61,20 +62,9 @@ void expect_lanes_match_one(const std::vector<Sample>& samples, const RectifiedS
   }
 }
 
-// Runs `body` with the vector kernels capped at each instruction set (x86-64-v4, x86-64-v3, the
-// baseline; a level the CPU lacks runs the best one it has).
-template <class F>
-void for_each_isa(F body) {
-  for (const int cap : {4, 3, 0}) {
-    const int previous = cap_lanes_isa_level(cap);
-    body();
-    cap_lanes_isa_level(previous);
-  }
-}
-
 void expect_lanes_match(const std::vector<Sample>& samples, const RectifiedStereoCamera& camera, const SE3& prior,
                         int max_iterations, double step, std::map<SolverStatus, int>* statuses) {
-  for_each_isa([&] { expect_lanes_match_one(samples, camera, prior, max_iterations, step, statuses); });
+  test::for_each_lanes_isa([&] { expect_lanes_match_one(samples, camera, prior, max_iterations, step, statuses); });
 }
 
 std::vector<Sample> random_samples(Rng& rng, const std::vector<StereoPoint>& pts, int count) {

@@ -10,6 +10,7 @@
 #include "esvo/common/rng.hpp"
 #include "esvo/estimation/inlier_count.hpp"
 #include "esvo/estimation/small_solve.hpp"
+#include "support/lanes_isa.hpp"
 
 namespace esvo::estimation {
 namespace {
@@ -78,19 +79,8 @@ void expect_agree_one(const std::vector<StereoPoint>& pts, const Mat3& R, const 
   }
 }
 
-// Runs `body` with the vector kernels capped at each instruction set (x86-64-v4, x86-64-v3, the
-// baseline; a level the CPU lacks runs the best one it has).
-template <class F>
-void for_each_isa(F body) {
-  for (const int cap : {4, 3, 0}) {
-    const int previous = cap_lanes_isa_level(cap);
-    body();
-    cap_lanes_isa_level(previous);
-  }
-}
-
 void expect_agree(const std::vector<StereoPoint>& pts, const Mat3& R, const Vec3& t, double thr_sq) {
-  for_each_isa([&] { expect_agree_one(pts, R, t, thr_sq); });
+  test::for_each_lanes_isa([&] { expect_agree_one(pts, R, t, thr_sq); });
 }
 
 TEST(InlierCount, AgreesWithScalarOnRandomProblems) {

@@ -11,6 +11,7 @@
 #include "esvo/common/rng.hpp"
 #include "esvo/estimation/pose_lanes.hpp"
 #include "esvo/estimation/small_solve.hpp"
+#include "support/lanes_isa.hpp"
 #include "support/stereo_pose_problem.hpp"
 
 namespace esvo::estimation {
@@ -129,20 +130,9 @@ void expect_same_one(std::span<const StereoPoint> pts, const std::vector<Vec3>& 
   }
 }
 
-// Runs `body` with the vector kernels capped at each instruction set (x86-64-v4, x86-64-v3, the
-// baseline; a level the CPU lacks runs the best one it has).
-template <class F>
-void for_each_isa(F body) {
-  for (const int cap : {4, 3, 0}) {
-    const int previous = cap_lanes_isa_level(cap);
-    body();
-    cap_lanes_isa_level(previous);
-  }
-}
-
 void expect_same(std::span<const StereoPoint> pts, const std::vector<Vec3>& X, const RectifiedStereoCamera& camera,
                  const SE3& T) {
-  for_each_isa([&] { expect_same_one(pts, X, camera, T); });
+  test::for_each_lanes_isa([&] { expect_same_one(pts, X, camera, T); });
 }
 
 TEST(PoseLanes, MatchTheScalarLoopsBitForBit) {
