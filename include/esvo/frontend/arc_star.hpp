@@ -187,6 +187,9 @@ class ArcStarDetector {
   // The map updates of process() without the corner test (process() starts with it; also for a
   // camera whose corners nobody uses): t_last, and t_ref through the filter. Returns whether the
   // event passed the filter (t_ref written). Same DataError for an event outside the sensor.
+  // Without a branch on the filter (whether an event passes it is as unpredictable as a coin; the
+  // Arc* path branches on the result anyway, update_range() does not): t_ref is rewritten with
+  // either t or its own value.
   bool update(std::int64_t t, int x, int y, bool positive) {
     if (static_cast<unsigned>(x) >= static_cast<unsigned>(width_) ||
         static_cast<unsigned>(y) >= static_cast<unsigned>(height_)) {
@@ -199,19 +202,20 @@ class ArcStarDetector {
     const std::int64_t mine = last[p];
     const std::int64_t other = last[1 - p];
     last[p] = t;
-    if (!(t > mine + filter_ticks_ || other > mine)) return false;
-    t_ref_[p][pixel] = t;
-    return true;
+    const bool pass = (t > mine + filter_ticks_) | (other > mine);
+    std::int64_t* ref = &t_ref_[static_cast<std::size_t>(p)][pixel];
+    // A mask select (GCC turns `pass ? t : *ref` back into the branch).
+    const std::int64_t keep = static_cast<std::int64_t>(pass) - 1;
+    *ref = (t & ~keep) | (*ref & keep);
+    return pass;
   }
   // update() on events [begin, end) of `chunk` in order (the map lines prefetched ahead, as in
-  // process_range()). Without update()'s branch on the filter (whether an event passes it is as
-  // unpredictable as a coin): t_ref is rewritten with either t or its own value.
+  // process_range()).
   void update_range(const EventChunk& chunk, std::size_t begin, std::size_t end) {
     const std::int64_t* t = chunk.t_us.data();
     const std::uint16_t* xs = chunk.x.data();
     const std::uint16_t* ys = chunk.y.data();
     const std::int8_t* ps = chunk.polarity.data();
-    generation_ += end - begin;  // (before the loop: also if an event outside the sensor ends it)
     for (std::size_t i = begin; i < end; ++i) {
       if (i + kUpdatePrefetchDistance < end) {
         const std::size_t a = i + kUpdatePrefetchDistance;
@@ -221,21 +225,7 @@ class ArcStarDetector {
           prefetch_line(&t_ref_[ps[a] > 0 ? 1 : 0][pixel]);
         }
       }
-      const int x = xs[i], y = ys[i];
-      if (static_cast<unsigned>(x) >= static_cast<unsigned>(width_) ||
-          static_cast<unsigned>(y) >= static_cast<unsigned>(height_)) {
-        throw_out_of_range(x, y);
-      }
-      const std::size_t pixel = flat(x, y);
-      const int p = ps[i] > 0 ? 1 : 0;
-      std::int64_t* last = &t_last_[2 * pixel];
-      const std::int64_t mine = last[p];
-      const std::int64_t other = last[1 - p];
-      last[p] = t[i];
-      std::int64_t* ref = &t_ref_[static_cast<std::size_t>(p)][pixel];
-      // A mask select (GCC turns `pass ? t : *ref` back into the branch).
-      const std::int64_t keep = static_cast<std::int64_t>((t[i] > mine + filter_ticks_) | (other > mine)) - 1;
-      *ref = (t[i] & ~keep) | (*ref & keep);
+      update(t[i], xs[i], ys[i], ps[i] > 0);
     }
   }
 
