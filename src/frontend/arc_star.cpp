@@ -243,6 +243,172 @@ constexpr std::int64_t kAgeLimit = (std::int64_t{1} << 31) - 1;
   return accept_chain(keys + 4, ages + 4, 4, kLargeCircleSize);
 }
 
+
+// ---------------------------------------------------------------------------------------------------
+// The same kernels on 16 x int32 lanes. The ages (clamped to kSmall32Limit / kLarge32Limit, exact
+// under the same condition as above with these limits) are narrowed to int32, and a lane is packed as
+// (key age << 5 or 6) | code with code = 0 for lane 0, N - l for the left lanes, N + l for the right
+// ones: the same order as the int64 packing, and |code - N| mod N is the lane. -1 where these limits
+// do not hold (the caller then runs the int64 kernels, which accept ages up to 2^31 - 2).
+constexpr std::int64_t kSmall32Limit = (std::int64_t{1} << 26) - 1;  // key << 5 fits an int32
+constexpr std::int64_t kLarge32Limit = (std::int64_t{1} << 25) - 1;  // key << 6 fits an int32
+
+// Lane l of a load from kRot16 + k / kRot20 + k is (k + l) mod 16 / mod 20.
+alignas(64) constexpr std::int32_t kRot16[32] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15,
+                                                 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
+alignas(64) constexpr std::int32_t kRot20[56] = {
+    0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 0, 1, 2, 3, 4, 5, 6, 7,
+    8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
+
+// Whether every lane of `care` is kLongAgo or has an age d in [-limit, limit - 1].
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline __mmask8 ages_out(__m512i v, __m512i d, __mmask8 care, std::int64_t limit) {
+  const __mmask8 out = _mm512_mask_cmpgt_epu64_mask(care, _mm512_add_epi64(d, _mm512_set1_epi64(limit)),
+                                                    _mm512_set1_epi64(2 * limit - 1));
+  return out & ~_mm512_cmpeq_epi64_mask(v, _mm512_set1_epi64(kLongAgo));
+}
+// The low halves of the 16 int64 lanes of a (lanes 0..7) and b (lanes 8..15).
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline __m512i narrow16(__m512i a, __m512i b) {
+  const __m512i even = _mm512_set_epi32(30, 28, 26, 24, 22, 20, 18, 16, 14, 12, 10, 8, 6, 4, 2, 0);
+  return _mm512_permutex2var_epi32(a, even, b);
+}
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline __m512i prefix_max16(__m512i x) {
+  x = _mm512_mask_max_epi32(x, 0xFFFE, x, _mm512_alignr_epi32(x, x, 15));
+  x = _mm512_mask_max_epi32(x, 0xFFFC, x, _mm512_alignr_epi32(x, x, 14));
+  x = _mm512_mask_max_epi32(x, 0xFFF0, x, _mm512_alignr_epi32(x, x, 12));
+  return _mm512_mask_max_epi32(x, 0xFF00, x, _mm512_alignr_epi32(x, x, 8));
+}
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline __m512i suffix_max16(__m512i x) {
+  x = _mm512_mask_max_epi32(x, 0x7FFF, x, _mm512_alignr_epi32(x, x, 1));
+  x = _mm512_mask_max_epi32(x, 0x3FFF, x, _mm512_alignr_epi32(x, x, 2));
+  x = _mm512_mask_max_epi32(x, 0x0FFF, x, _mm512_alignr_epi32(x, x, 4));
+  return _mm512_mask_max_epi32(x, 0x00FF, x, _mm512_alignr_epi32(x, x, 8));
+}
+// An ascending bitonic merge of 16 lanes (distances 8, 4, 2, 1).
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline __m512i bitonic_clean16(__m512i c) {
+  __m512i s = _mm512_shuffle_i64x2(c, c, _MM_SHUFFLE(1, 0, 3, 2));
+  c = _mm512_mask_max_epi32(_mm512_min_epi32(c, s), 0xFF00, c, s);
+  s = _mm512_shuffle_i64x2(c, c, _MM_SHUFFLE(2, 3, 0, 1));
+  c = _mm512_mask_max_epi32(_mm512_min_epi32(c, s), 0xF0F0, c, s);
+  s = _mm512_shuffle_epi32(c, _MM_PERM_BADC);
+  c = _mm512_mask_max_epi32(_mm512_min_epi32(c, s), 0xCCCC, c, s);
+  s = _mm512_shuffle_epi32(c, _MM_PERM_CDAB);
+  return _mm512_mask_max_epi32(_mm512_min_epi32(c, s), 0xAAAA, c, s);
+}
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline __m512i all_min16(__m512i m) {
+  m = _mm512_min_epi32(m, _mm512_shuffle_i64x2(m, m, _MM_SHUFFLE(1, 0, 3, 2)));
+  m = _mm512_min_epi32(m, _mm512_shuffle_i64x2(m, m, _MM_SHUFFLE(2, 3, 0, 1)));
+  m = _mm512_min_epi32(m, _mm512_shuffle_epi32(m, _MM_PERM_BADC));
+  return _mm512_min_epi32(m, _mm512_shuffle_epi32(m, _MM_PERM_CDAB));
+}
+// accept_chain() on int32: s = the key of step first - 1, steps first .. first + count - 1 at K[0..].
+[[gnu::always_inline]] inline int accept_chain32(std::int32_t s, const std::int32_t* K, const std::int32_t* E, int first,
+                                                 int count) {
+  int size = first;
+#pragma GCC unroll 16
+  for (int i = 0; i < count; ++i) {
+    const int n = first + i + 1;
+    asm("cmpl %[s], %[e]\n\tcmovle %[k], %[s]\n\tcmovle %[n], %[z]"
+        : [s] "+r"(s), [z] "+r"(size)
+        : [e] "m"(E[i]), [k] "m"(K[i]), [n] "r"(n)
+        : "cc");
+  }
+  return size;
+}
+
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline int arc_small32_avx512(__m512i v0, __m512i v1, std::int64_t t) {
+  const __m512i tv = _mm512_set1_epi64(t);
+  const __m512i lim = _mm512_set1_epi64(kSmall32Limit);
+  const __m512i d0 = _mm512_sub_epi64(tv, v0), d1 = _mm512_sub_epi64(tv, v1);
+  if ((ages_out(v0, d0, 0xFF, kSmall32Limit) | ages_out(v1, d1, 0xFF, kSmall32Limit)) != 0) [[unlikely]] return -1;
+  const __m512i a = narrow16(_mm512_min_epi64(d0, lim), _mm512_min_epi64(d1, lim));
+  const int k = __builtin_ctz(_mm512_cmpeq_epi32_mask(a, all_min16(a)));
+  const __m512i r = _mm512_permutexvar_epi32(_mm512_loadu_si512(kRot16 + k), a);
+  const __m512i p = prefix_max16(r), q = suffix_max16(r);
+  const __m512i g = _mm512_permutexvar_epi32(_mm512_set1_epi32(15), p);
+  const int g1 = __builtin_ctz(static_cast<unsigned>(_mm512_cmpeq_epi32_mask(r, g)) & ~1u);
+  const auto right = static_cast<__mmask16>((1u << g1) - 1u);
+#define ESVO_R(l) ((l) == 0 ? 0 : 16 + (l))
+#define ESVO_L(l) (16 - (l))
+  const __m512i rr = _mm512_set_epi32(ESVO_R(15), ESVO_R(14), ESVO_R(13), ESVO_R(12), ESVO_R(11), ESVO_R(10), ESVO_R(9),
+                                      ESVO_R(8), ESVO_R(7), ESVO_R(6), ESVO_R(5), ESVO_R(4), ESVO_R(3), ESVO_R(2), ESVO_R(1),
+                                      ESVO_R(0));
+  const __m512i ll = _mm512_set_epi32(ESVO_L(15), ESVO_L(14), ESVO_L(13), ESVO_L(12), ESVO_L(11), ESVO_L(10), ESVO_L(9),
+                                      ESVO_L(8), ESVO_L(7), ESVO_L(6), ESVO_L(5), ESVO_L(4), ESVO_L(3), ESVO_L(2), ESVO_L(1),
+                                      ESVO_L(0));
+#undef ESVO_R
+#undef ESVO_L
+  const __m512i c = bitonic_clean16(
+      _mm512_or_si512(_mm512_slli_epi32(_mm512_mask_blend_epi32(right, q, p), 5), _mm512_mask_blend_epi32(right, ll, rr)));
+  const __m512i lanes = _mm512_abs_epi32(_mm512_sub_epi32(_mm512_and_si512(c, _mm512_set1_epi32(31)), _mm512_set1_epi32(16)));
+  alignas(64) std::int32_t keys[16];
+  alignas(64) std::int32_t ages[16];
+  _mm512_store_si512(keys, _mm512_srai_epi32(c, 5));
+  _mm512_store_si512(ages, _mm512_permutexvar_epi32(lanes, r));  // the index is taken mod 16
+  return accept_chain32(keys[2], keys + 3, ages + 3, 3, kSmallCircleSize - 3);
+}
+
+// 20 lanes: the circle in lo (lanes 0..15) and hi (lanes 16..19 in its lanes 0..3), a 32-lane bitonic
+// merge with lanes 20..31 padded with INT32_MIN: after its first stage the low register holds the 12
+// padding lanes and steps 0..3 (only the key of step 3 is needed: its maximum), the high one steps 4..19.
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline int arc_large32_avx512(__m512i v0, __m512i v1, __m512i v2, std::int64_t t) {
+  const __m512i tv = _mm512_set1_epi64(t);
+  const __m512i lim = _mm512_set1_epi64(kLarge32Limit);
+  const __m512i d0 = _mm512_sub_epi64(tv, v0), d1 = _mm512_sub_epi64(tv, v1), d2 = _mm512_sub_epi64(tv, v2);
+  if ((ages_out(v0, d0, 0xFF, kLarge32Limit) | ages_out(v1, d1, 0xFF, kLarge32Limit) |
+       ages_out(v2, d2, 0x0F, kLarge32Limit)) != 0) [[unlikely]]
+    return -1;
+  const __m512i a = narrow16(_mm512_min_epi64(d0, lim), _mm512_min_epi64(d1, lim));
+  // b lanes 0..3 = circle lanes 16..19, lanes 4..7 = the limit, lanes 8..15 = copies of lanes 0..7.
+  const __m512i b = narrow16(_mm512_mask_min_epi64(lim, 0x0F, d2, lim), _mm512_mask_min_epi64(lim, 0x0F, d2, lim));
+  const __m512i mn = all_min16(_mm512_min_epi32(a, b));
+  const int k = __builtin_ctz(static_cast<unsigned>(_mm512_cmpeq_epi32_mask(a, mn)) |
+                              (static_cast<unsigned>(_mm512_mask_cmpeq_epi32_mask(0x000F, b, mn)) << 16));
+  // Index c < 16 selects a lane c of a, 16..19 lane c - 16 of b. hx lane 4 = lane 20 = lane 0.
+  const __m512i lo = _mm512_permutex2var_epi32(a, _mm512_loadu_si512(kRot20 + k), b);
+  const __m512i hx = _mm512_permutex2var_epi32(a, _mm512_loadu_si512(kRot20 + k + 16), b);
+  const __m512i nil = _mm512_set1_epi32(std::numeric_limits<std::int32_t>::min());
+  const __m512i hi = _mm512_mask_mov_epi32(nil, 0x000F, hx);
+  // Running maxima; lanes 4..15 of hi are INT32_MIN, so the 4-lane ones need no masks.
+  const __m512i p_lo = prefix_max16(lo);
+  __m512i p_hi = _mm512_max_epi32(hi, _mm512_alignr_epi32(hi, hi, 15));
+  p_hi = _mm512_max_epi32(p_hi, _mm512_alignr_epi32(p_hi, p_hi, 14));
+  p_hi = _mm512_max_epi32(p_hi, _mm512_permutexvar_epi32(_mm512_set1_epi32(15), p_lo));
+  __m512i q_hi = _mm512_max_epi32(hi, _mm512_alignr_epi32(hi, hi, 1));
+  q_hi = _mm512_max_epi32(q_hi, _mm512_alignr_epi32(q_hi, q_hi, 2));
+  const __m512i q_lo = _mm512_max_epi32(suffix_max16(lo), _mm512_permutexvar_epi32(_mm512_setzero_si512(), q_hi));
+  const __m512i g = _mm512_permutexvar_epi32(_mm512_set1_epi32(3), p_hi);
+  const int g1 = __builtin_ctz((static_cast<unsigned>(_mm512_cmpeq_epi32_mask(lo, g)) |
+                                (static_cast<unsigned>(_mm512_mask_cmpeq_epi32_mask(0x000F, hi, g)) << 16)) &
+                               ~1u);
+  const unsigned right = (1u << g1) - 1u;
+  const auto m_lo = static_cast<__mmask16>(right), m_hi = static_cast<__mmask16>(right >> 16);
+#define ESVO_R(l) ((l) == 0 ? 0 : 20 + (l))
+#define ESVO_L(l) (20 - (l))
+  const __m512i rr_lo = _mm512_set_epi32(ESVO_R(15), ESVO_R(14), ESVO_R(13), ESVO_R(12), ESVO_R(11), ESVO_R(10), ESVO_R(9),
+                                         ESVO_R(8), ESVO_R(7), ESVO_R(6), ESVO_R(5), ESVO_R(4), ESVO_R(3), ESVO_R(2),
+                                         ESVO_R(1), ESVO_R(0));
+  const __m512i ll_lo = _mm512_set_epi32(ESVO_L(15), ESVO_L(14), ESVO_L(13), ESVO_L(12), ESVO_L(11), ESVO_L(10), ESVO_L(9),
+                                         ESVO_L(8), ESVO_L(7), ESVO_L(6), ESVO_L(5), ESVO_L(4), ESVO_L(3), ESVO_L(2),
+                                         ESVO_L(1), ESVO_L(0));
+  const __m512i rr_hi = _mm512_set_epi32(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, ESVO_R(19), ESVO_R(18), ESVO_R(17), ESVO_R(16));
+  const __m512i ll_hi = _mm512_set_epi32(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, ESVO_L(19), ESVO_L(18), ESVO_L(17), ESVO_L(16));
+#undef ESVO_R
+#undef ESVO_L
+  const __m512i c_lo =
+      _mm512_or_si512(_mm512_slli_epi32(_mm512_mask_blend_epi32(m_lo, q_lo, p_lo), 6), _mm512_mask_blend_epi32(m_lo, ll_lo, rr_lo));
+  const __m512i c_hi = _mm512_mask_mov_epi32(
+      nil, 0x000F,
+      _mm512_or_si512(_mm512_slli_epi32(_mm512_mask_blend_epi32(m_hi, q_hi, p_hi), 6), _mm512_mask_blend_epi32(m_hi, ll_hi, rr_hi)));
+  const std::int32_t key3 = _mm512_reduce_max_epi32(_mm512_min_epi32(c_lo, c_hi)) >> 6;
+  const __m512i s = bitonic_clean16(_mm512_max_epi32(c_lo, c_hi));
+  const __m512i lanes = _mm512_abs_epi32(_mm512_sub_epi32(_mm512_and_si512(s, _mm512_set1_epi32(63)), _mm512_set1_epi32(20)));
+  alignas(64) std::int32_t keys[16];  // index = step - 4
+  alignas(64) std::int32_t ages[16];
+  _mm512_store_si512(keys, _mm512_srai_epi32(s, 6));
+  _mm512_store_si512(ages, _mm512_permutex2var_epi32(lo, lanes, hx));
+  return accept_chain32(key3, keys, ages, 4, kLargeCircleSize - 4);
+}
+
 }  // namespace
 #endif
 
@@ -267,9 +433,17 @@ bool arc_star_avx512_available() noexcept {
 [[ESVO_AVX512_TARGET]] int arc_length_large_avx512(const std::int64_t* w, std::int64_t t) noexcept {
   return arc_large_avx512(_mm512_loadu_si512(w), _mm512_loadu_si512(w + 8), _mm512_maskz_loadu_epi64(0x0F, w + 16), t);
 }
+[[ESVO_AVX512_TARGET]] int arc_length_small32_avx512(const std::int64_t* v, std::int64_t t) noexcept {
+  return arc_small32_avx512(_mm512_loadu_si512(v), _mm512_loadu_si512(v + 8), t);
+}
+[[ESVO_AVX512_TARGET]] int arc_length_large32_avx512(const std::int64_t* w, std::int64_t t) noexcept {
+  return arc_large32_avx512(_mm512_loadu_si512(w), _mm512_loadu_si512(w + 8), _mm512_maskz_loadu_epi64(0x0F, w + 16), t);
+}
 #else
 int arc_length_small_avx512(const std::int64_t*, std::int64_t) noexcept { return -1; }
 int arc_length_large_avx512(const std::int64_t*, std::int64_t) noexcept { return -1; }
+int arc_length_small32_avx512(const std::int64_t*, std::int64_t) noexcept { return -1; }
+int arc_length_large32_avx512(const std::int64_t*, std::int64_t) noexcept { return -1; }
 #endif
 
 }  // namespace detail
@@ -359,14 +533,18 @@ std::size_t ArcStarDetector::detect_block_scalar(const EventChunk& chunk, std::s
     const bool positive = ps[i] > 0;
     if (!update(t, x, y, positive) || near_border(x, y)) continue;
     const std::int64_t* ref = t_ref_[positive ? 1 : 0].data() + flat(x, y);
-    int size = arc_small_avx512(load8(ref, small_delta_.data()), load8(ref, small_delta_.data() + 8), t);
+    const __m512i s0 = load8(ref, small_delta_.data()), s1 = load8(ref, small_delta_.data() + 8);
+    int size = arc_small32_avx512(s0, s1, t);
+    if (size < 0) [[unlikely]] size = arc_small_avx512(s0, s1, t);
     if (size < 0) [[unlikely]] {
       for (std::size_t k = 0; k < kSmallCircleSize; ++k) w[k] = w[k + kSmallCircleSize] = ref[small_delta_[k]];
       size = arc_length_doubled<kSmallCircleSize, 3>(w.data());
     }
     if (!arc_length_passes(size, kSmallCircleSize, 3, 6)) continue;
-    size = arc_large_avx512(load8(ref, large_delta_.data()), load8(ref, large_delta_.data() + 8),
-                            load4(ref, large_delta_.data() + 16), t);
+    const __m512i l0 = load8(ref, large_delta_.data()), l1 = load8(ref, large_delta_.data() + 8),
+                  l2 = load4(ref, large_delta_.data() + 16);
+    size = arc_large32_avx512(l0, l1, l2, t);
+    if (size < 0) [[unlikely]] size = arc_large_avx512(l0, l1, l2, t);
     if (size < 0) [[unlikely]] {
       for (std::size_t k = 0; k < kLargeCircleSize; ++k) w[k] = w[k + kLargeCircleSize] = ref[large_delta_[k]];
       size = arc_length_doubled<kLargeCircleSize, 4>(w.data());

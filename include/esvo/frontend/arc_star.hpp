@@ -320,6 +320,10 @@ namespace detail {
 // Only callable if arc_star_avx512_available().
 [[nodiscard]] int arc_length_small_avx512(const std::int64_t* v, std::int64_t t) noexcept;
 [[nodiscard]] int arc_length_large_avx512(const std::int64_t* w, std::int64_t t) noexcept;
+// The same on 16 x int32 lanes (tried first): -1 also for a value that is not kLongAgo and lies more
+// than 2^26 - 2 (small) / 2^25 - 2 (large) ticks before t (or after it); the caller then uses the above.
+[[nodiscard]] int arc_length_small32_avx512(const std::int64_t* v, std::int64_t t) noexcept;
+[[nodiscard]] int arc_length_large32_avx512(const std::int64_t* w, std::int64_t t) noexcept;
 }  // namespace detail
 
 }  // namespace esvo::frontend
