@@ -253,13 +253,6 @@ constexpr std::int64_t kAgeLimit = (std::int64_t{1} << 31) - 1;
 constexpr std::int64_t kSmall32Limit = (std::int64_t{1} << 26) - 1;  // key << 5 fits an int32
 constexpr std::int64_t kLarge32Limit = (std::int64_t{1} << 25) - 1;  // key << 6 fits an int32
 
-// Lane l of a load from kRot16 + k / kRot20 + k is (k + l) mod 16 / mod 20.
-alignas(64) constexpr std::int32_t kRot16[32] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15,
-                                                 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
-alignas(64) constexpr std::int32_t kRot20[56] = {
-    0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 0, 1, 2, 3, 4, 5, 6, 7,
-    8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
-
 // Whether every lane of `care` is kLongAgo or has an age d in [-limit, limit - 1].
 [[ESVO_AVX512_TARGET, gnu::always_inline]] inline __mmask8 ages_out(__m512i v, __m512i d, __mmask8 care, std::int64_t limit) {
   const __mmask8 out = _mm512_mask_cmpgt_epu64_mask(care, _mm512_add_epi64(d, _mm512_set1_epi64(limit)),
@@ -321,12 +314,16 @@ alignas(64) constexpr std::int32_t kRot20[56] = {
   const __m512i d0 = _mm512_sub_epi64(tv, v0), d1 = _mm512_sub_epi64(tv, v1);
   if ((ages_out(v0, d0, 0xFF, kSmall32Limit) | ages_out(v1, d1, 0xFF, kSmall32Limit)) != 0) [[unlikely]] return -1;
   const __m512i a = narrow16(_mm512_min_epi64(d0, lim), _mm512_min_epi64(d1, lim));
-  const int k = __builtin_ctz(_mm512_cmpeq_epi32_mask(a, all_min16(a)));
-  const __m512i r = _mm512_permutexvar_epi32(_mm512_loadu_si512(kRot16 + k), a);
+  // The minimum of (age << 4) | lane in every lane: k = its low 4 bits, and as the permutation index
+  // iota + it selects lane (l + k) mod 16 (vpermd reads the low 4 bits only).
+  const __m512i iota = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+  const __m512i mk = all_min16(_mm512_or_si512(_mm512_slli_epi32(a, 4), iota));
+  const __m512i r = _mm512_permutexvar_epi32(_mm512_add_epi32(iota, mk), a);
   const __m512i p = prefix_max16(r), q = suffix_max16(r);
+  // g = the first lane >= 1 of the largest age: the right frontier takes lane 0 and the lanes whose
+  // running max is still below the largest age.
   const __m512i g = _mm512_permutexvar_epi32(_mm512_set1_epi32(15), p);
-  const int g1 = __builtin_ctz(static_cast<unsigned>(_mm512_cmpeq_epi32_mask(r, g)) & ~1u);
-  const auto right = static_cast<__mmask16>((1u << g1) - 1u);
+  const __mmask16 right = _mm512_cmplt_epi32_mask(p, g) | 1;
 #define ESVO_R(l) ((l) == 0 ? 0 : 16 + (l))
 #define ESVO_L(l) (16 - (l))
   const __m512i rr = _mm512_set_epi32(ESVO_R(15), ESVO_R(14), ESVO_R(13), ESVO_R(12), ESVO_R(11), ESVO_R(10), ESVO_R(9),
@@ -360,12 +357,18 @@ alignas(64) constexpr std::int32_t kRot20[56] = {
   const __m512i a = narrow16(_mm512_min_epi64(d0, lim), _mm512_min_epi64(d1, lim));
   // b lanes 0..3 = circle lanes 16..19, lanes 4..7 = the limit, lanes 8..15 = copies of lanes 0..7.
   const __m512i b = narrow16(_mm512_mask_min_epi64(lim, 0x0F, d2, lim), _mm512_mask_min_epi64(lim, 0x0F, d2, lim));
-  const __m512i mn = all_min16(_mm512_min_epi32(a, b));
-  const int k = __builtin_ctz(static_cast<unsigned>(_mm512_cmpeq_epi32_mask(a, mn)) |
-                              (static_cast<unsigned>(_mm512_mask_cmpeq_epi32_mask(0x000F, b, mn)) << 16));
+  // k = the low 5 bits of the minimum of (age << 5) | lane (b's lanes 4..15 lose every tie).
+  const __m512i iota = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+  const __m512i sixteen = _mm512_set1_epi32(16), twenty = _mm512_set1_epi32(20);
+  const __m512i mk = all_min16(_mm512_min_epi32(_mm512_or_si512(_mm512_slli_epi32(a, 5), iota),
+                                                _mm512_or_si512(_mm512_slli_epi32(b, 5), _mm512_add_epi32(iota, sixteen))));
+  const __m512i k = _mm512_and_si512(mk, _mm512_set1_epi32(31));
   // Index c < 16 selects a lane c of a, 16..19 lane c - 16 of b. hx lane 4 = lane 20 = lane 0.
-  const __m512i lo = _mm512_permutex2var_epi32(a, _mm512_loadu_si512(kRot20 + k), b);
-  const __m512i hx = _mm512_permutex2var_epi32(a, _mm512_loadu_si512(kRot20 + k + 16), b);
+  __m512i i_lo = _mm512_add_epi32(iota, k), i_hi = _mm512_add_epi32(i_lo, sixteen);
+  i_lo = _mm512_mask_sub_epi32(i_lo, _mm512_cmpge_epi32_mask(i_lo, twenty), i_lo, twenty);
+  i_hi = _mm512_mask_sub_epi32(i_hi, _mm512_cmpge_epi32_mask(i_hi, twenty), i_hi, twenty);  // lanes 0..4 < 40
+  const __m512i lo = _mm512_permutex2var_epi32(a, i_lo, b);
+  const __m512i hx = _mm512_permutex2var_epi32(a, i_hi, b);
   const __m512i nil = _mm512_set1_epi32(std::numeric_limits<std::int32_t>::min());
   const __m512i hi = _mm512_mask_mov_epi32(nil, 0x000F, hx);
   // Running maxima; lanes 4..15 of hi are INT32_MIN, so the 4-lane ones need no masks.
@@ -377,11 +380,7 @@ alignas(64) constexpr std::int32_t kRot20[56] = {
   q_hi = _mm512_max_epi32(q_hi, _mm512_alignr_epi32(q_hi, q_hi, 2));
   const __m512i q_lo = _mm512_max_epi32(suffix_max16(lo), _mm512_permutexvar_epi32(_mm512_setzero_si512(), q_hi));
   const __m512i g = _mm512_permutexvar_epi32(_mm512_set1_epi32(3), p_hi);
-  const int g1 = __builtin_ctz((static_cast<unsigned>(_mm512_cmpeq_epi32_mask(lo, g)) |
-                                (static_cast<unsigned>(_mm512_mask_cmpeq_epi32_mask(0x000F, hi, g)) << 16)) &
-                               ~1u);
-  const unsigned right = (1u << g1) - 1u;
-  const auto m_lo = static_cast<__mmask16>(right), m_hi = static_cast<__mmask16>(right >> 16);
+  const __mmask16 m_lo = _mm512_cmplt_epi32_mask(p_lo, g) | 1, m_hi = _mm512_cmplt_epi32_mask(p_hi, g);
 #define ESVO_R(l) ((l) == 0 ? 0 : 20 + (l))
 #define ESVO_L(l) (20 - (l))
   const __m512i rr_lo = _mm512_set_epi32(ESVO_R(15), ESVO_R(14), ESVO_R(13), ESVO_R(12), ESVO_R(11), ESVO_R(10), ESVO_R(9),

@@ -78,6 +78,113 @@ TEST(ArcStarKernel, LargeCircleEqualsTheWalk) {
   EXPECT_GT(exact, 250'000);
 }
 
+// The int32 kernels: exact for ages up to 2^26 - 2 (small circle) / 2^25 - 2 (large circle).
+constexpr std::int64_t kMaxExactAge32Small = (std::int64_t{1} << 26) - 2;
+constexpr std::int64_t kMaxExactAge32Large = (std::int64_t{1} << 25) - 2;
+
+// A random circle for the int32 kernels: like random_circle(), plus (if `far`) values just inside and
+// just beyond max_exact, and (sometimes) ages spread over the whole exact range.
+void random_circle32(Rng& rng, int n, std::int64_t t, bool far, std::int64_t max_exact, std::int64_t* v) {
+  random_circle(rng, n, t, false, v);
+  const bool spread = rng.uniform_index(4) == 0;
+  for (int i = 0; i < n; ++i) {
+    if (spread && rng.uniform_index(2) == 0) {
+      v[i] = t - static_cast<std::int64_t>(rng.uniform_index(static_cast<std::uint32_t>(max_exact + 1)));
+    }
+    if (far && rng.uniform_index(4) == 0) v[i] = t - max_exact - 1 + static_cast<std::int64_t>(rng.uniform_index(3));
+  }
+}
+
+bool any_beyond(const std::int64_t* v, int n, std::int64_t t, std::int64_t max_exact) {
+  for (int i = 0; i < n; ++i) {
+    if (v[i] != kLongAgo && t - v[i] > max_exact) return true;
+  }
+  return false;
+}
+
+TEST(ArcStarKernel, SmallCircleInt32EqualsTheWalk) {
+  if (!detail::arc_star_avx512_available()) GTEST_SKIP() << "no AVX-512";
+  Rng rng(23);
+  int exact = 0;
+  int beyond = 0;
+  for (int trial = 0; trial < 300'000; ++trial) {
+    const std::int64_t t = static_cast<std::int64_t>(rng.uniform_index(1u << 30)) * 4 - (std::int64_t{1} << 31);
+    std::array<std::int64_t, 2 * kSmallCircleSize> w{};
+    random_circle32(rng, kSmallCircleSize, t, trial % 20 == 0, kMaxExactAge32Small, w.data());
+    for (int i = 0; i < kSmallCircleSize; ++i) w[static_cast<std::size_t>(i + kSmallCircleSize)] = w[static_cast<std::size_t>(i)];
+    const int size = detail::arc_length_small32_avx512(w.data(), t);
+    if (any_beyond(w.data(), kSmallCircleSize, t, kMaxExactAge32Small)) {
+      ASSERT_EQ(size, -1) << "trial " << trial;
+      ++beyond;
+      continue;
+    }
+    ASSERT_EQ(size, (arc_length_doubled<kSmallCircleSize, 3>(w.data()))) << "trial " << trial;
+    ++exact;
+  }
+  EXPECT_GT(exact, 250'000);
+  EXPECT_GT(beyond, 1'000);
+}
+
+TEST(ArcStarKernel, LargeCircleInt32EqualsTheWalk) {
+  if (!detail::arc_star_avx512_available()) GTEST_SKIP() << "no AVX-512";
+  Rng rng(24);
+  int exact = 0;
+  int beyond = 0;
+  for (int trial = 0; trial < 300'000; ++trial) {
+    const std::int64_t t = static_cast<std::int64_t>(rng.uniform_index(1u << 30)) * 4 - (std::int64_t{1} << 31);
+    std::array<std::int64_t, 48> w{};
+    random_circle32(rng, kLargeCircleSize, t, trial % 20 == 0, kMaxExactAge32Large, w.data());
+    for (int i = 0; i < 28; ++i) w[static_cast<std::size_t>(i + kLargeCircleSize)] = w[static_cast<std::size_t>(i)];
+    const int size = detail::arc_length_large32_avx512(w.data(), t);
+    if (any_beyond(w.data(), kLargeCircleSize, t, kMaxExactAge32Large)) {
+      ASSERT_EQ(size, -1) << "trial " << trial;
+      ++beyond;
+      continue;
+    }
+    ASSERT_EQ(size, (arc_length_doubled<kLargeCircleSize, 4>(w.data()))) << "trial " << trial;
+    ++exact;
+  }
+  EXPECT_GT(exact, 250'000);
+  EXPECT_GT(beyond, 1'000);
+}
+
+TEST(ArcStarKernel, EdgesOfTheInt32AgeRange) {
+  if (!detail::arc_star_avx512_available()) GTEST_SKIP() << "no AVX-512";
+  const std::int64_t t = 5'000'000'000;
+  std::array<std::int64_t, 48> w{};
+  // All values at the oldest exact age (or one older, or kLongAgo), two / three newer ones. Also with
+  // the newer ones at the oldest age minus one (ties just below the clamp) and at t + max (newest).
+  for (const std::int64_t max_exact : {kMaxExactAge32Small, kMaxExactAge32Large}) {
+    for (const std::int64_t oldest : {t - max_exact, t - max_exact - 1, kLongAgo}) {
+      for (const std::int64_t newer : {t - 7, t - max_exact + 1, t + max_exact}) {
+        const bool small_circle = max_exact == kMaxExactAge32Small;
+        const bool exact = oldest != t - max_exact - 1;
+        w.fill(oldest);
+        if (small_circle) {
+          w[3] = w[3 + kSmallCircleSize] = newer;
+          w[4] = w[4 + kSmallCircleSize] = newer;
+          const int size = detail::arc_length_small32_avx512(w.data(), t);
+          EXPECT_EQ(size, exact ? (arc_length_doubled<kSmallCircleSize, 3>(w.data())) : -1) << oldest << " " << newer;
+          // The int64 kernel decides wherever the int32 one cannot.
+          EXPECT_EQ(detail::arc_length_small_avx512(w.data(), t), (arc_length_doubled<kSmallCircleSize, 3>(w.data())));
+        } else {
+          for (int i : {5, 6, 7, 18}) w[static_cast<std::size_t>(i)] = w[static_cast<std::size_t>(i + kLargeCircleSize)] = newer;
+          const int size = detail::arc_length_large32_avx512(w.data(), t);
+          EXPECT_EQ(size, exact ? (arc_length_doubled<kLargeCircleSize, 4>(w.data())) : -1) << oldest << " " << newer;
+          EXPECT_EQ(detail::arc_length_large_avx512(w.data(), t), (arc_length_doubled<kLargeCircleSize, 4>(w.data())));
+        }
+      }
+    }
+  }
+  // Newer than t beyond the range: not exact either.
+  w.fill(t - 5);
+  w[2] = w[2 + kSmallCircleSize] = t + kMaxExactAge32Small + 2;
+  EXPECT_EQ(detail::arc_length_small32_avx512(w.data(), t), -1);
+  w.fill(t - 5);
+  w[17] = w[17 + kLargeCircleSize] = t + kMaxExactAge32Large + 2;
+  EXPECT_EQ(detail::arc_length_large32_avx512(w.data(), t), -1);
+}
+
 TEST(ArcStarKernel, EdgesOfTheExactAgeRange) {
   if (!detail::arc_star_avx512_available()) GTEST_SKIP() << "no AVX-512";
   const std::int64_t t = 5'000'000'000;
