@@ -154,11 +154,11 @@ constexpr std::int64_t kAgeLimit = (std::int64_t{1} << 31) - 1;
   return _mm512_inserti64x4(_mm512_castsi256_si512(lo), hi, 1);
 }
 
-// The 4 values ref[d[0..3]] in lanes 0..3 (lanes 4..7 zero).
-[[ESVO_AVX512_TARGET, gnu::always_inline]] inline __m512i load4(const std::int64_t* ref, const std::ptrdiff_t* d) {
+// The 4 values ref[d[0..3]].
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline __m256i load4(const std::int64_t* ref, const std::ptrdiff_t* d) {
   const __m128i a = _mm_insert_epi64(_mm_cvtsi64_si128(ref[d[0]]), ref[d[1]], 1);
   const __m128i b = _mm_insert_epi64(_mm_cvtsi64_si128(ref[d[2]]), ref[d[3]], 1);
-  return _mm512_zextsi256_si512(_mm256_inserti128_si256(_mm256_castsi128_si256(a), b, 1));
+  return _mm256_inserti128_si256(_mm256_castsi128_si256(a), b, 1);
 }
 
 // Lanes l = 0..7 of the 20-lane circle (a0, a1, a2 lanes 0..3) at (first + l) mod 20, first < 40.
@@ -347,40 +347,48 @@ constexpr std::int64_t kLarge32Limit = (std::int64_t{1} << 25) - 1;  // key << 6
 // 20 lanes: the circle in lo (lanes 0..15) and hi (lanes 16..19 in its lanes 0..3), a 32-lane bitonic
 // merge with lanes 20..31 padded with INT32_MIN: after its first stage the low register holds the 12
 // padding lanes and steps 0..3 (only the key of step 3 is needed: its maximum), the high one steps 4..19.
-[[ESVO_AVX512_TARGET, gnu::always_inline]] inline int arc_large32_avx512(__m512i v0, __m512i v1, __m512i v2, std::int64_t t) {
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline __mmask8 ages_out4(__m256i v, __m256i d, std::int64_t limit) {
+  const __mmask8 out = _mm256_cmpgt_epu64_mask(_mm256_add_epi64(d, _mm256_set1_epi64x(limit)), _mm256_set1_epi64x(2 * limit - 1));
+  return out & ~_mm256_cmpeq_epi64_mask(v, _mm256_set1_epi64x(kLongAgo));
+}
+
+// Circle lanes 16..19 are in 128-bit registers (one 512-bit operation costs two on some CPUs).
+[[ESVO_AVX512_TARGET, gnu::always_inline]] inline int arc_large32_avx512(__m512i v0, __m512i v1, __m256i v2, std::int64_t t) {
   const __m512i tv = _mm512_set1_epi64(t);
   const __m512i lim = _mm512_set1_epi64(kLarge32Limit);
-  const __m512i d0 = _mm512_sub_epi64(tv, v0), d1 = _mm512_sub_epi64(tv, v1), d2 = _mm512_sub_epi64(tv, v2);
-  if ((ages_out(v0, d0, 0xFF, kLarge32Limit) | ages_out(v1, d1, 0xFF, kLarge32Limit) |
-       ages_out(v2, d2, 0x0F, kLarge32Limit)) != 0) [[unlikely]]
+  const __m512i d0 = _mm512_sub_epi64(tv, v0), d1 = _mm512_sub_epi64(tv, v1);
+  const __m256i d2 = _mm256_sub_epi64(_mm256_set1_epi64x(t), v2);
+  if ((ages_out(v0, d0, 0xFF, kLarge32Limit) | ages_out(v1, d1, 0xFF, kLarge32Limit) | ages_out4(v2, d2, kLarge32Limit)) != 0)
+      [[unlikely]]
     return -1;
   const __m512i a = narrow16(_mm512_min_epi64(d0, lim), _mm512_min_epi64(d1, lim));
-  // b lanes 0..3 = circle lanes 16..19, lanes 4..7 = the limit, lanes 8..15 = copies of lanes 0..7.
-  const __m512i b = narrow16(_mm512_mask_min_epi64(lim, 0x0F, d2, lim), _mm512_mask_min_epi64(lim, 0x0F, d2, lim));
-  // k = the low 5 bits of the minimum of (age << 5) | lane (b's lanes 4..15 lose every tie).
+  const __m128i b = _mm256_cvtepi64_epi32(_mm256_min_epi64(d2, _mm256_set1_epi64x(kLarge32Limit)));  // circle lanes 16..19
+  // k = the low 5 bits of the minimum of (age << 5) | lane (b repeated in all four 128-bit parts).
   const __m512i iota = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
   const __m512i sixteen = _mm512_set1_epi32(16), twenty = _mm512_set1_epi32(20);
-  const __m512i mk = all_min16(_mm512_min_epi32(_mm512_or_si512(_mm512_slli_epi32(a, 5), iota),
-                                                _mm512_or_si512(_mm512_slli_epi32(b, 5), _mm512_add_epi32(iota, sixteen))));
+  const __m128i bp = _mm_or_si128(_mm_slli_epi32(b, 5), _mm_set_epi32(19, 18, 17, 16));
+  const __m512i mk = all_min16(_mm512_min_epi32(_mm512_or_si512(_mm512_slli_epi32(a, 5), iota), _mm512_broadcast_i32x4(bp)));
   const __m512i k = _mm512_and_si512(mk, _mm512_set1_epi32(31));
   // Index c < 16 selects a lane c of a, 16..19 lane c - 16 of b. hx lane 4 = lane 20 = lane 0.
   __m512i i_lo = _mm512_add_epi32(iota, k), i_hi = _mm512_add_epi32(i_lo, sixteen);
   i_lo = _mm512_mask_sub_epi32(i_lo, _mm512_cmpge_epi32_mask(i_lo, twenty), i_lo, twenty);
   i_hi = _mm512_mask_sub_epi32(i_hi, _mm512_cmpge_epi32_mask(i_hi, twenty), i_hi, twenty);  // lanes 0..4 < 40
-  const __m512i lo = _mm512_permutex2var_epi32(a, i_lo, b);
-  const __m512i hx = _mm512_permutex2var_epi32(a, i_hi, b);
-  const __m512i nil = _mm512_set1_epi32(std::numeric_limits<std::int32_t>::min());
-  const __m512i hi = _mm512_mask_mov_epi32(nil, 0x000F, hx);
-  // Running maxima; lanes 4..15 of hi are INT32_MIN, so the 4-lane ones need no masks.
+  const __m512i bz = _mm512_castsi128_si512(b);  // lanes 4..15 never selected
+  const __m512i lo = _mm512_permutex2var_epi32(a, i_lo, bz);
+  const __m512i hx = _mm512_permutex2var_epi32(a, i_hi, bz);
+  const __m128i hi = _mm512_castsi512_si128(hx);
+  // Running maxima.
   const __m512i p_lo = prefix_max16(lo);
-  __m512i p_hi = _mm512_max_epi32(hi, _mm512_alignr_epi32(hi, hi, 15));
-  p_hi = _mm512_max_epi32(p_hi, _mm512_alignr_epi32(p_hi, p_hi, 14));
-  p_hi = _mm512_max_epi32(p_hi, _mm512_permutexvar_epi32(_mm512_set1_epi32(15), p_lo));
-  __m512i q_hi = _mm512_max_epi32(hi, _mm512_alignr_epi32(hi, hi, 1));
-  q_hi = _mm512_max_epi32(q_hi, _mm512_alignr_epi32(q_hi, q_hi, 2));
-  const __m512i q_lo = _mm512_max_epi32(suffix_max16(lo), _mm512_permutexvar_epi32(_mm512_setzero_si512(), q_hi));
-  const __m512i g = _mm512_permutexvar_epi32(_mm512_set1_epi32(3), p_hi);
-  const __mmask16 m_lo = _mm512_cmplt_epi32_mask(p_lo, g) | 1, m_hi = _mm512_cmplt_epi32_mask(p_hi, g);
+  __m128i p_hi = _mm_mask_max_epi32(hi, 0xE, hi, _mm_alignr_epi32(hi, hi, 3));
+  p_hi = _mm_mask_max_epi32(p_hi, 0xC, p_hi, _mm_alignr_epi32(p_hi, p_hi, 2));
+  p_hi = _mm_max_epi32(p_hi, _mm_shuffle_epi32(_mm512_extracti32x4_epi32(p_lo, 3), _MM_SHUFFLE(3, 3, 3, 3)));
+  __m128i q_hi = _mm_mask_max_epi32(hi, 0x7, hi, _mm_alignr_epi32(hi, hi, 1));
+  q_hi = _mm_mask_max_epi32(q_hi, 0x3, q_hi, _mm_alignr_epi32(q_hi, q_hi, 2));
+  const __m512i q_lo = _mm512_max_epi32(suffix_max16(lo), _mm512_broadcastd_epi32(q_hi));
+  const __m128i g_x = _mm_shuffle_epi32(p_hi, _MM_SHUFFLE(3, 3, 3, 3));
+  const __m512i g = _mm512_broadcastd_epi32(g_x);
+  const __mmask16 m_lo = _mm512_cmplt_epi32_mask(p_lo, g) | 1;
+  const __mmask8 m_hi = _mm_cmplt_epi32_mask(p_hi, g_x);
 #define ESVO_R(l) ((l) == 0 ? 0 : 20 + (l))
 #define ESVO_L(l) (20 - (l))
   const __m512i rr_lo = _mm512_set_epi32(ESVO_R(15), ESVO_R(14), ESVO_R(13), ESVO_R(12), ESVO_R(11), ESVO_R(10), ESVO_R(9),
@@ -389,17 +397,22 @@ constexpr std::int64_t kLarge32Limit = (std::int64_t{1} << 25) - 1;  // key << 6
   const __m512i ll_lo = _mm512_set_epi32(ESVO_L(15), ESVO_L(14), ESVO_L(13), ESVO_L(12), ESVO_L(11), ESVO_L(10), ESVO_L(9),
                                          ESVO_L(8), ESVO_L(7), ESVO_L(6), ESVO_L(5), ESVO_L(4), ESVO_L(3), ESVO_L(2),
                                          ESVO_L(1), ESVO_L(0));
-  const __m512i rr_hi = _mm512_set_epi32(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, ESVO_R(19), ESVO_R(18), ESVO_R(17), ESVO_R(16));
-  const __m512i ll_hi = _mm512_set_epi32(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, ESVO_L(19), ESVO_L(18), ESVO_L(17), ESVO_L(16));
+  const __m128i rr_hi = _mm_set_epi32(ESVO_R(19), ESVO_R(18), ESVO_R(17), ESVO_R(16));
+  const __m128i ll_hi = _mm_set_epi32(ESVO_L(19), ESVO_L(18), ESVO_L(17), ESVO_L(16));
 #undef ESVO_R
 #undef ESVO_L
   const __m512i c_lo =
       _mm512_or_si512(_mm512_slli_epi32(_mm512_mask_blend_epi32(m_lo, q_lo, p_lo), 6), _mm512_mask_blend_epi32(m_lo, ll_lo, rr_lo));
-  const __m512i c_hi = _mm512_mask_mov_epi32(
-      nil, 0x000F,
-      _mm512_or_si512(_mm512_slli_epi32(_mm512_mask_blend_epi32(m_hi, q_hi, p_hi), 6), _mm512_mask_blend_epi32(m_hi, ll_hi, rr_hi)));
-  const std::int32_t key3 = _mm512_reduce_max_epi32(_mm512_min_epi32(c_lo, c_hi)) >> 6;
-  const __m512i s = bitonic_clean16(_mm512_max_epi32(c_lo, c_hi));
+  const __m128i c_hi =
+      _mm_or_si128(_mm_slli_epi32(_mm_mask_blend_epi32(m_hi, q_hi, p_hi), 6), _mm_mask_blend_epi32(m_hi, ll_hi, rr_hi));
+  // The first merge stage against lanes 16..31 (lanes 20..31 padding below everything): the low half
+  // gets min(c_lo, c_hi) in lanes 0..3 and padding else (its maximum: the key of step 3), the high
+  // half c_lo with lanes 0..3 max(c_lo, c_hi).
+  __m128i m3 = _mm_min_epi32(_mm512_castsi512_si128(c_lo), c_hi);
+  m3 = _mm_max_epi32(m3, _mm_shuffle_epi32(m3, _MM_SHUFFLE(1, 0, 3, 2)));
+  m3 = _mm_max_epi32(m3, _mm_shuffle_epi32(m3, _MM_SHUFFLE(2, 3, 0, 1)));
+  const std::int32_t key3 = _mm_cvtsi128_si32(m3) >> 6;
+  const __m512i s = bitonic_clean16(_mm512_mask_max_epi32(c_lo, 0x000F, c_lo, _mm512_castsi128_si512(c_hi)));
   const __m512i lanes = _mm512_abs_epi32(_mm512_sub_epi32(_mm512_and_si512(s, _mm512_set1_epi32(63)), _mm512_set1_epi32(20)));
   alignas(64) std::int32_t keys[16];  // index = step - 4
   alignas(64) std::int32_t ages[16];
@@ -436,7 +449,7 @@ bool arc_star_avx512_available() noexcept {
   return arc_small32_avx512(_mm512_loadu_si512(v), _mm512_loadu_si512(v + 8), t);
 }
 [[ESVO_AVX512_TARGET]] int arc_length_large32_avx512(const std::int64_t* w, std::int64_t t) noexcept {
-  return arc_large32_avx512(_mm512_loadu_si512(w), _mm512_loadu_si512(w + 8), _mm512_maskz_loadu_epi64(0x0F, w + 16), t);
+  return arc_large32_avx512(_mm512_loadu_si512(w), _mm512_loadu_si512(w + 8), _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w + 16)), t);
 }
 #else
 int arc_length_small_avx512(const std::int64_t*, std::int64_t) noexcept { return -1; }
@@ -540,10 +553,10 @@ std::size_t ArcStarDetector::detect_block_scalar(const EventChunk& chunk, std::s
       size = arc_length_doubled<kSmallCircleSize, 3>(w.data());
     }
     if (!arc_length_passes(size, kSmallCircleSize, 3, 6)) continue;
-    const __m512i l0 = load8(ref, large_delta_.data()), l1 = load8(ref, large_delta_.data() + 8),
-                  l2 = load4(ref, large_delta_.data() + 16);
+    const __m512i l0 = load8(ref, large_delta_.data()), l1 = load8(ref, large_delta_.data() + 8);
+    const __m256i l2 = load4(ref, large_delta_.data() + 16);
     size = arc_large32_avx512(l0, l1, l2, t);
-    if (size < 0) [[unlikely]] size = arc_large_avx512(l0, l1, l2, t);
+    if (size < 0) [[unlikely]] size = arc_large_avx512(l0, l1, _mm512_zextsi256_si512(l2), t);
     if (size < 0) [[unlikely]] {
       for (std::size_t k = 0; k < kLargeCircleSize; ++k) w[k] = w[k + kLargeCircleSize] = ref[large_delta_[k]];
       size = arc_length_doubled<kLargeCircleSize, 4>(w.data());
