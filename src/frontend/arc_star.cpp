@@ -530,6 +530,9 @@ std::size_t ArcStarDetector::detect_block_scalar(const EventChunk& chunk, std::s
   const std::int8_t* ps = chunk.polarity.data();
   std::size_t n = 0;
   alignas(64) std::array<std::int64_t, 2 * kLargeCircleSize> w{};  // a circle, doubled (for the walk)
+  // The int32 kernels unless the ticks are so fine (a filter beyond their age range: ns, not us) that
+  // they would often return -1 and the int64 ones run anyway (the same sizes either way).
+  const bool narrow = filter_ticks_ < kLarge32Limit;
   for (std::size_t i = begin; i < end; ++i) {
     if (i + kPrefetchDistance < prefetch_end) {
       const std::size_t a = i + kPrefetchDistance;
@@ -546,7 +549,7 @@ std::size_t ArcStarDetector::detect_block_scalar(const EventChunk& chunk, std::s
     if (!update(t, x, y, positive) || near_border(x, y)) continue;
     const std::int64_t* ref = t_ref_[positive ? 1 : 0].data() + flat(x, y);
     const __m512i s0 = load8(ref, small_delta_.data()), s1 = load8(ref, small_delta_.data() + 8);
-    int size = arc_small32_avx512(s0, s1, t);
+    int size = narrow ? arc_small32_avx512(s0, s1, t) : -1;
     if (size < 0) [[unlikely]] size = arc_small_avx512(s0, s1, t);
     if (size < 0) [[unlikely]] {
       for (std::size_t k = 0; k < kSmallCircleSize; ++k) w[k] = w[k + kSmallCircleSize] = ref[small_delta_[k]];
@@ -555,7 +558,7 @@ std::size_t ArcStarDetector::detect_block_scalar(const EventChunk& chunk, std::s
     if (!arc_length_passes(size, kSmallCircleSize, 3, 6)) continue;
     const __m512i l0 = load8(ref, large_delta_.data()), l1 = load8(ref, large_delta_.data() + 8);
     const __m256i l2 = load4(ref, large_delta_.data() + 16);
-    size = arc_large32_avx512(l0, l1, l2, t);
+    size = narrow ? arc_large32_avx512(l0, l1, l2, t) : -1;
     if (size < 0) [[unlikely]] size = arc_large_avx512(l0, l1, _mm512_zextsi256_si512(l2), t);
     if (size < 0) [[unlikely]] {
       for (std::size_t k = 0; k < kLargeCircleSize; ++k) w[k] = w[k + kLargeCircleSize] = ref[large_delta_[k]];

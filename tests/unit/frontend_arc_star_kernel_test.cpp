@@ -267,6 +267,8 @@ TEST(ArcStarKernel, ProcessRangeGivesTheCornersOfProcess) {
   expect_same_corners(sweep_stream({64, 48}, 60'000, 30, 3), {64, 48}, 50'000);
   // Nanosecond ticks over ~ 10 s: many circle values beyond the exact age range (the walk decides).
   expect_same_corners(sweep_stream({64, 48}, 60'000, 300'000, 4), {64, 48}, 50'000'000);
+  // Microsecond ticks over ~ 90 s: circle values beyond the int32 kernels' range (the int64 ones decide).
+  expect_same_corners(sweep_stream({64, 48}, 60'000, 3'000, 6), {64, 48}, 50'000);
 }
 
 TEST(ArcStarKernel, OutOfRangeEventStopsAfterTheEarlierCorners) {
