@@ -102,50 +102,40 @@ bool any_beyond(const std::int64_t* v, int n, std::int64_t t, std::int64_t max_e
   return false;
 }
 
-TEST(ArcStarKernel, SmallCircleInt32EqualsTheWalk) {
-  if (!detail::arc_star_avx512_available()) GTEST_SKIP() << "no AVX-512";
-  Rng rng(23);
+// 300 000 random circles of N pixels through an int32 kernel against the walk (R = its arc rule):
+// -1 exactly where an age exceeds max_exact, the walk's size everywhere else.
+template <int N, int R>
+void expect_int32_kernel_equals_walk(std::uint64_t seed, std::int64_t max_exact,
+                                     int (*kernel)(const std::int64_t*, std::int64_t) noexcept) {
+  Rng rng(seed);
   int exact = 0;
   int beyond = 0;
   for (int trial = 0; trial < 300'000; ++trial) {
     const std::int64_t t = static_cast<std::int64_t>(rng.uniform_index(1u << 30)) * 4 - (std::int64_t{1} << 31);
-    std::array<std::int64_t, 2 * kSmallCircleSize> w{};
-    random_circle32(rng, kSmallCircleSize, t, trial % 20 == 0, kMaxExactAge32Small, w.data());
-    for (int i = 0; i < kSmallCircleSize; ++i) w[static_cast<std::size_t>(i + kSmallCircleSize)] = w[static_cast<std::size_t>(i)];
-    const int size = detail::arc_length_small32_avx512(w.data(), t);
-    if (any_beyond(w.data(), kSmallCircleSize, t, kMaxExactAge32Small)) {
+    std::array<std::int64_t, 48> w{};  // the circle, doubled for the walk (and padded for the loads)
+    random_circle32(rng, N, t, trial % 20 == 0, max_exact, w.data());
+    for (int i = 0; i + N < 48; ++i) w[static_cast<std::size_t>(i + N)] = w[static_cast<std::size_t>(i)];
+    const int size = kernel(w.data(), t);
+    if (any_beyond(w.data(), N, t, max_exact)) {
       ASSERT_EQ(size, -1) << "trial " << trial;
       ++beyond;
       continue;
     }
-    ASSERT_EQ(size, (arc_length_doubled<kSmallCircleSize, 3>(w.data()))) << "trial " << trial;
+    ASSERT_EQ(size, (arc_length_doubled<N, R>(w.data()))) << "trial " << trial;
     ++exact;
   }
   EXPECT_GT(exact, 250'000);
   EXPECT_GT(beyond, 1'000);
 }
 
+TEST(ArcStarKernel, SmallCircleInt32EqualsTheWalk) {
+  if (!detail::arc_star_avx512_available()) GTEST_SKIP() << "no AVX-512";
+  expect_int32_kernel_equals_walk<kSmallCircleSize, 3>(23, kMaxExactAge32Small, detail::arc_length_small32_avx512);
+}
+
 TEST(ArcStarKernel, LargeCircleInt32EqualsTheWalk) {
   if (!detail::arc_star_avx512_available()) GTEST_SKIP() << "no AVX-512";
-  Rng rng(24);
-  int exact = 0;
-  int beyond = 0;
-  for (int trial = 0; trial < 300'000; ++trial) {
-    const std::int64_t t = static_cast<std::int64_t>(rng.uniform_index(1u << 30)) * 4 - (std::int64_t{1} << 31);
-    std::array<std::int64_t, 48> w{};
-    random_circle32(rng, kLargeCircleSize, t, trial % 20 == 0, kMaxExactAge32Large, w.data());
-    for (int i = 0; i < 28; ++i) w[static_cast<std::size_t>(i + kLargeCircleSize)] = w[static_cast<std::size_t>(i)];
-    const int size = detail::arc_length_large32_avx512(w.data(), t);
-    if (any_beyond(w.data(), kLargeCircleSize, t, kMaxExactAge32Large)) {
-      ASSERT_EQ(size, -1) << "trial " << trial;
-      ++beyond;
-      continue;
-    }
-    ASSERT_EQ(size, (arc_length_doubled<kLargeCircleSize, 4>(w.data()))) << "trial " << trial;
-    ++exact;
-  }
-  EXPECT_GT(exact, 250'000);
-  EXPECT_GT(beyond, 1'000);
+  expect_int32_kernel_equals_walk<kLargeCircleSize, 4>(24, kMaxExactAge32Large, detail::arc_length_large32_avx512);
 }
 
 TEST(ArcStarKernel, EdgesOfTheInt32AgeRange) {
