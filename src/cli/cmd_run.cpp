@@ -27,10 +27,12 @@ struct RunOptions {
   bool force = false;
 };
 
-// Refuses a non-empty output directory unless --force; creates it otherwise.
-void prepare_output_dir(const fs::path& dir, bool force) {
+// Refuses a non-empty output directory unless --force; creates it otherwise. Returns whether it
+// created the directory.
+bool prepare_output_dir(const fs::path& dir, bool force) {
   std::error_code ec;
-  if (fs::exists(dir, ec)) {
+  const bool existed = fs::exists(dir, ec);
+  if (existed) {
     if (!fs::is_directory(dir, ec)) {
       throw ConfigError("--output", {{"--output", fmt::format("{} exists and is not a directory", dir.string())}});
     }
@@ -41,6 +43,7 @@ void prepare_output_dir(const fs::path& dir, bool force) {
   }
   fs::create_directories(dir, ec);
   if (ec) throw IoError(fmt::format("{}: cannot create output directory ({})", dir.string(), ec.message()));
+  return !existed;
 }
 
 }  // namespace
@@ -71,10 +74,19 @@ Action setup_run(CLI::App& app, const GlobalOptions& global) {
     if (!opt->ref_extrinsic.empty()) cfg.input.ref_extrinsic = opt->ref_extrinsic;
     if (opt->no_eval) cfg.evaluation.enabled = false;
     if (opt->seed) cfg.random_seed = *opt->seed;
-    prepare_output_dir(opt->output, opt->force);
+    const bool created = prepare_output_dir(opt->output, opt->force);
 
     ProgressBar bar("run", "ev", global.quiet);
-    const pipeline::RunSummary summary = pipeline::run_sequence(cfg, opt->output, &bar);
+    pipeline::RunSummary summary;
+    try {
+      summary = pipeline::run_sequence(cfg, opt->output, &bar);
+    } catch (...) {
+      // A run that fails before writing anything (e.g. a missing input) leaves no empty directory
+      // behind it; outputs are written atomically, so nothing else can be half there.
+      std::error_code ec;
+      if (created && fs::is_empty(opt->output, ec)) fs::remove(opt->output, ec);
+      throw;
+    }
     bar.finish();
     if (!global.quiet) {
       std::cout << fmt::format("{:<34} {}\n", "output", opt->output);

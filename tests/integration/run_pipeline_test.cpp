@@ -195,6 +195,7 @@ TEST(RunPipeline, MissingInputIsExitCode3) {
   const auto r = run(tmp / "does_not_exist", tmp / "out");
   EXPECT_EQ(r.exit_code, 3);
   EXPECT_THAT(r.err, HasSubstr("does_not_exist"));
+  EXPECT_FALSE(fs::exists(tmp / "out")) << "the output directory it created is left behind";
 }
 
 TEST(RunPipeline, NoValidPoseIsExitCode4) {
