@@ -3,7 +3,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-set(ESVO_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "The shared/ folder next to the project")
+find_package(ZLIB REQUIRED)  # tests/support/test_data.cpp unpacks the gzip-compressed tables of tests/data/
 set(ESVO_TEST_DATA_DIR "${PROJECT_BINARY_DIR}/testdata" CACHE PATH "Cache of generated test sequences")
 
 function(esvo_test_target name label)
@@ -12,11 +12,11 @@ function(esvo_test_target name label)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/src)
   target_compile_options(${name} PRIVATE ${ESVO_WARNINGS})
   target_compile_definitions(${name} PRIVATE
-    ESVO_SHARED_DIR="${ESVO_SHARED_DIR}"
+    ESVO_TEST_SOURCE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
     ESVO_TEST_DATA_DIR="${ESVO_TEST_DATA_DIR}"
     ESVO_CLI_PATH="$<TARGET_FILE:esvo-cli>")
   target_link_libraries(${name} PRIVATE esvo esvo_cli_lib GTest::gtest GTest::gmock GTest::gtest_main
-                        HDF5::HDF5 ${OpenCV_LIBS})
+                        HDF5::HDF5 ZLIB::ZLIB ${OpenCV_LIBS})
   add_dependencies(${name} esvo-cli)
   set(_env "")
   if(ESVO_SANITIZE)
@@ -49,10 +49,11 @@ if(ESVO_BUILD_BENCH)
       get_filename_component(_name ${src} NAME_WE)
       add_executable(${_name} ${src} ${_bench_support_sources})
       target_include_directories(${_name} PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/src)
-      target_compile_definitions(${_name} PRIVATE ESVO_SHARED_DIR="${ESVO_SHARED_DIR}"
+      target_compile_definitions(${_name} PRIVATE ESVO_TEST_SOURCE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
                                  ESVO_TEST_DATA_DIR="${ESVO_TEST_DATA_DIR}" ESVO_CLI_PATH="$<TARGET_FILE:esvo-cli>")
       # tests/support/cli_runner.cpp is part of the support sources: it needs the CLI library and gtest.
-      target_link_libraries(${_name} PRIVATE esvo esvo_cli_lib benchmark::benchmark GTest::gtest HDF5::HDF5)
+      target_link_libraries(${_name} PRIVATE esvo esvo_cli_lib benchmark::benchmark GTest::gtest HDF5::HDF5
+                            ZLIB::ZLIB)
     endforeach()
   endif()
 endif()

@@ -13,6 +13,7 @@
 #include "esvo/frontend/arc_star.hpp"
 #include "esvo/frontend/stereo_frontend.hpp"
 #include "esvo/io/text_events.hpp"
+#include "support/test_data.hpp"
 
 namespace {
 
@@ -45,11 +46,7 @@ void run_arcstar(benchmark::State& state, const EventChunk& ev, SensorSize senso
 }
 
 void BM_ArcStarEcd(benchmark::State& state, const char* sequence) {
-  const auto path = std::filesystem::path(ESVO_SHARED_DIR) / "realdata" / sequence / "events.txt";
-  if (!std::filesystem::exists(path)) {
-    state.SkipWithError("ECD snippet missing");
-    return;
-  }
+  const auto path = esvo::test::data_path(std::string("ecd/") + sequence + "/events.txt");
   const auto text = esvo::io::read_text_events(path, SensorSize{240, 180});
   // Exact ns as the `corners` command uses; repeat the snippet shifted in time for a longer run.
   EventChunk ev;
@@ -61,8 +58,8 @@ void BM_ArcStarEcd(benchmark::State& state, const char* sequence) {
   }
   run_arcstar(state, ev, {240, 180}, 50'000'000);
 }
-BENCHMARK_CAPTURE(BM_ArcStarEcd, shapes_rotation, "ecd_shapes_rotation")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_ArcStarEcd, poster_6dof, "ecd_poster_6dof")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ArcStarEcd, shapes_rotation, "shapes_rotation")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ArcStarEcd, poster_6dof, "poster_6dof")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 void BM_ArcStarUniform(benchmark::State& state) {
   const SensorSize sensor{static_cast<int>(state.range(1)), static_cast<int>(state.range(2))};

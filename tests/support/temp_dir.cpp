@@ -23,8 +23,6 @@ TempDir::~TempDir() {
   fs::remove_all(path_, ec);
 }
 
-fs::path shared_path(const std::string& relative) { return fs::path(ESVO_SHARED_DIR) / relative; }
-
 std::string slurp(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::ostringstream ss;

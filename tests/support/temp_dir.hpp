@@ -19,9 +19,6 @@ class TempDir {
   std::filesystem::path path_;
 };
 
-// Path of a file in ../shared next to the project root (the CI copy is read-only).
-[[nodiscard]] std::filesystem::path shared_path(const std::string& relative);
-
 // Reads a whole file into a string (empty if missing).
 [[nodiscard]] std::string slurp(const std::filesystem::path& path);
 

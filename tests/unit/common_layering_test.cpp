@@ -1,5 +1,5 @@
 // Architecture: the algorithm modules never include HDF5, JSON, YAML, OpenCV or logging sinks, and
-// modules only include the modules below them (README "Layout").
+// modules only include the modules below them (README "Layout"); and the project stands on its own.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -64,6 +64,35 @@ TEST(Layering, ModulesIncludeOnlyWhatTheyMay) {
     }
   }
   for (const auto& v : violations) ADD_FAILURE() << v;
+}
+
+// The project stands alone: no file points a reader at the team's reference shelf beside the
+// checkout (a clone does not have it) or at the notes kept there. The patterns are split so that this
+// file does not match itself.
+TEST(Repository, NoFileNamesAnythingOutsideTheCheckout) {
+  const fs::path root(ESVO_SOURCE_DIR);
+  const std::regex outside(std::string(R"(\.\./shar)") + "ed|\\b(method|formats|outputs|engineering)\\." + "md\\b");
+  std::vector<std::string> hits;
+  std::size_t scanned = 0;
+  for (auto it = fs::recursive_directory_iterator(root); it != fs::recursive_directory_iterator(); ++it) {
+    const fs::path rel = it->path().lexically_relative(root);
+    const std::string name = it->path().filename().string();
+    if (it->is_directory()) {
+      // Build trees, outputs and git's own files are not the project's files.
+      const bool top = !rel.has_parent_path();
+      if (name == ".git" || (top && (name.rfind("build", 0) == 0 || name == "out"))) it.disable_recursion_pending();
+      continue;
+    }
+    if (!it->is_regular_file() || it->path().extension() == ".gz") continue;
+    ++scanned;
+    std::ifstream in(it->path());
+    std::string line;
+    for (int line_no = 1; std::getline(in, line); ++line_no) {
+      if (std::regex_search(line, outside)) hits.push_back(rel.string() + ":" + std::to_string(line_no) + ": " + line);
+    }
+  }
+  EXPECT_GT(scanned, 100u) << "walked " << root << " but found few files";
+  for (const auto& h : hits) ADD_FAILURE() << h;
 }
 
 }  // namespace

@@ -11,17 +11,22 @@
 #include "esvo/io/trajectory_io.hpp"
 #include "support/cli_runner.hpp"
 #include "support/temp_dir.hpp"
+#include "support/test_data.hpp"
 
 namespace esvo::eval {
 namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-const fs::path kFlying1 = test::shared_path("testdata/trajectories/esvo2/mvsec_flying1");
+// ESVO2's published MVSEC indoor_flying1 trajectory with rpg's numbers.
+const fs::path& flying1() {
+  static const fs::path kDir = test::data_path("esvo2_trajectories/mvsec_flying1");
+  return kDir;
+}
 
 TEST(EvalCli, RpgDirPrintsTheAteAndWritesTheMetricsJson) {
   test::TempDir tmp;
-  const auto r = test::run_cli({"eval", "--rpg-dir", kFlying1.string(), "--output", (tmp / "m.json").string()});
+  const auto r = test::run_cli({"eval", "--rpg-dir", flying1().string(), "--output", (tmp / "m.json").string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("7.64 cm"));
   EXPECT_THAT(r.out, HasSubstr("se3"));
@@ -43,8 +48,8 @@ TEST(EvalCli, RpgDirPrintsTheAteAndWritesTheMetricsJson) {
 TEST(EvalCli, OutputIsDeterministic) {
   test::TempDir tmp;
   for (const char* name : {"a.json", "b.json"}) {
-    ASSERT_EQ(test::run_cli({"eval", "-q", "--rpg-dir", kFlying1.string(), "--output", (tmp / name).string()}).exit_code,
-              0);
+    const auto r = test::run_cli({"eval", "-q", "--rpg-dir", flying1().string(), "--output", (tmp / name).string()});
+    ASSERT_EQ(r.exit_code, 0);
   }
   EXPECT_EQ(test::slurp(tmp / "a.json"), test::slurp(tmp / "b.json"));
 }
@@ -52,8 +57,8 @@ TEST(EvalCli, OutputIsDeterministic) {
 TEST(EvalCli, EstimateReferenceWithAlignedOutputAndExtrinsic) {
   test::TempDir tmp;
   std::ofstream(tmp / "T.txt") << "# T_ref_cam\n1 0 0 0.1\n0 1 0 0\n0 0 1 0\n0 0 0 1\n";
-  const auto r = test::run_cli({"eval", "--estimate", (kFlying1 / "stamped_traj_estimate.txt").string(), "--reference",
-                                (kFlying1 / "stamped_groundtruth.txt").string(), "--align", "sim3", "--ref-extrinsic",
+  const auto r = test::run_cli({"eval", "--estimate", (flying1() / "stamped_traj_estimate.txt").string(), "--reference",
+                                (flying1() / "stamped_groundtruth.txt").string(), "--align", "sim3", "--ref-extrinsic",
                                 (tmp / "T.txt").string(), "--aligned-output", (tmp / "al.tum").string(), "--output",
                                 (tmp / "m.json").string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -63,14 +68,14 @@ TEST(EvalCli, EstimateReferenceWithAlignedOutputAndExtrinsic) {
   EXPECT_EQ(j["evaluation"]["ref_extrinsic"]["T_ref_cam"][3], 0.1);
   EXPECT_NE(j["evaluation"]["span_s"]["start"], nullptr);  // cropped to the estimate's span by default
   const io::Trajectory aligned = io::read_tum(tmp / "al.tum");
-  const io::Trajectory est = io::read_tum(kFlying1 / "stamped_traj_estimate.txt");
+  const io::Trajectory est = io::read_tum(flying1() / "stamped_traj_estimate.txt");
   EXPECT_EQ(aligned.t_ns, est.t_ns);  // timestamps as written in the estimate
 }
 
 TEST(EvalCli, StartEndLengthsAndInterpolation) {
   test::TempDir tmp;
-  const std::string est = (kFlying1 / "stamped_traj_estimate.txt").string();
-  const std::string ref = (kFlying1 / "stamped_groundtruth.txt").string();
+  const std::string est = (flying1() / "stamped_traj_estimate.txt").string();
+  const std::string ref = (flying1() / "stamped_groundtruth.txt").string();
   ASSERT_EQ(test::run_cli({"eval", "-q", "-e", est, "-r", ref, "--start", "1504645190", "--end", "1504645200.5",
                            "--lengths", "1,2.5", "--interpolate-reference", "--output", (tmp / "m.json").string()})
                 .exit_code,
@@ -89,8 +94,8 @@ TEST(EvalCli, ExitCodes) {
   test::TempDir tmp;
   // usage
   EXPECT_EQ(test::run_cli({"eval"}).exit_code, 2);
-  EXPECT_EQ(test::run_cli({"eval", "--rpg-dir", kFlying1.string(), "--align", "sim3"}).exit_code, 2);
-  EXPECT_EQ(test::run_cli({"eval", "--rpg-dir", kFlying1.string(), "--estimate", "x"}).exit_code, 2);
+  EXPECT_EQ(test::run_cli({"eval", "--rpg-dir", flying1().string(), "--align", "sim3"}).exit_code, 2);
+  EXPECT_EQ(test::run_cli({"eval", "--rpg-dir", flying1().string(), "--estimate", "x"}).exit_code, 2);
   EXPECT_EQ(test::run_cli({"eval", "-e", "a", "-r", "b", "--align", "bogus"}).exit_code, 2);
   // missing / bad files
   EXPECT_EQ(test::run_cli({"eval", "-e", (tmp / "missing.tum").string(), "-r", "b"}).exit_code, 3);
@@ -108,8 +113,8 @@ TEST(EvalCli, ExitCodes) {
 TEST(EvalCli, BadExtrinsicIsAnInputError) {
   test::TempDir tmp;
   std::ofstream(tmp / "short.txt") << "1 0 0 0\n0 1 0 0\n";
-  const auto r = test::run_cli({"eval", "-e", (kFlying1 / "stamped_traj_estimate.txt").string(), "-r",
-                                (kFlying1 / "stamped_groundtruth.txt").string(), "--ref-extrinsic",
+  const auto r = test::run_cli({"eval", "-e", (flying1() / "stamped_traj_estimate.txt").string(), "-r",
+                                (flying1() / "stamped_groundtruth.txt").string(), "--ref-extrinsic",
                                 (tmp / "short.txt").string()});
   EXPECT_EQ(r.exit_code, 3);
   EXPECT_THAT(r.err, HasSubstr("short.txt"));

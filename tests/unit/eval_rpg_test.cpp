@@ -1,5 +1,5 @@
-// Reproduces rpg_trajectory_evaluation on ESVO2's published trajectories (../shared/testdata/
-// trajectories/esvo2): every statistic of expected_rpg/*.yaml (relative 1e-6, inf == inf,
+// Reproduces rpg_trajectory_evaluation on ESVO2's published trajectories (tests/data/
+// esvo2_trajectories): every statistic of expected_rpg/*.yaml (relative 1e-6, inf == inf,
 // nan == nan, zeros exact) and the association pairs of stamped_est_gt_matches.txt.
 #include <cmath>
 #include <fstream>
@@ -13,6 +13,7 @@
 #include "esvo/eval/evaluate.hpp"
 #include "esvo/eval/inputs.hpp"
 #include "support/temp_dir.hpp"
+#include "support/test_data.hpp"
 
 namespace esvo::eval {
 namespace {
@@ -56,7 +57,7 @@ void expect_stats(const std::string& what, const YAML::Node& expected, const Sta
 class RpgReproduction : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(RpgReproduction, EveryStatisticAndTheMatchesEqualRpg) {
-  const fs::path dir = test::shared_path(std::string("testdata/trajectories/esvo2/") + GetParam());
+  const fs::path dir = test::data_path(std::string("esvo2_trajectories/") + GetParam());
   ASSERT_TRUE(fs::is_directory(dir)) << dir;
   const RpgDirInput in = load_rpg_dir(dir);
   const EvaluationResult r = evaluate(in.estimate, in.reference, in.options);
@@ -106,7 +107,7 @@ INSTANTIATE_TEST_SUITE_P(Esvo2, RpgReproduction,
                          ::testing::Values("mvsec_flying1", "mvsec_flying3", "dsec_04a", "dsec_11a"));
 
 TEST(RpgReproduction, MvsecFlying1AtePrints7_64cm) {
-  const RpgDirInput in = load_rpg_dir(test::shared_path("testdata/trajectories/esvo2/mvsec_flying1"));
+  const RpgDirInput in = load_rpg_dir(test::data_path("esvo2_trajectories/mvsec_flying1"));
   const EvaluationResult r = evaluate(in.estimate, in.reference, in.options);
   EXPECT_EQ(fmt::format("{:.2f} cm", r.ate.trans.rmse * 100.0), "7.64 cm");
   EXPECT_EQ(r.evaluated.size(), 2050u);
@@ -117,7 +118,7 @@ TEST(RpgReproduction, MvsecFlying1AtePrints7_64cm) {
 
 TEST(RpgDir, AbsentEvalCfgMeansSim3AllFrames) {
   test::TempDir tmp;
-  const fs::path src = test::shared_path("testdata/trajectories/esvo2/mvsec_flying1");
+  const fs::path src = test::data_path("esvo2_trajectories/mvsec_flying1");
   fs::copy_file(src / "stamped_traj_estimate.txt", tmp / "stamped_traj_estimate.txt");
   fs::copy_file(src / "stamped_groundtruth.txt", tmp / "stamped_groundtruth.txt");
   const RpgDirInput in = load_rpg_dir(tmp.path());
@@ -129,7 +130,7 @@ TEST(RpgDir, AbsentEvalCfgMeansSim3AllFrames) {
 
 TEST(RpgDir, StartEndTimeRestrictsTheMatchedPairs) {
   test::TempDir tmp;
-  const fs::path src = test::shared_path("testdata/trajectories/esvo2/mvsec_flying1");
+  const fs::path src = test::data_path("esvo2_trajectories/mvsec_flying1");
   for (const char* f : {"stamped_traj_estimate.txt", "stamped_groundtruth.txt", "eval_cfg.yaml"}) {
     fs::copy_file(src / f, tmp / f);
   }
@@ -151,7 +152,7 @@ TEST(RpgDir, StartEndTimeRestrictsTheMatchedPairs) {
 
 TEST(RpgDir, BadAlignTypeNamesTheFile) {
   test::TempDir tmp;
-  const fs::path src = test::shared_path("testdata/trajectories/esvo2/mvsec_flying1");
+  const fs::path src = test::data_path("esvo2_trajectories/mvsec_flying1");
   fs::copy_file(src / "stamped_traj_estimate.txt", tmp / "stamped_traj_estimate.txt");
   fs::copy_file(src / "stamped_groundtruth.txt", tmp / "stamped_groundtruth.txt");
   std::ofstream(tmp / "eval_cfg.yaml") << "align_type: first_frame\nalign_num_frames: -1\n";

@@ -1,4 +1,4 @@
-// Arc*: the rules of method.md "Arc* exactly" on constructed maps, and the reference counts on the
+// Arc*: the rules of the README's Arc* description on constructed maps, and the reference counts on the
 // real ECD snippets through `esvo-cli corners`.
 #include <gtest/gtest.h>
 
@@ -14,6 +14,7 @@
 #include "esvo/frontend/arc_star.hpp"
 #include "support/cli_runner.hpp"
 #include "support/temp_dir.hpp"
+#include "support/test_data.hpp"
 
 namespace esvo::frontend {
 namespace {
@@ -316,8 +317,8 @@ std::vector<std::string> lines_of(const std::string& text) {
 }
 
 void expect_reference_corners(const std::string& sequence, std::size_t expected) {
-  const auto input = test::shared_path("realdata/" + sequence + "/events.txt");
-  ASSERT_TRUE(std::filesystem::exists(input)) << input << " missing (ESVO_SHARED_DIR)";
+  const auto input = test::data_path("ecd/" + sequence + "/events.txt");
+  ASSERT_TRUE(std::filesystem::exists(input)) << input << " missing";
   test::TempDir dir;
   const auto out = dir / "corners.txt";
   const auto r = test::run_cli({"corners", "--quiet", "--input", input.string(), "--sensor", "240x180",
@@ -336,10 +337,10 @@ void expect_reference_corners(const std::string& sequence, std::size_t expected)
 }
 
 TEST(ArcStarReal, ShapesRotationGivesTheReference2012Corners) {
-  expect_reference_corners("ecd_shapes_rotation", 2012);
+  expect_reference_corners("shapes_rotation", 2012);
 }
 
-TEST(ArcStarReal, Poster6dofGivesTheReference665Corners) { expect_reference_corners("ecd_poster_6dof", 665); }
+TEST(ArcStarReal, Poster6dofGivesTheReference665Corners) { expect_reference_corners("poster_6dof", 665); }
 
 TEST(CornersCommand, UsageAndDataErrors) {
   test::TempDir dir;

@@ -1,5 +1,5 @@
 // Calibration readers against the real MVSEC camchain + official maps and the real DSEC
-// zurich_city_04 cam_to_cam.yaml in ../shared/realdata; and their error messages.
+// zurich_city_04 cam_to_cam.yaml in tests/data/; and their error messages.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -14,6 +14,7 @@
 #include "esvo/io/calibration.hpp"
 #include "support/h5_fixtures.hpp"
 #include "support/temp_dir.hpp"
+#include "support/test_data.hpp"
 
 namespace esvo::io {
 namespace {
@@ -21,13 +22,15 @@ namespace {
 using ::testing::AllOf;
 using ::testing::HasSubstr;
 
-const std::filesystem::path kMvsecDir = test::shared_path("realdata/mvsec_indoor_flying1");
-const std::filesystem::path kCamchain = kMvsecDir / "camchain-imucam-indoor_flying.yaml";
-const std::filesystem::path kDsecCalib =
-    test::shared_path("realdata/dsec_gt_poses_calib/calib_zurich_city_04_a/cam_to_cam.yaml");
+// The official MVSEC indoor_flying calibration and rectification maps, and DSEC zurich_city_04's.
+std::filesystem::path mvsec_dir() { return test::data_path("mvsec_indoor_flying1"); }
+std::filesystem::path camchain() { return mvsec_dir() / "camchain-imucam-indoor_flying.yaml"; }
+std::filesystem::path dsec_calib() {
+  return test::data_path("dsec_zurich_city_04/calib_zurich_city_04_a/cam_to_cam.yaml");
+}
 
 TEST(MvsecCamchain, RigFromTheRealCamchain) {
-  const StereoRig rig = load_mvsec_camchain(kCamchain);
+  const StereoRig rig = load_mvsec_camchain(camchain());
   EXPECT_EQ(rig.left.size(), (SensorSize{346, 260}));
   EXPECT_EQ(rig.left.distortion(), DistortionModel::Equidistant);
   EXPECT_DOUBLE_EQ(rig.left.intrinsics().fx, 226.38018519795807);
@@ -46,11 +49,12 @@ TEST(MvsecCamchain, RigFromTheRealCamchain) {
 
 // The rectification computed from the camchain reproduces the official forward maps.
 TEST(MvsecCamchain, ReproducesTheOfficialRectificationMaps) {
-  const StereoRig rig = load_mvsec_camchain(kCamchain);
+  const StereoRig rig = load_mvsec_camchain(camchain());
   for (const char* side : {"left", "right"}) {
     const bool left = std::string(side) == "left";
-    const ForwardMap map = load_mvsec_map(kMvsecDir / fmt::format("indoor_flying_{}_x_map.txt", side),
-                                          kMvsecDir / fmt::format("indoor_flying_{}_y_map.txt", side), rig.left.size());
+    const std::filesystem::path dir = mvsec_dir();
+    const ForwardMap map = load_mvsec_map(dir / fmt::format("indoor_flying_{}_x_map.txt", side),
+                                          dir / fmt::format("indoor_flying_{}_y_map.txt", side), rig.left.size());
     const RectificationLut lut(left ? rig.left : rig.right, left ? rig.R_rect_left : rig.R_rect_right, rig.K_rect,
                                rig.rect_size);
     double max_err = 0.0;
@@ -73,20 +77,20 @@ TEST(MvsecCamchain, ReproducesTheOfficialRectificationMaps) {
 }
 
 TEST(MvsecCamchain, OfficialMapsBecomeTheLutForwardTable) {
-  const StereoRig rig = load_mvsec_camchain(kCamchain);
-  ForwardMap map = load_mvsec_map(kMvsecDir / "indoor_flying_left_x_map.txt",
-                                  kMvsecDir / "indoor_flying_left_y_map.txt", rig.left.size());
+  const StereoRig rig = load_mvsec_camchain(camchain());
+  ForwardMap map = load_mvsec_map(mvsec_dir() / "indoor_flying_left_x_map.txt",
+                                  mvsec_dir() / "indoor_flying_left_y_map.txt", rig.left.size());
   const float x00 = map.x[0];
   const float y_last = map.y.back();
   const RectificationLut lut = make_lut(rig, CameraId::Left, std::move(map));
   EXPECT_FLOAT_EQ(lut.raw_to_rect_x(0, 0), x00);
-  EXPECT_NEAR(x00, -106.6652, 1e-4);  // formats.md §1.4
+  EXPECT_NEAR(x00, -106.6652, 1e-4);  // the official map's first entry
   EXPECT_FLOAT_EQ(lut.raw_to_rect_y(345, 259), y_last);
   EXPECT_NEAR(y_last, 312.2727, 1e-4);
 }
 
 TEST(DsecCamToCam, RigFromTheRealZurichCity04Calibration) {
-  const DsecCalibration c = load_dsec_cam_to_cam(kDsecCalib);
+  const DsecCalibration c = load_dsec_cam_to_cam(dsec_calib());
   const StereoRig& rig = c.rig;
   EXPECT_EQ(rig.left.size(), (SensorSize{640, 480}));
   EXPECT_EQ(rig.left.distortion(), DistortionModel::RadTan);
@@ -99,15 +103,15 @@ TEST(DsecCamToCam, RigFromTheRealZurichCity04Calibration) {
   EXPECT_LT((E - Mat3::Identity()).cwiseAbs().maxCoeff(), 1e-5);
   EXPECT_NEAR(rig.baseline_m, 0.599, 0.0005);
   EXPECT_NEAR(rig.baseline_m, 1.0 / 1.6693566743882104, 1e-5);
-  EXPECT_NEAR(rig.T_right_left.translation().x(), -0.599011, 1e-6);  // T_32 T_21 T_10 (formats.md §2.4)
+  EXPECT_NEAR(rig.T_right_left.translation().x(), -0.599011, 1e-6);  // T_32 T_21 T_10: left to right event camera
   EXPECT_NEAR(rig.T_right_left.rotation_matrix()(2, 0), -0.018715, 1e-6);
   EXPECT_NEAR(c.T_10.translation().x(), -0.043722240320426424, 1e-15);
   EXPECT_NEAR(c.T_10.rotation_matrix()(0, 2), 0.020857245142004693, 1e-9);
 }
 
 TEST(StereoCalibration, DetectsTheFormat) {
-  EXPECT_DOUBLE_EQ(load_stereo_calibration(kCamchain).K_rect.fx, 199.6530123165822);
-  EXPECT_DOUBLE_EQ(load_stereo_calibration(kDsecCalib).K_rect.fx, 569.2873535700672);
+  EXPECT_DOUBLE_EQ(load_stereo_calibration(camchain()).K_rect.fx, 199.6530123165822);
+  EXPECT_DOUBLE_EQ(load_stereo_calibration(dsec_calib()).K_rect.fx, 569.2873535700672);
 }
 
 // Writes `text` with `from` replaced by `to` and expects an IoError mentioning every `needles`.
@@ -132,18 +136,19 @@ void expect_broken(const std::filesystem::path& original, const std::string& fro
 }
 
 TEST(CalibrationErrors, NameTheFileAndTheKey) {
-  expect_broken(kCamchain, "  T_cn_cnm1:", "  T_cn_cnm1_renamed:", {"cam1.T_cn_cnm1", "missing"});
-  expect_broken(kCamchain, "- [0.9999285439274112, 0.011088072985503046", "- [0.5, 0.011088072985503046",
+  expect_broken(camchain(), "  T_cn_cnm1:", "  T_cn_cnm1_renamed:", {"cam1.T_cn_cnm1", "missing"});
+  expect_broken(camchain(), "- [0.9999285439274112, 0.011088072985503046", "- [0.5, 0.011088072985503046",
                 {"cam1.T_cn_cnm1", "not a rotation"});
-  expect_broken(kCamchain, "  - [-0.014996983873604017, 0.9998748347535599, 0.005040367172759556]\n", "",
+  expect_broken(camchain(), "  - [-0.014996983873604017, 0.9998748347535599, 0.005040367172759556]\n", "",
                 {"cam0.rectification_matrix", "3x3"});
-  expect_broken(kCamchain, "distortion_model: equidistant", "distortion_model: kannala",
+  expect_broken(camchain(), "distortion_model: equidistant", "distortion_model: kannala",
                 {"cam0.distortion_model", "kannala"});
-  expect_broken(kCamchain, "resolution: [346, 260]", "resolution: [346]", {"cam0.resolution"});
-  expect_broken(kCamchain, "intrinsics: [226.38018519795807", "intrinsics: [abc", {"cam0.intrinsics", "number"});
-  expect_broken(kDsecCalib, "  R_rect3:", "  R_rect3_x:", {"extrinsics.R_rect3", "missing"});
-  expect_broken(kDsecCalib, "  T_32:\n  - - 0.9999876185667624", "  T_32:\n  - - 0.3", {"extrinsics.T_32", "rotation"});
-  expect_broken(kDsecCalib, "camRect0:", "camRectZero:", {"intrinsics.camRect0", "missing"});
+  expect_broken(camchain(), "resolution: [346, 260]", "resolution: [346]", {"cam0.resolution"});
+  expect_broken(camchain(), "intrinsics: [226.38018519795807", "intrinsics: [abc", {"cam0.intrinsics", "number"});
+  expect_broken(dsec_calib(), "  R_rect3:", "  R_rect3_x:", {"extrinsics.R_rect3", "missing"});
+  expect_broken(dsec_calib(), "  T_32:\n  - - 0.9999876185667624", "  T_32:\n  - - 0.3",
+                {"extrinsics.T_32", "rotation"});
+  expect_broken(dsec_calib(), "camRect0:", "camRectZero:", {"intrinsics.camRect0", "missing"});
 }
 
 TEST(CalibrationErrors, MissingAndInvalidFiles) {

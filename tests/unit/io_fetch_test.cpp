@@ -14,6 +14,7 @@
 #include "support/cli_runner.hpp"
 #include "support/h5_fixtures.hpp"
 #include "support/temp_dir.hpp"
+#include "support/test_data.hpp"
 
 namespace esvo::io {
 namespace {
@@ -79,15 +80,15 @@ TEST(FetchDataset, DsecSequenceFromAFileMirror) {
              {"events.h5", "rectify_map.h5"});
   }
   fs::create_directories(stage / "calib/calibration");
-  fs::copy_file(test::shared_path("realdata/dsec_gt_poses_calib/calib_zurich_city_04_a/cam_to_cam.yaml"),
+  fs::copy_file(test::data_path("dsec_zurich_city_04/calib_zurich_city_04_a/cam_to_cam.yaml"),
                 stage / "calib/calibration/cam_to_cam.yaml");
-  fs::copy_file(test::shared_path("realdata/dsec_gt_poses_calib/calib_zurich_city_04_a/cam_to_lidar.yaml"),
+  fs::copy_file(test::data_path("dsec_zurich_city_04/calib_zurich_city_04_a/cam_to_lidar.yaml"),
                 stage / "calib/calibration/cam_to_lidar.yaml");
   make_zip(mirror / "train" / seq / (seq + "_calibration.zip"), stage / "calib",
            {"calibration/cam_to_cam.yaml", "calibration/cam_to_lidar.yaml"});
   // The optional reference (its sha256 is in the manifest).
   fs::create_directories(mirror / "extra");
-  fs::copy_file(test::shared_path("realdata/dsec_gt_poses_calib/zurich_city_04_stamped_groundtruth_esptam.txt"),
+  fs::copy_file(test::data_path("dsec_zurich_city_04/zurich_city_04_stamped_groundtruth_esptam.txt"),
                 mirror / "extra/stamped_groundtruth.txt");
 
   const fs::path data = tmp / "data";

@@ -10,6 +10,7 @@
 #include "esvo/io/reference.hpp"
 #include "support/h5_fixtures.hpp"
 #include "support/temp_dir.hpp"
+#include "support/test_data.hpp"
 
 namespace esvo::io {
 namespace {
@@ -97,7 +98,7 @@ TEST(RefExtrinsic, IdentityFileAndCalibration) {
   EXPECT_NEAR(T.translation().x(), 0.5, 1e-15);
   EXPECT_NEAR(T.translation().z(), 2.0, 1e-15);
   EXPECT_NEAR((T.so3() * Vec3(1, 0, 0)).y(), 1.0, 1e-12);
-  const auto calib = test::shared_path("realdata/dsec_gt_poses_calib/calib_zurich_city_04_a/cam_to_cam.yaml");
+  const auto calib = test::data_path("dsec_zurich_city_04/calib_zurich_city_04_a/cam_to_cam.yaml");
   const SE3 T10 = load_ref_extrinsic("calib:T_10", calib);
   EXPECT_NEAR(T10.translation().x(), -0.043722240320426424, 1e-15);
   EXPECT_THROW((void)load_ref_extrinsic("calib:T_10", ""), IoError);

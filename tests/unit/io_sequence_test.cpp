@@ -11,6 +11,7 @@
 #include "support/cli_runner.hpp"
 #include "support/h5_fixtures.hpp"
 #include "support/temp_dir.hpp"
+#include "support/test_data.hpp"
 
 namespace esvo::io {
 namespace {
@@ -45,7 +46,7 @@ void make_mvsec_dir(const fs::path& d, bool with_maps = true) {
     poses.push_back(T);
   }
   test::h5::write_mvsec_gt(d / "seq1_gt.hdf5", t, poses);
-  const fs::path real = test::shared_path("realdata/mvsec_indoor_flying1");
+  const fs::path real = test::data_path("mvsec_indoor_flying1");
   fs::copy_file(real / "camchain-imucam-indoor_flying.yaml", d / "camchain-imucam-indoor_flying.yaml");
   if (with_maps) {
     for (const char* m : {"left_x", "left_y", "right_x", "right_y"}) {
@@ -63,7 +64,7 @@ void make_dsec_dir(const fs::path& d) {
   layout.chunk_rows = 512;
   test::h5::write_dsec_events(d / "events/left/events.h5", events(4000, 36'470'000'100, 500, {640, 480}), layout);
   test::h5::write_dsec_events(d / "events/right/events.h5", events(3000, 36'470'000'300, 700, {640, 480}), layout);
-  fs::copy_file(test::shared_path("realdata/dsec_gt_poses_calib/calib_zurich_city_04_a/cam_to_cam.yaml"),
+  fs::copy_file(test::data_path("dsec_zurich_city_04/calib_zurich_city_04_a/cam_to_cam.yaml"),
                 d / "calibration/cam_to_cam.yaml");
   write_file_atomic(d / "groundtruth.tum", "36470.500000 0 0 0 0 0 0 1\n36471.500000 10 0 0 0 0 0 1\n");
 }

@@ -290,7 +290,7 @@ TEST_F(Validation, MissingBloscPluginNamesTheDebianPackage) {
   const auto empty = dir_ / "empty_plugins";
   fs::create_directories(empty);
   const auto out = dir_ / "child.txt";
-  // formats.md §5.2: HDF5_PLUGIN_PATH replaces the default plugin directory.
+  // HDF5_PLUGIN_PATH replaces the default plugin directory.
   const std::string cmd = "HDF5_PLUGIN_PATH='" + empty.string() + "' ESVO_BLOSC_CHILD_FILE='" + f.string() +
                           "' /proc/" + std::to_string(::getpid()) +
                           "/exe --gtest_filter=BloscChild.OpenReportsTheMissingPlugin >'" + out.string() + "' 2>&1";
