@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "support/temp_dir.hpp"
+#include "support/test_data.hpp"
 
 namespace esvo::eval {
 namespace {
@@ -74,6 +75,32 @@ TEST(RunBatch, ThreeSequencesInParallelWriteTheTable) {
   // Rerun: nothing is redone.
   ASSERT_EQ(sh(b.cmd("-j 2")), 0);
   EXPECT_EQ(count_lines_starting(b.log, "sim_b"), 1);
+}
+
+// Datasets on shared storage are linked into a folder: the links are followed, and what is left out
+// is named with the reason.
+TEST(RunBatch, FollowsSymlinkedSequencesAndNamesWhatItSkips) {
+  Batch b;
+  const fs::path linked = b.tmp / "linked";
+  fs::create_directories(linked);
+  for (const char* s : {"mvsec_indoor_flying1", "sim_b", "sim_c"}) fs::create_directory_symlink(b.seqs / s, linked / s);
+  fs::create_directory_symlink(b.tmp / "gone", linked / "sim_gone");
+  std::ofstream(linked / "notes.txt") << "not a sequence\n";
+  const fs::path err = b.tmp / "stderr.txt";
+  ASSERT_EQ(std::system(("bash -c \"" + b.cmd_for(q(linked), "-j 2") + " >/dev/null 2>" + q(err) + "\"").c_str()), 0)
+      << test::slurp(err);
+  for (const char* s : {"mvsec_indoor_flying1", "sim_b", "sim_c"}) {
+    EXPECT_TRUE(fs::exists(b.out / "default" / s / "metrics.json")) << s;
+  }
+  const std::string log = test::slurp(err);
+  EXPECT_THAT(log, HasSubstr("skipped " + (linked / "sim_gone").string() + " (broken symbolic link to "));
+  EXPECT_THAT(log, HasSubstr("skipped " + (linked / "notes.txt").string() + " (not a directory)"));
+  // A list entry that is a link is followed too; a broken one is a usage error naming it.
+  std::ofstream(b.tmp / "list.txt") << "linked/sim_b  via_link\nlinked/sim_gone\n";
+  EXPECT_EQ(sh(b.cmd_for(q(b.tmp / "list.txt"), "")), 2);
+  std::ofstream(b.tmp / "list.txt") << "linked/sim_b  via_link\n";
+  ASSERT_EQ(sh(b.cmd_for(q(b.tmp / "list.txt"), "")), 0);
+  EXPECT_TRUE(fs::exists(b.out / "default/via_link/metrics.json"));
 }
 
 TEST(RunBatch, GridAndFailures) {
@@ -159,7 +186,7 @@ TEST(RunBatch, SequenceListFileAndUsageErrors) {
 TEST(PlotTrajectory, WritesThreePngsNamedAfterTheSequence) {
   if (!fs::exists("/usr/bin/python3")) GTEST_SKIP() << "no /usr/bin/python3";
   test::TempDir tmp;
-  const fs::path d = fs::path(ESVO_SHARED_DIR) / "testdata/trajectories/esvo2/mvsec_flying1";
+  const fs::path d = test::data_path("esvo2_trajectories/mvsec_flying1");
   const std::string cli = ESVO_CLI_PATH;
   ASSERT_EQ(sh(cli + " eval -q --rpg-dir " + q(d) + " --output " + q(tmp / "m.json") + " --aligned-output " +
                q(tmp / "al.tum")),
