@@ -68,7 +68,7 @@ Action setup_run(CLI::App& app, const GlobalOptions& global) {
   return [opt, &global] {
     std::vector<std::string> overrides = opt->overrides;
     config::RunConfig cfg = config::load_run_config(opt->config, overrides);
-    // CLI flags take precedence over the config (outputs.md "Input precedence").
+    // CLI flags take precedence over the config (README "Input precedence").
     if (!opt->input.empty()) cfg.input.path = opt->input;
     if (!opt->reference.empty()) cfg.input.reference = opt->reference;
     if (!opt->ref_extrinsic.empty()) cfg.input.ref_extrinsic = opt->ref_extrinsic;

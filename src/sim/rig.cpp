@@ -21,7 +21,7 @@ SO3 so3_from_rows(const double (&m)[9]) {
   return SO3::from_matrix(R, 1e-5);
 }
 
-// DSEC zurich_city_04 frame cameras (cam1, cam2) and their extrinsics (formats.md §2.4).
+// DSEC zurich_city_04 frame cameras (cam1, cam2) and their extrinsics (from its cam_to_cam.yaml).
 void set_dsec_frame_cameras(RigCalibration* c) {
   c->frame_left = CameraModel({1440, 1080}, {1181.383741471729, 1181.584495758384, 731.4413140971591, 569.488753527048},
                               DistortionModel::RadTan,

@@ -1,6 +1,6 @@
 #pragma once
 // Event maps of one camera (the "SAE" of Arc*) and the Arc* corner detector (Alzugaray & Chli 2018),
-// exactly as ../shared/method.md "Arc* exactly" states.
+// with the rules of the reference implementation as README "Arc* corner detector" states them.
 //
 // Timestamps are unit-agnostic int64 ticks: the filter constant kappa is given in the same unit
 // (µs in the core; the `corners` command on ECD text uses exact ns, so that the results match the
@@ -38,7 +38,7 @@ inline constexpr std::array<std::array<int, 2>, kLargeCircleSize> kLargeCircle{{
     {0, 4}, {1, 4}, {2, 3}, {3, 2}, {4, 1}, {4, 0}, {4, -1}, {3, -2}, {2, -3}, {1, -4},
     {0, -4}, {-1, -4}, {-2, -3}, {-3, -2}, {-4, -1}, {-4, 0}, {-4, 1}, {-3, 2}, {-2, 3}, {-1, 4}}};
 
-// The length of the newest arc on one circle of N values (method.md step 4).
+// The length of the newest arc on one circle of N values (README "Arc* corner detector", rule 4).
 // `w` holds the circle values in circle order TWICE (w[i] == w[i + N], 2N values), so that both
 // frontiers move without a modulo: right runs k+1, k+2, ... and left k+N-1, k+N-2, ... .
 // `on_step(it, index)` is called for every frontier step it = 1 .. N-1 with the circle index taken

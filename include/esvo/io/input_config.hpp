@@ -1,6 +1,6 @@
 #pragma once
 // Where the events, calibration and reference come from, and which part of the sequence is used.
-// Precedence (outputs.md): CLI flags > explicit paths here > discovery in `path`.
+// Precedence (README "Input precedence"): CLI flags > explicit paths here > discovery in `path`.
 
 #include <cstdint>
 #include <string>

@@ -8,7 +8,7 @@
 //     (counted in the log); a matrix that is not rigid, or decreasing stamps, is a DataError.
 //
 // The extrinsic T_ref_cam maps points of our camera frame (the raw left event camera) into the frame of
-// the reference's body (outputs.md "References in another frame"):
+// the reference's body (README "Frames and time"):
 //   ""             identity (the reference already describes the left event camera: MVSEC, simulator)
 //   "calib:T_10"   from the DSEC cam_to_cam.yaml at `calibration_path`: cam0 (left event) -> cam1 (left
 //                  frame camera), for references of the left frame camera (e.g. SOFT poses)

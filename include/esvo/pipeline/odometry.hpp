@@ -2,7 +2,7 @@
 // VisualOdometry: the deterministic core. Events in, poses out, driven by event timestamps only
 // (no threads, no wall clock: stage timing, when wanted, goes through an injected StageClock).
 //
-// Per estimate (method.md): the frontend turns the events since the previous estimate into stereo +
+// Per estimate (README "Method"): the frontend turns the events since the previous estimate into stereo +
 // temporal + circular feature quads; 3-point RANSAC + Gauss-Newton gives T_cur_prev in the rectified
 // left frame; the pose integrates as T_world_cam(t) = T_world_cam(t - dt) · T_prev_cur.
 //

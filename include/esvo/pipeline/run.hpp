@@ -1,7 +1,7 @@
 #pragma once
 // RunPipeline: reader -> odometry core -> writers -> evaluation, for `esvo-cli run`.
 // Writes into `output_dir` (which the caller has checked/created): trajectory.tum, estimates.jsonl,
-// metrics.json, config.resolved.json, each atomically (outputs.md).
+// metrics.json, config.resolved.json, each atomically (README "Output formats").
 
 #include <cstdint>
 #include <filesystem>

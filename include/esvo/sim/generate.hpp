@@ -1,6 +1,6 @@
 #pragma once
 // One call that simulates a sequence and writes it in a dataset layout, plus groundtruth.tum and
-// sim.json (outputs.md "simulate"). This is what `esvo-cli simulate` and the test-sequence cache use.
+// sim.json (README "Output formats"). This is what `esvo-cli simulate` and the test-sequence cache use.
 //
 // sim.json (keys stable): schema_version, tool {version, git}, preset, name, format, seed, duration_s,
 // time {origin_us, begin_us, end_us}, options {scene, trajectory, rig, events, duration_s, gt_rate_hz},

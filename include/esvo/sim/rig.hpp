@@ -4,7 +4,7 @@
 // needs about the two frame cameras (cam1, cam2).
 //
 // mvsec / dsec rigs use the real calibrations (MVSEC indoor_flying camchain; DSEC zurich_city_04
-// cam_to_cam.yaml, formats.md §1.3 / §2.4). The pinhole rig (tests) is rectified with
+// cam_to_cam.yaml; data_manifest/README.md). The pinhole rig (tests) is rectified with
 // make_rectified_rig; its DSEC frame cameras are plausible made-up values, consistent by construction.
 
 #include "esvo/geometry/stereo_rig.hpp"

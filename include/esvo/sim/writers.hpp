@@ -1,8 +1,8 @@
 #pragma once
-// Writers of simulated sequences in the exact layouts of MVSEC and DSEC (formats.md §1, §2) and the
-// file names of outputs.md "simulate". Every file is written atomically (a temporary name in the same
-// directory, then rename), HDF5 files with object time tracking off so that two runs with one seed
-// give byte-identical files.
+// Writers of simulated sequences in the exact layouts of MVSEC and DSEC (data_manifest/README.md) and
+// the file names of README "Output formats" (`simulate`). Every file is written atomically (a
+// temporary name in the same directory, then rename), HDF5 files with object time tracking off so
+// that two runs with one seed give byte-identical files.
 //
 // MVSEC  <name>_data.hdf5      davis/{left,right}/events (N,4) float64 [x, y, t (Unix s), p (-1/+1)],
 //                              contiguous. The final N is needed before the dataset can be created, so
