@@ -32,7 +32,7 @@ test::CliResult run(const fs::path& input, const fs::path& out, const std::vecto
   return test::run_cli(args);
 }
 
-// metrics.json without its wall-clock sections and the config hash (README "Conventions": determinism).
+// metrics.json without its wall-clock sections and the config hash (README "Output formats": determinism).
 Json deterministic_metrics(const fs::path& dir) {
   Json m = Json::parse(test::slurp(dir / "metrics.json"));
   for (const char* k : {"throughput", "timing", "provenance", "config_hash"}) m.erase(k);
