@@ -22,7 +22,9 @@ function(esvo_test_target name label)
   if(ESVO_SANITIZE)
     set(_env ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:fast_unwind_on_malloc=0")
   endif()
-  gtest_discover_tests(${name} PROPERTIES LABELS "${label}" ${_env} DISCOVERY_TIMEOUT 60)
+  # `*Child.*` tests are the child halves of tests that start the binary again in a crafted
+  # environment; they are not tests of their own.
+  gtest_discover_tests(${name} TEST_FILTER "-*Child.*" PROPERTIES LABELS "${label}" ${_env} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 file(GLOB _support_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)

@@ -270,7 +270,7 @@ TEST_F(Validation, DsecWrongDtypeLengthAndRange) {
   EXPECT_THAT(error_of<IoError>([&] { (void)open_dsec(good, bad); }), HasSubstr("not found"));
 }
 
-// The child half of MissingBloscPlugin (skipped unless the parent sets ESVO_BLOSC_CHILD_FILE).
+// The child half of MissingBloscPlugin: not discovered by ctest (tests/CMakeLists.txt), run by the parent.
 TEST(BloscChild, OpenReportsTheMissingPlugin) {
   const char* file = std::getenv("ESVO_BLOSC_CHILD_FILE");
   if (file == nullptr) GTEST_SKIP() << "run by Validation.MissingBloscPluginNamesTheDebianPackage";
