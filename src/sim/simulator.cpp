@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <future>
+#include <thread>
 
 #include "esvo/common/error.hpp"
 
@@ -43,6 +45,7 @@ SimStats Simulator::run(EventSink& sink, ProgressSink* progress) {
     right.reset(*scene_, right_pose(t), twist_right(xi), t);
   }
   EventChunk out_left, out_right;
+  const bool concurrent = std::thread::hardware_concurrency() > 1;
   double prev_dt = static_cast<double>(eo.min_step_us);
   std::uint64_t step = 0;
   while (t < duration_us_) {
@@ -57,8 +60,20 @@ SimStats Simulator::run(EventSink& sink, ProgressSink* progress) {
     out_right.clear();
     const Vec6 xi = trajectory_->twist(t1);
     const bool last = t1 >= duration_us_;
+    // The right camera renders on a second core while the left one renders here. The cameras share
+    // only the const scene and trajectory and each draws from its own seeded stream, so their events
+    // do not depend on the threads' timing.
+    auto render_right = [&, t0 = t] {
+      right.step(*scene_, right_pose(t1), twist_right(xi), t1, t1 - t0, last, step, &out_right);
+    };
+    std::future<void> right_done;
+    if (concurrent) right_done = std::async(std::launch::async, render_right);
     left.step(*scene_, trajectory_->pose(t1), xi, t1, t1 - t, last, step, &out_left);
-    right.step(*scene_, right_pose(t1), twist_right(xi), t1, t1 - t, last, step, &out_right);
+    if (concurrent) {
+      right_done.get();  // rethrows what the right camera threw
+    } else {
+      render_right();
+    }
     sink.write(out_left, out_right);
     stats.events_left += out_left.size();
     stats.events_right += out_right.size();
