@@ -17,7 +17,7 @@
 
 #include "esvo/common/error.hpp"
 #include "esvo/config/field_count.hpp"
-#include "esvo/config/visit.hpp"
+#include "esvo/common/visit.hpp"
 
 namespace esvo::config {
 

@@ -6,7 +6,7 @@
 
 #include <cstdint>
 
-#include "esvo/config/visit.hpp"
+#include "esvo/common/visit.hpp"
 #include "esvo/estimation/estimation_config.hpp"
 #include "esvo/eval/eval_config.hpp"
 #include "esvo/frontend/frontend_config.hpp"

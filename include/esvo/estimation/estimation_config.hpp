@@ -1,7 +1,7 @@
 #pragma once
 // Configuration of the pose estimation: 3-point RANSAC around Gauss-Newton on stereo reprojection.
 
-#include "esvo/config/visit.hpp"
+#include "esvo/common/visit.hpp"
 
 namespace esvo::estimation {
 

@@ -1,7 +1,7 @@
 #pragma once
 // Configuration of the evaluation that `run` performs when a reference is available.
 
-#include "esvo/config/visit.hpp"
+#include "esvo/common/visit.hpp"
 
 namespace esvo::eval {
 

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string>
 
-#include "esvo/config/visit.hpp"
+#include "esvo/common/visit.hpp"
 
 namespace esvo::io {
 

@@ -3,7 +3,7 @@
 
 #include <cstdint>
 
-#include "esvo/config/visit.hpp"
+#include "esvo/common/visit.hpp"
 
 namespace esvo::pipeline {
 

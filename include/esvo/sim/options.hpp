@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "esvo/config/visit.hpp"
+#include "esvo/common/visit.hpp"
 
 namespace esvo::sim {
 
