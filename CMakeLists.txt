@@ -56,7 +56,7 @@ endif()
 
 # ---------------------------------------------------------------------------------------------
 # The library: one target, visible modules (include/esvo/<module>, src/<module>)
-set(ESVO_MODULES common geometry frontend estimation pipeline io config sim eval)
+set(ESVO_MODULES common geometry frontend estimation pipeline io config sim eval app)
 set(ESVO_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/generated/version.cpp)
 foreach(module IN LISTS ESVO_MODULES)
   file(GLOB _module_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/*.cpp)

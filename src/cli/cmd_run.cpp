@@ -6,9 +6,9 @@
 
 #include "cli/commands.hpp"
 #include "cli/progress_bar.hpp"
+#include "esvo/app/run.hpp"
 #include "esvo/common/error.hpp"
 #include "esvo/config/run_config_json.hpp"
-#include "esvo/pipeline/run.hpp"
 
 namespace esvo::cli {
 namespace fs = std::filesystem;
@@ -58,7 +58,8 @@ Action setup_run(CLI::App& app, const GlobalOptions& global) {
   app.add_option("--config,-c", opt->config, "Run config (JSON)")->required()->check(CLI::ExistingFile);
   app.add_option("--output,-o", opt->output, "Output directory (must be empty unless --force)")->required();
   app.add_option("--input,-i", opt->input, "Sequence directory or file; overrides /input/path");
-  app.add_option("--reference", opt->reference, "Reference trajectory (TUM or MVSEC *_gt.hdf5); overrides /input/reference");
+  app.add_option("--reference", opt->reference,
+                 "Reference trajectory (TUM or MVSEC *_gt.hdf5); overrides /input/reference");
   app.add_option("--ref-extrinsic", opt->ref_extrinsic,
                  "T_ref_cam: 4x4 text file or calib:T_10; overrides /input/ref_extrinsic");
   app.add_flag("--no-eval", opt->no_eval, "Do not evaluate, even when a reference is found");
@@ -68,7 +69,7 @@ Action setup_run(CLI::App& app, const GlobalOptions& global) {
   return [opt, &global] {
     std::vector<std::string> overrides = opt->overrides;
     config::RunConfig cfg = config::load_run_config(opt->config, overrides);
-    // CLI flags take precedence over the config (outputs.md "Input precedence").
+    // CLI flags take precedence over the config (README "Input precedence").
     if (!opt->input.empty()) cfg.input.path = opt->input;
     if (!opt->reference.empty()) cfg.input.reference = opt->reference;
     if (!opt->ref_extrinsic.empty()) cfg.input.ref_extrinsic = opt->ref_extrinsic;
@@ -77,9 +78,9 @@ Action setup_run(CLI::App& app, const GlobalOptions& global) {
     const bool created = prepare_output_dir(opt->output, opt->force);
 
     ProgressBar bar("run", "ev", global.quiet);
-    pipeline::RunSummary summary;
+    app::RunSummary summary;
     try {
-      summary = pipeline::run_sequence(cfg, opt->output, &bar);
+      summary = app::run_sequence(cfg, opt->output, &bar);
     } catch (...) {
       // A run that fails before writing anything (e.g. a missing input) leaves no empty directory
       // behind it; outputs are written atomically, so nothing else can be half there.

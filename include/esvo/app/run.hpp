@@ -1,7 +1,7 @@
 #pragma once
-// RunPipeline: reader -> odometry core -> writers -> evaluation, for `esvo-cli run`.
+// run_sequence: reader -> odometry core -> writers -> evaluation, for `esvo-cli run`.
 // Writes into `output_dir` (which the caller has checked/created): trajectory.tum, estimates.jsonl,
-// metrics.json, config.resolved.json, each atomically (outputs.md).
+// metrics.json, config.resolved.json, each atomically (README "Output formats").
 
 #include <cstdint>
 #include <filesystem>
@@ -9,7 +9,7 @@
 #include "esvo/common/progress.hpp"
 #include "esvo/config/run_config.hpp"
 
-namespace esvo::pipeline {
+namespace esvo::app {
 
 struct RunSummary {
   std::uint64_t estimates = 0;
@@ -30,4 +30,4 @@ struct RunSummary {
 [[nodiscard]] RunSummary run_sequence(const config::RunConfig& config, const std::filesystem::path& output_dir,
                                       ProgressSink* progress);
 
-}  // namespace esvo::pipeline
+}  // namespace esvo::app
