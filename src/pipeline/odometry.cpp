@@ -16,6 +16,21 @@ SE3 scale_motion(const SE3& T, std::int64_t dt_from_us, std::int64_t dt_to_us) n
   return SE3::exp(s * T.log());
 }
 
+namespace {
+
+// Median image flow (current minus previous left position) of the inliers; 0 without inliers.
+double median_inlier_flow(const std::vector<QuadMatch>& quads, const std::vector<std::uint32_t>& inliers) {
+  if (inliers.empty()) return 0.0;
+  std::vector<double> flow;
+  flow.reserve(inliers.size());
+  for (const std::uint32_t i : inliers) flow.push_back((quads[i].cur_left - quads[i].prev_left).norm());
+  const auto mid = flow.begin() + static_cast<std::ptrdiff_t>(flow.size() / 2);
+  std::nth_element(flow.begin(), mid, flow.end());
+  return *mid;
+}
+
+}  // namespace
+
 VisualOdometry::VisualOdometry(const StereoRig& rig, RectificationLut left_lut, RectificationLut right_lut,
                                const frontend::FrontendConfig& frontend_config,
                                const estimation::EstimationConfig& estimation_config,
@@ -58,7 +73,6 @@ void VisualOdometry::process(const StereoEventChunk& chunk, std::vector<Estimate
   right_pos_ = 0;
   if (!stream_started_) {
     stream_started_ = true;
-    stream_begin_us_ = chunk.window.begin_us;
     last_estimate_us_ = chunk.window.begin_us;
   }
   const auto n_per_estimate = static_cast<std::uint64_t>(config_.trigger.events_per_estimate);
@@ -88,6 +102,7 @@ void VisualOdometry::finish(std::int64_t end_us, std::vector<EstimateRecord>* ou
   }
 }
 
+// One estimate at t_us: match, anchor or estimate, keyframe decision, Arc* schedule.
 void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<EstimateRecord>* out) {
   const std::uint64_t n_events = left_since_estimate_;
   const bool quiet = why == Trigger::Interval && n_events < static_cast<std::uint64_t>(config_.trigger.min_events);
@@ -103,133 +118,158 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
   EstimateRecord rec;
   rec.t_us = t_us;
   rec.left_events = static_cast<std::uint32_t>(std::min<std::uint64_t>(n_events, 0xffffffffU));
-
-  // Constant-velocity prediction of this frame relative to the reference frame.
+  // Constant-velocity prediction of this frame relative to the previous one and to the reference.
   const SE3 step_prior = has_motion_ ? scale_motion(last_T_cur_prev_, last_motion_dt_us_, dt_us) : SE3();
   const SE3 prior = step_prior * T_last_ref_;
-  const std::int64_t t_match = clock_now();
-  const frontend::FrameResult frame = frontend_->make_frame(t_us, &prior);
-  std::int64_t t_pose = clock_now();
-  stage_ns_[static_cast<std::size_t>(Stage::Matching)] += t_pose - t_match;
-  rec.corners_left = frame.stats.corners_left;
-  rec.corners_right = frame.stats.corners_right;
-  rec.temporal_matches = frame.stats.temporal_matches;
-  rec.circular_matches = frame.stats.circular_matches;
+  const frontend::FrameResult frame = match(t_us, prior, &rec);
+  const bool first = !anchored_;
+  if (first && !anchor()) return;
 
-  if (!anchored_) {
-    // The first frame anchors the world if it has enough stereo features to serve as the first
-    // reference (the event maps are still filling); else no world yet, no estimate: the frontend
-    // keeps this frame only until the next one replaces it.
-    const std::uint32_t reference_stereo = frontend_->finish_reference();
-    const std::int64_t t_checked = clock_now();
-    stage_ns_[static_cast<std::size_t>(Stage::Matching)] += t_checked - t_pose;
-    t_pose = t_checked;
-    if (reference_stereo < static_cast<std::uint32_t>(config_.anchor_min_stereo)) {
-      ++frames_before_anchor_;
-      return;
-    }
-  }
-  bool promote = true;  // this frame becomes the next reference
-  SE3 T_cur_ref_kept = T_last_ref_;  // this frame relative to the reference, if that is kept
-  double median_flow = 0.0;
   const int steps_since_ref = frames_since_ref_ + 1;  // intervals between the reference and this frame
-  if (!anchored_ || quiet) {
-    // The first frame anchors the world; a quiet interval holds the pose. Neither attempts a motion.
-    anchored_ = true;
-    has_motion_ = false;
-    rec.kind = EstimateKind::Held;
-    rec.status = "held";
-  } else {
-    Rng rng = Rng::derive(seed_, "ransac", estimate_index_);
-    const estimation::MotionEstimate me = estimation::estimate_motion(
-        frame.quads, RectifiedStereoCamera::from_rig(rig_), estimation_config_, rng, prior);
-    rec.ransac_hypotheses = me.ransac.hypotheses;
-    rec.inliers = static_cast<std::uint32_t>(me.inlier_indices.size());
-    rec.samples = me.ransac.chosen_samples;
-    rec.rmse_px = me.rmse_px;
-    rec.gn_iterations = me.gn_iterations;
-    if (me.status == estimation::EstimateStatus::Ok) {
-      const KeyframeConfig& kf = config_.keyframe;
-      if (!me.inlier_indices.empty()) {
-        std::vector<double> flow;
-        flow.reserve(me.inlier_indices.size());
-        for (const std::uint32_t i : me.inlier_indices) {
-          flow.push_back((frame.quads[i].cur_left - frame.quads[i].prev_left).norm());
-        }
-        const auto mid = flow.begin() + static_cast<std::ptrdiff_t>(flow.size() / 2);
-        std::nth_element(flow.begin(), mid, flow.end());
-        median_flow = *mid;
-      }
-      // Standing still (hover): no measurable image motion since the reference -> exactly none.
-      const SE3 T_cur_ref = median_flow < kf.still_flow_px ? SE3() : me.T_cur_prev;
-      T_world_rect_ = T_world_ref_ * T_cur_ref.inverse();
-      last_T_cur_prev_ = T_cur_ref * T_last_ref_.inverse();
-      last_motion_dt_us_ = dt_us;
-      has_motion_ = true;
-      rec.kind = EstimateKind::Ok;
-      rec.status = "ok";
-      if (kf.min_flow_px > 0.0 && frames_since_ref_ + 1 < kf.max_frames &&
-          me.inlier_indices.size() >= static_cast<std::size_t>(kf.min_inliers) && median_flow < kf.min_flow_px) {
-        promote = false;
-      }
-      T_cur_ref_kept = T_cur_ref;
-    } else {
-      rec.kind = EstimateKind::Failed;
-      rec.status = "failed:" + std::string(estimation::status_name(me.status));
-      if (config_.failure_policy == FailurePolicy::ConstantVelocity && has_motion_) {
-        T_world_rect_ = T_world_rect_ * step_prior.inverse();
-      }
-      // Keyframe tracking: keep the reference, so that the next frame's estimate against it still
-      // covers this interval (a failure then loses no motion); predicted at constant velocity.
-      T_cur_ref_kept = prior;
-      if (config_.keyframe.retain_on_failure && config_.keyframe.min_flow_px > 0.0 &&
-          frames_since_ref_ + 1 < config_.keyframe.max_frames) {
-        promote = false;
-      }
-    }
+  // The first frame anchors the world; a quiet interval holds the pose. Neither attempts a motion.
+  const StepOutcome step = first || quiet ? hold(&rec) : estimate(frame, prior, step_prior, dt_us, &rec);
+  decide_reference(step, &rec);
+  lap(Stage::Pose);
+  count_stereo_matches(frame, &rec);
+  schedule_left_corners(rec, step.median_flow, steps_since_ref);
+  ++estimate_index_;
+  rec.T_world_rect = T_world_rect_;
+  out->push_back(std::move(rec));
+}
+
+void VisualOdometry::lap(Stage stage) {
+  const std::int64_t now = clock_now();
+  stage_ns_[static_cast<std::size_t>(stage)] += now - lap_ns_;
+  lap_ns_ = now;
+}
+
+frontend::FrameResult VisualOdometry::match(std::int64_t t_us, const SE3& prior, EstimateRecord* rec) {
+  lap_ns_ = clock_now();
+  frontend::FrameResult frame = frontend_->make_frame(t_us, &prior);
+  lap(Stage::Matching);
+  rec->corners_left = frame.stats.corners_left;
+  rec->corners_right = frame.stats.corners_right;
+  rec->temporal_matches = frame.stats.temporal_matches;
+  rec->circular_matches = frame.stats.circular_matches;
+  return frame;
+}
+
+bool VisualOdometry::anchor() {
+  // The world is anchored at the first frame with enough stereo features to be the first reference
+  // (the event maps are still filling); before it there is no world and no estimate: the frontend
+  // keeps such a frame only until the next one replaces it.
+  const std::uint32_t reference_stereo = frontend_->finish_reference();
+  lap(Stage::Matching);
+  if (reference_stereo < static_cast<std::uint32_t>(config_.anchor_min_stereo)) {
+    ++frames_before_anchor_;
+    return false;
   }
+  anchored_ = true;
+  return true;
+}
+
+VisualOdometry::StepOutcome VisualOdometry::hold(EstimateRecord* rec) {
+  has_motion_ = false;
+  rec->kind = EstimateKind::Held;
+  rec->status = "held";
+  return {true, T_last_ref_, 0.0};
+}
+
+VisualOdometry::StepOutcome VisualOdometry::estimate(const frontend::FrameResult& frame, const SE3& prior,
+                                                     const SE3& step_prior, std::int64_t dt_us, EstimateRecord* rec) {
+  Rng rng = Rng::derive(seed_, "ransac", estimate_index_);
+  const estimation::MotionEstimate me = estimation::estimate_motion(
+      frame.quads, RectifiedStereoCamera::from_rig(rig_), estimation_config_, rng, prior);
+  rec->ransac_hypotheses = me.ransac.hypotheses;
+  rec->inliers = static_cast<std::uint32_t>(me.inlier_indices.size());
+  rec->samples = me.ransac.chosen_samples;
+  rec->rmse_px = me.rmse_px;
+  rec->gn_iterations = me.gn_iterations;
+  return me.status == estimation::EstimateStatus::Ok ? accept(frame, me, dt_us, rec) : fail(me, prior, step_prior, rec);
+}
+
+VisualOdometry::StepOutcome VisualOdometry::accept(const frontend::FrameResult& frame,
+                                                   const estimation::MotionEstimate& me, std::int64_t dt_us,
+                                                   EstimateRecord* rec) {
+  const KeyframeConfig& kf = config_.keyframe;
+  StepOutcome step;
+  step.median_flow = median_inlier_flow(frame.quads, me.inlier_indices);
+  // Standing still (hover): no measurable image motion since the reference -> exactly none.
+  const SE3 T_cur_ref = step.median_flow < kf.still_flow_px ? SE3() : me.T_cur_prev;
+  T_world_rect_ = T_world_ref_ * T_cur_ref.inverse();
+  last_T_cur_prev_ = T_cur_ref * T_last_ref_.inverse();
+  last_motion_dt_us_ = dt_us;
+  has_motion_ = true;
+  rec->kind = EstimateKind::Ok;
+  rec->status = "ok";
+  // The reference stays while the image moved too little since it (and it is young, well matched).
+  step.promote = !(kf.min_flow_px > 0.0 && frames_since_ref_ + 1 < kf.max_frames &&
+                   me.inlier_indices.size() >= static_cast<std::size_t>(kf.min_inliers) &&
+                   step.median_flow < kf.min_flow_px);
+  step.T_cur_ref_kept = T_cur_ref;
+  return step;
+}
+
+VisualOdometry::StepOutcome VisualOdometry::fail(const estimation::MotionEstimate& me, const SE3& prior,
+                                                 const SE3& step_prior, EstimateRecord* rec) {
+  const KeyframeConfig& kf = config_.keyframe;
+  rec->kind = EstimateKind::Failed;
+  rec->status = "failed:" + std::string(estimation::status_name(me.status));
+  if (config_.failure_policy == FailurePolicy::ConstantVelocity && has_motion_) {
+    T_world_rect_ = T_world_rect_ * step_prior.inverse();
+  }
+  // Keyframe tracking: keep the reference, so that the next frame's estimate against it still
+  // covers this interval (a failure then loses no motion); predicted at constant velocity.
+  StepOutcome step;
+  step.T_cur_ref_kept = prior;
+  step.promote = !(kf.retain_on_failure && kf.min_flow_px > 0.0 && frames_since_ref_ + 1 < kf.max_frames);
+  return step;
+}
+
+void VisualOdometry::decide_reference(const StepOutcome& step, EstimateRecord* rec) {
+  bool promote = step.promote;
   // A frame after an interval without corner detection has no features to be a reference with.
   if (!left_corners_on_) {
     ++frames_without_corners_;
     if (promote) ++late_references_;
     promote = false;
   }
-  if (!promote) T_last_ref_ = T_cur_ref_kept;
+  if (!promote) T_last_ref_ = step.T_cur_ref_kept;
   if (!promote && frontend_->retain_reference()) {
     ++frames_since_ref_;
-    rec.reference = false;
+    rec->reference = false;
   } else {
     T_world_ref_ = T_world_rect_;
     T_last_ref_ = SE3();
     frames_since_ref_ = 0;
-    rec.reference = true;
+    rec->reference = true;
   }
-  const std::int64_t t_finish = clock_now();
-  stage_ns_[static_cast<std::size_t>(Stage::Pose)] += t_finish - t_pose;
+}
+
+void VisualOdometry::count_stereo_matches(const frontend::FrameResult& frame, EstimateRecord* rec) {
   // A new reference: its stereo features (matched now if deferred); a frame that only tracked: the
   // stereo matches it made (its tracked features' with deferred matching, else its own features').
   const std::uint32_t reference_stereo = frontend_->finish_reference();
-  rec.stereo_matches = rec.reference ? reference_stereo
-                                     : (frame.stats.reference_deferred ? frame.stats.tracked_stereo_matches
-                                                                       : frame.stats.stereo_matches);
-  stage_ns_[static_cast<std::size_t>(Stage::Matching)] += clock_now() - t_finish;
-  if (config_.keyframe.corner_ahead_ratio > 0.0 && frontend_->defers_references()) {
-    // Corners through the next interval only if its frame may become the reference.
-    const KeyframeConfig& kf = config_.keyframe;
-    const double r = kf.corner_ahead_ratio;
-    bool detect = true;
-    if (rec.kind == EstimateKind::Ok && kf.min_flow_px > 0.0) {
-      const int next_steps = rec.reference ? 1 : frames_since_ref_ + 1;
-      const double predicted_flow = median_flow / steps_since_ref * next_steps;
-      detect = predicted_flow >= r * kf.min_flow_px || static_cast<double>(rec.inliers) * r < kf.min_inliers ||
-               frames_since_ref_ + 1 >= kf.max_frames;
-    }
-    left_corners_on_ = detect;
-    frontend_->set_left_corner_detection(detect);
+  rec->stereo_matches = rec->reference ? reference_stereo
+                                       : (frame.stats.reference_deferred ? frame.stats.tracked_stereo_matches
+                                                                         : frame.stats.stereo_matches);
+  lap(Stage::Matching);
+}
+
+void VisualOdometry::schedule_left_corners(const EstimateRecord& rec, double median_flow, int steps_since_ref) {
+  const KeyframeConfig& kf = config_.keyframe;
+  if (!(kf.corner_ahead_ratio > 0.0 && frontend_->defers_references())) return;
+  // Corners through the next interval only if its frame may become the reference.
+  const double r = kf.corner_ahead_ratio;
+  bool detect = true;
+  if (rec.kind == EstimateKind::Ok && kf.min_flow_px > 0.0) {
+    const int next_steps = rec.reference ? 1 : frames_since_ref_ + 1;
+    const double predicted_flow = median_flow / steps_since_ref * next_steps;
+    detect = predicted_flow >= r * kf.min_flow_px || static_cast<double>(rec.inliers) * r < kf.min_inliers ||
+             frames_since_ref_ + 1 >= kf.max_frames;
   }
-  ++estimate_index_;
-  rec.T_world_rect = T_world_rect_;
-  out->push_back(std::move(rec));
+  left_corners_on_ = detect;
+  frontend_->set_left_corner_detection(detect);
 }
 
 }  // namespace esvo::pipeline

@@ -2,9 +2,9 @@
 // VisualOdometry: the deterministic core. Events in, poses out, driven by event timestamps only
 // (no threads, no wall clock: stage timing, when wanted, goes through an injected StageClock).
 //
-// Per estimate (method.md): the frontend turns the events since the previous estimate into stereo +
-// temporal + circular feature quads; 3-point RANSAC + Gauss-Newton gives T_cur_prev in the rectified
-// left frame; the pose integrates as T_world_cam(t) = T_world_cam(t - dt) · T_prev_cur.
+// Per estimate (README "What it does"): the frontend turns the events since the previous estimate
+// into stereo + temporal + circular feature quads; 3-point RANSAC + Gauss-Newton gives T_cur_prev in
+// the rectified left frame; the pose integrates as T_world_cam(t) = T_world_cam(t - dt) · T_prev_cur.
 //
 // Trigger (adaptive rate): an estimate after every N left events (`events_per_estimate`); also at
 // t_last + max_interval_us when at least `min_events` new left events arrived; with fewer (a quiet
@@ -32,7 +32,11 @@
 
 namespace esvo::frontend {
 class StereoFrontend;
-}
+struct FrameResult;
+}  // namespace esvo::frontend
+namespace esvo::estimation {
+struct MotionEstimate;
+}  // namespace esvo::estimation
 
 namespace esvo::pipeline {
 
@@ -98,9 +102,41 @@ class VisualOdometry {
 
  private:
   enum class Trigger { Count, Interval, End };
+  // What the motion step leaves for the keyframe decision.
+  struct StepOutcome {
+    bool promote = true;       // this frame becomes the next reference (unless it has no corners)
+    SE3 T_cur_ref_kept;        // this frame relative to the reference, should the reference be kept
+    double median_flow = 0.0;  // median inlier image flow since the reference [px]
+  };
+
   void feed(const StereoEventChunk& chunk, std::int64_t until_us);
   void trigger(std::int64_t t_us, Trigger why, std::vector<EstimateRecord>* out);
+  // The steps of one estimate, in order.
+  // Builds the frame (features, stereo, temporal and circular matches) predicted at `prior`.
+  [[nodiscard]] frontend::FrameResult match(std::int64_t t_us, const SE3& prior, EstimateRecord* rec);
+  // Before the world exists: anchors it at this frame if it has anchor_min_stereo stereo matches.
+  [[nodiscard]] bool anchor();
+  // No motion is attempted (the anchor frame, a quiet interval): the pose is held.
+  [[nodiscard]] StepOutcome hold(EstimateRecord* rec);
+  // RANSAC + Gauss-Newton against the reference, then accept() or fail().
+  [[nodiscard]] StepOutcome estimate(const frontend::FrameResult& frame, const SE3& prior, const SE3& step_prior,
+                                     std::int64_t dt_us, EstimateRecord* rec);
+  // A motion was found: the pose follows it (none when standing still); keep the reference or not.
+  [[nodiscard]] StepOutcome accept(const frontend::FrameResult& frame, const estimation::MotionEstimate& me,
+                                   std::int64_t dt_us, EstimateRecord* rec);
+  // No motion: the pose follows failure_policy; the reference may be retained.
+  [[nodiscard]] StepOutcome fail(const estimation::MotionEstimate& me, const SE3& prior, const SE3& step_prior,
+                                 EstimateRecord* rec);
+  // Keyframe decision: this frame becomes the reference, or the old one stays.
+  void decide_reference(const StepOutcome& step, EstimateRecord* rec);
+  // Completes the reference's stereo matching and records the frame's stereo match count.
+  void count_stereo_matches(const frontend::FrameResult& frame, EstimateRecord* rec);
+  // keyframe.corner_ahead_ratio: whether the left Arc* runs through the next interval.
+  void schedule_left_corners(const EstimateRecord& rec, double median_flow, int steps_since_ref);
+
   [[nodiscard]] std::int64_t clock_now() const;
+  // Adds the time since the previous lap to `stage`.
+  void lap(Stage stage);
 
   StereoRig rig_;
   estimation::EstimationConfig estimation_config_;
@@ -116,7 +152,6 @@ class VisualOdometry {
   std::uint64_t estimate_index_ = 0;
   bool anchored_ = false;
   std::int64_t last_estimate_us_ = 0;
-  std::int64_t stream_begin_us_ = 0;
   bool stream_started_ = false;
 
   SE3 T_world_rect_;
@@ -132,6 +167,7 @@ class VisualOdometry {
   bool has_motion_ = false;
 
   std::array<std::int64_t, kNumStages> stage_ns_{};
+  std::int64_t lap_ns_ = 0;  // clock at the end of the previous lap
   std::uint64_t events_left_ = 0;
   std::uint64_t events_right_ = 0;
   std::uint64_t frames_before_anchor_ = 0;
