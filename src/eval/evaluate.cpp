@@ -165,8 +165,8 @@ std::vector<std::size_t> comparison_indices_length(const std::vector<double>& di
   for (std::size_t i = 0; i < n; ++i) {
     const double target = distances[i] + length;
     const auto err = [&](std::size_t j) { return std::abs(distances[j] - target); };
-    const std::size_t j1 =
-        static_cast<std::size_t>(std::lower_bound(first + static_cast<std::ptrdiff_t>(i), distances.end(), target) - first);
+    const auto from = first + static_cast<std::ptrdiff_t>(i);
+    const std::size_t j1 = static_cast<std::size_t>(std::lower_bound(from, distances.end(), target) - first);
     const bool has_left = j1 > i;
     const bool has_right = j1 < n;
     std::size_t best = 0;
@@ -248,10 +248,12 @@ io::Trajectory interpolate_at(const io::Trajectory& reference, const std::vector
   return out;
 }
 
-EvaluationResult evaluate(const io::Trajectory& estimate_in, const io::Trajectory& reference_in,
-                          const EvalOptions& options) {
-  if (estimate_in.empty()) throw DataError("evaluation: the estimate has no poses");
-  if (reference_in.empty()) throw DataError("evaluation: the reference has no poses");
+namespace {
+
+// Throws for inputs no evaluation can use and for impossible options.
+void check_inputs(const io::Trajectory& estimate, const io::Trajectory& reference, const EvalOptions& options) {
+  if (estimate.empty()) throw DataError("evaluation: the estimate has no poses");
+  if (reference.empty()) throw DataError("evaluation: the reference has no poses");
   if (!(options.max_diff_s > 0.0)) {
     throw ConfigError("evaluation", {{"/max_diff_s", fmt::format("= {}: must be > 0", options.max_diff_s)}});
   }
@@ -261,7 +263,209 @@ EvaluationResult evaluate(const io::Trajectory& estimate_in, const io::Trajector
   if (!(options.rpe_delta_s > 0.0)) {
     throw ConfigError("evaluation", {{"/rpe_delta_s", fmt::format("= {}: must be > 0", options.rpe_delta_s)}});
   }
+}
 
+// The estimate in the reference body frame: T_world_ref = T_world_cam · T_ref_cam⁻¹.
+io::Trajectory in_reference_body(const io::Trajectory& estimate, const std::optional<SE3>& T_ref_cam) {
+  io::Trajectory out = estimate;
+  if (T_ref_cam) {
+    const SE3 T_cam_ref = T_ref_cam->inverse();
+    for (auto& T : out.poses) T = T * T_cam_ref;
+  }
+  return out;
+}
+
+// The evaluated span [start, end] on reference time (unbounded where absent).
+struct Span {
+  std::optional<std::int64_t> start_ns, end_ns;
+  [[nodiscard]] bool contains(std::int64_t t) const {
+    return !((start_ns && t < *start_ns) || (end_ns && t > *end_ns));
+  }
+};
+
+Span span_of(const EvalOptions& options, const io::Trajectory& estimate) {
+  Span span{options.start_ns, options.end_ns};
+  if (options.crop_to_estimate_span) {
+    const auto [mn, mx] = std::minmax_element(estimate.t_ns.begin(), estimate.t_ns.end());
+    if (!span.start_ns) span.start_ns = *mn;
+    if (!span.end_ns) span.end_ns = *mx;
+  }
+  return span;
+}
+
+// Associates the poses and keeps the pairs inside the span (r.matches, r.evaluated, span bounds).
+void associate_in_span(const io::Trajectory& estimate, const io::Trajectory& reference, const Span& span,
+                       double max_diff_s, EvaluationResult* r) {
+  r->matches = associate(estimate.t_ns, reference.t_ns, max_diff_s);
+  for (const IndexPair& m : r->matches) {
+    if (span.contains(reference.t_ns[m.reference])) r->evaluated.push_back(m);
+  }
+  if (r->evaluated.empty()) {
+    throw DataError(fmt::format(
+        "evaluation: no estimate pose associates with a reference pose within {} s{} ({} estimate poses, {} "
+        "reference poses, {} associated before the span)",
+        max_diff_s, (span.start_ns || span.end_ns) ? " inside the evaluated span" : "", estimate.size(),
+        reference.size(), r->matches.size()));
+  }
+  r->span_first_ns = reference.t_ns[r->evaluated.front().reference];
+  r->span_last_ns = reference.t_ns[r->evaluated.back().reference];
+}
+
+// Raw reference path inside the span (file order, as rpg's load_raw_groundtruth).
+double reference_length_in_span(const io::Trajectory& reference, const Span& span) {
+  std::vector<Vec3> raw;
+  for (std::size_t k = 0; k < reference.size(); ++k) {
+    if (span.contains(reference.t_ns[k])) raw.push_back(reference.poses[k].translation());
+  }
+  const auto d = distances_from_start(raw);
+  return d.empty() ? 0.0 : d.back();
+}
+
+// The evaluated pairs' poses, positions and rotations (estimate and reference).
+struct MatchedPoses {
+  std::vector<SE3> T_es, T_gt;
+  std::vector<Vec3> p_es, p_gt;
+  std::vector<Mat3> R_es, R_gt;
+};
+
+MatchedPoses matched_poses(const io::Trajectory& estimate, const io::Trajectory& reference,
+                           const std::vector<IndexPair>& pairs) {
+  const std::size_t n = pairs.size();
+  MatchedPoses m{std::vector<SE3>(n), std::vector<SE3>(n), std::vector<Vec3>(n),
+                 std::vector<Vec3>(n), std::vector<Mat3>(n), std::vector<Mat3>(n)};
+  for (std::size_t k = 0; k < n; ++k) {
+    m.T_es[k] = estimate.poses[pairs[k].estimate];
+    m.T_gt[k] = reference.poses[pairs[k].reference];
+    m.p_es[k] = m.T_es[k].translation();
+    m.p_gt[k] = m.T_gt[k].translation();
+    m.R_es[k] = m.T_es[k].rotation_matrix();
+    m.R_gt[k] = m.T_gt[k].rotation_matrix();
+  }
+  return m;
+}
+
+AbsoluteError absolute_error(const MatchedPoses& m, const AlignmentTransform& A) {
+  const std::size_t n = m.p_es.size();
+  AbsoluteError ate;
+  ate.trans_m.resize(n);
+  ate.rot_deg.resize(n);
+  ate.scale_pct.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Vec3 p_al = A.apply(m.p_es[k]);
+    ate.trans_m[k] = (m.p_gt[k] - p_al).norm();
+    const Mat3 R_al = SO3::from_matrix(A.R_ref_est * m.R_es[k], 1e-3).matrix();
+    ate.rot_deg[k] = rpg_logmap_angle(R_al * m.R_gt[k].transpose()) * kRadToDeg;
+    ate.scale_pct[k] = std::abs((p_al.norm() / m.p_gt[k].norm() - 1.0) * 100.0);
+  }
+  ate.trans = compute_statistics(ate.trans_m);
+  ate.rot = compute_statistics(ate.rot_deg);
+  ate.scale = compute_statistics(ate.scale_pct);
+  return ate;
+}
+
+// The sub-trajectory lengths: relative_lengths_m, else the percentages of the reference length.
+std::vector<double> relative_lengths(const EvalOptions& options, double reference_length_m) {
+  std::vector<double> lengths = options.relative_lengths_m;
+  if (lengths.empty()) {
+    for (const double pct : options.relative_percentages) lengths.push_back(truncate2(pct * reference_length_m));
+  }
+  return lengths;
+}
+
+// rpg's relative error at length L; `accum` = distances along the matched reference positions.
+RelativeError relative_error(const MatchedPoses& m, const std::vector<double>& accum, double L, double scale) {
+  RelativeError rel;
+  rel.length_m = L;
+  const std::vector<std::size_t> ends = comparison_indices_length(accum, L, 0.2 * L);
+  std::vector<double> e_trans, e_rot, e_yaw, e_grav;
+  if (ends.size() >= 2 && L > 0.0) {
+    for (std::size_t idx = 0; idx < ends.size(); ++idx) {
+      const std::size_t c = ends[idx];  // rpg pairs the idx-th accepted end with start idx
+      SE3 dE = m.T_es[idx].inverse() * m.T_es[c];
+      dE.translation() *= scale;
+      const SE3 dG = m.T_gt[idx].inverse() * m.T_gt[c];
+      const SE3 E = dG.inverse() * dE;
+      const Mat3 R2 = m.R_es[c];
+      const Mat3 R_w = R2 * E.rotation_matrix() * R2.transpose();
+      const double tn = E.translation().norm();
+      const YawPitchRoll ypr = euler_rzyx(R_w);
+      const double rot = compute_angle_deg(R_w);
+      e_trans.push_back(tn);
+      rel.trans_perc_values.push_back(tn / L * 100.0);
+      e_rot.push_back(rot);
+      rel.rot_deg_per_m_values.push_back(rot / L);
+      e_yaw.push_back(std::abs(ypr.yaw) * kRadToDeg);
+      e_grav.push_back(std::sqrt(ypr.pitch * ypr.pitch + ypr.roll * ypr.roll) * kRadToDeg);
+      rel.start_distance_m.push_back(accum[idx]);
+    }
+  }
+  rel.trans = compute_statistics(e_trans);
+  rel.trans_perc = compute_statistics(rel.trans_perc_values);
+  rel.rot = compute_statistics(e_rot);
+  rel.rot_deg_per_m = compute_statistics(rel.rot_deg_per_m_values);
+  rel.yaw = compute_statistics(e_yaw);
+  rel.gravity = compute_statistics(e_grav);
+  return rel;
+}
+
+// The paper's figure: the mean RMSEs over the lengths that have samples.
+PaperFigure paper_figure(const std::vector<RelativeError>& relative) {
+  PaperFigure paper;
+  double sum_t = 0.0;
+  double sum_r = 0.0;
+  for (const RelativeError& rel : relative) {
+    if (rel.trans_perc.num_samples == 0) continue;
+    sum_t += rel.trans_perc.rmse;
+    sum_r += rel.rot_deg_per_m.rmse;
+    ++paper.lengths_used;
+  }
+  if (paper.lengths_used > 0) {
+    paper.t_pct = sum_t / paper.lengths_used;
+    paper.r_deg_per_m = sum_r / paper.lengths_used;
+  } else {
+    paper.t_pct = kNan;
+    paper.r_deg_per_m = kNan;
+  }
+  return paper;
+}
+
+// TUM RPE over the estimate poses inside the span and the whole reference.
+Rpe rpe_in_span(const io::Trajectory& estimate, const io::Trajectory& reference, const Span& span, double delta_s,
+                double scale) {
+  std::vector<std::size_t> est_idx, ref_idx(reference.size());
+  for (std::size_t k = 0; k < estimate.size(); ++k) {
+    if (span.contains(estimate.t_ns[k])) est_idx.push_back(k);
+  }
+  std::iota(ref_idx.begin(), ref_idx.end(), std::size_t{0});
+  return compute_rpe(tum_dict(estimate.t_ns, estimate.poses, est_idx),
+                     tum_dict(reference.t_ns, reference.poses, ref_idx), delta_s, scale);
+}
+
+// Path lengths over the evaluated pairs; `accum` = distances along the matched reference positions.
+PathLengths path_lengths(const std::vector<double>& accum, const std::vector<Vec3>& p_es) {
+  PathLengths path;
+  path.reference_m = accum.back();
+  path.estimate_m = distances_from_start(p_es).back();
+  path.ratio = path.reference_m > 0.0 ? path.estimate_m / path.reference_m : kNan;
+  return path;
+}
+
+// The whole estimate aligned onto the reference, for plots.
+io::Trajectory aligned(const io::Trajectory& estimate, const AlignmentTransform& A) {
+  io::Trajectory out;
+  out.t_ns = estimate.t_ns;
+  out.poses.reserve(estimate.size());
+  for (const SE3& T : estimate.poses) {
+    out.poses.emplace_back(SO3::from_matrix(A.R_ref_est * T.rotation_matrix(), 1e-3), A.apply(T.translation()));
+  }
+  return out;
+}
+
+}  // namespace
+
+EvaluationResult evaluate(const io::Trajectory& estimate_in, const io::Trajectory& reference_in,
+                          const EvalOptions& options) {
+  check_inputs(estimate_in, reference_in, options);
   EvaluationResult r;
   r.alignment = options.alignment;
   r.align_frames = options.align_frames;
@@ -271,165 +475,27 @@ EvaluationResult evaluate(const io::Trajectory& estimate_in, const io::Trajector
   r.reference_interpolated = options.interpolate_reference;
   r.estimate_poses = estimate_in.size();
 
-  // Estimate in the reference body frame: T_world_ref = T_world_cam · T_ref_cam⁻¹.
-  io::Trajectory estimate = estimate_in;
-  if (options.T_ref_cam) {
-    const SE3 T_cam_ref = options.T_ref_cam->inverse();
-    for (auto& T : estimate.poses) T = T * T_cam_ref;
-  }
+  const io::Trajectory estimate = in_reference_body(estimate_in, options.T_ref_cam);
   const io::Trajectory reference =
       options.interpolate_reference ? interpolate_at(reference_in, estimate.t_ns) : reference_in;
   r.reference_poses = reference.size();
+  const Span span = span_of(options, estimate);
+  r.start_ns = span.start_ns;
+  r.end_ns = span.end_ns;
+  associate_in_span(estimate, reference, span, options.max_diff_s, &r);
+  r.reference_length_m = reference_length_in_span(reference_in, span);
 
-  // Span bounds.
-  r.start_ns = options.start_ns;
-  r.end_ns = options.end_ns;
-  if (options.crop_to_estimate_span) {
-    const auto [mn, mx] = std::minmax_element(estimate.t_ns.begin(), estimate.t_ns.end());
-    if (!r.start_ns) r.start_ns = *mn;
-    if (!r.end_ns) r.end_ns = *mx;
+  const MatchedPoses m = matched_poses(estimate, reference, r.evaluated);
+  r.transform = align_trajectory(m.p_es, m.p_gt, m.R_es, m.R_gt, options.alignment, options.align_frames);
+  r.ate = absolute_error(m, r.transform);
+  const std::vector<double> accum = distances_from_start(m.p_gt);
+  for (const double L : relative_lengths(options, r.reference_length_m)) {
+    r.relative.push_back(relative_error(m, accum, L, r.transform.scale));
   }
-  const auto in_span = [&](std::int64_t t) {
-    return !((r.start_ns && t < *r.start_ns) || (r.end_ns && t > *r.end_ns));
-  };
-
-  r.matches = associate(estimate.t_ns, reference.t_ns, options.max_diff_s);
-  for (const IndexPair& m : r.matches) {
-    if (in_span(reference.t_ns[m.reference])) r.evaluated.push_back(m);
-  }
-  if (r.evaluated.empty()) {
-    throw DataError(fmt::format(
-        "evaluation: no estimate pose associates with a reference pose within {} s{} ({} estimate poses, {} "
-        "reference poses, {} associated before the span)",
-        options.max_diff_s, (r.start_ns || r.end_ns) ? " inside the evaluated span" : "", estimate.size(),
-        reference.size(), r.matches.size()));
-  }
-  r.span_first_ns = reference.t_ns[r.evaluated.front().reference];
-  r.span_last_ns = reference.t_ns[r.evaluated.back().reference];
-
-  // Raw reference path inside the span (file order, as rpg's load_raw_groundtruth).
-  {
-    std::vector<Vec3> raw;
-    for (std::size_t k = 0; k < reference_in.size(); ++k) {
-      if (in_span(reference_in.t_ns[k])) raw.push_back(reference_in.poses[k].translation());
-    }
-    const auto d = distances_from_start(raw);
-    r.reference_length_m = d.empty() ? 0.0 : d.back();
-  }
-
-  const std::size_t n = r.evaluated.size();
-  std::vector<Vec3> p_es(n), p_gt(n);
-  std::vector<Mat3> R_es(n), R_gt(n);
-  std::vector<SE3> T_es(n), T_gt(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    T_es[k] = estimate.poses[r.evaluated[k].estimate];
-    T_gt[k] = reference.poses[r.evaluated[k].reference];
-    p_es[k] = T_es[k].translation();
-    p_gt[k] = T_gt[k].translation();
-    R_es[k] = T_es[k].rotation_matrix();
-    R_gt[k] = T_gt[k].rotation_matrix();
-  }
-
-  r.transform = align_trajectory(p_es, p_gt, R_es, R_gt, options.alignment, options.align_frames);
-  const AlignmentTransform& A = r.transform;
-
-  // ATE.
-  r.ate.trans_m.resize(n);
-  r.ate.rot_deg.resize(n);
-  r.ate.scale_pct.resize(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    const Vec3 p_al = A.apply(p_es[k]);
-    r.ate.trans_m[k] = (p_gt[k] - p_al).norm();
-    const Mat3 R_al = SO3::from_matrix(A.R_ref_est * R_es[k], 1e-3).matrix();
-    r.ate.rot_deg[k] = rpg_logmap_angle(R_al * R_gt[k].transpose()) * kRadToDeg;
-    r.ate.scale_pct[k] = std::abs((p_al.norm() / p_gt[k].norm() - 1.0) * 100.0);
-  }
-  r.ate.trans = compute_statistics(r.ate.trans_m);
-  r.ate.rot = compute_statistics(r.ate.rot_deg);
-  r.ate.scale = compute_statistics(r.ate.scale_pct);
-
-  // Relative errors.
-  const std::vector<double> accum = distances_from_start(p_gt);
-  std::vector<double> lengths = options.relative_lengths_m;
-  if (lengths.empty()) {
-    for (const double pct : options.relative_percentages) lengths.push_back(truncate2(pct * r.reference_length_m));
-  }
-  for (const double L : lengths) {
-    RelativeError rel;
-    rel.length_m = L;
-    const std::vector<std::size_t> ends = comparison_indices_length(accum, L, 0.2 * L);
-    std::vector<double> e_trans, e_rot, e_yaw, e_grav;
-    if (ends.size() >= 2 && L > 0.0) {
-      for (std::size_t idx = 0; idx < ends.size(); ++idx) {
-        const std::size_t c = ends[idx];  // rpg pairs the idx-th accepted end with start idx
-        SE3 dE = T_es[idx].inverse() * T_es[c];
-        dE.translation() *= A.scale;
-        const SE3 dG = T_gt[idx].inverse() * T_gt[c];
-        const SE3 E = dG.inverse() * dE;
-        const Mat3 R2 = R_es[c];
-        const Mat3 R_w = R2 * E.rotation_matrix() * R2.transpose();
-        const double tn = E.translation().norm();
-        const YawPitchRoll ypr = euler_rzyx(R_w);
-        const double rot = compute_angle_deg(R_w);
-        e_trans.push_back(tn);
-        rel.trans_perc_values.push_back(tn / L * 100.0);
-        e_rot.push_back(rot);
-        rel.rot_deg_per_m_values.push_back(rot / L);
-        e_yaw.push_back(std::abs(ypr.yaw) * kRadToDeg);
-        e_grav.push_back(std::sqrt(ypr.pitch * ypr.pitch + ypr.roll * ypr.roll) * kRadToDeg);
-        rel.start_distance_m.push_back(accum[idx]);
-      }
-    }
-    rel.trans = compute_statistics(e_trans);
-    rel.trans_perc = compute_statistics(rel.trans_perc_values);
-    rel.rot = compute_statistics(e_rot);
-    rel.rot_deg_per_m = compute_statistics(rel.rot_deg_per_m_values);
-    rel.yaw = compute_statistics(e_yaw);
-    rel.gravity = compute_statistics(e_grav);
-    r.relative.push_back(std::move(rel));
-  }
-
-  // The paper's figure.
-  double sum_t = 0.0;
-  double sum_r = 0.0;
-  for (const RelativeError& rel : r.relative) {
-    if (rel.trans_perc.num_samples == 0) continue;
-    sum_t += rel.trans_perc.rmse;
-    sum_r += rel.rot_deg_per_m.rmse;
-    ++r.paper.lengths_used;
-  }
-  if (r.paper.lengths_used > 0) {
-    r.paper.t_pct = sum_t / r.paper.lengths_used;
-    r.paper.r_deg_per_m = sum_r / r.paper.lengths_used;
-  } else {
-    r.paper.t_pct = kNan;
-    r.paper.r_deg_per_m = kNan;
-  }
-
-  // TUM RPE over the estimate poses inside the span and the whole reference.
-  {
-    std::vector<std::size_t> est_idx, ref_idx(reference.size());
-    for (std::size_t k = 0; k < estimate.size(); ++k) {
-      if (in_span(estimate.t_ns[k])) est_idx.push_back(k);
-    }
-    std::iota(ref_idx.begin(), ref_idx.end(), std::size_t{0});
-    r.rpe = compute_rpe(tum_dict(estimate.t_ns, estimate.poses, est_idx),
-                        tum_dict(reference.t_ns, reference.poses, ref_idx), options.rpe_delta_s, A.scale);
-  }
-
-  // Path lengths over the evaluated pairs.
-  r.path_length.reference_m = accum.back();
-  r.path_length.estimate_m = distances_from_start(p_es).back();
-  r.path_length.ratio =
-      r.path_length.reference_m > 0.0 ? r.path_length.estimate_m / r.path_length.reference_m : kNan;
-
-  // The aligned estimate, for plots.
-  r.aligned_estimate.t_ns = estimate.t_ns;
-  r.aligned_estimate.poses.reserve(estimate.size());
-  for (const SE3& T : estimate.poses) {
-    r.aligned_estimate.poses.emplace_back(SO3::from_matrix(A.R_ref_est * T.rotation_matrix(), 1e-3),
-                                          A.apply(T.translation()));
-  }
+  r.paper = paper_figure(r.relative);
+  r.rpe = rpe_in_span(estimate, reference, span, options.rpe_delta_s, r.transform.scale);
+  r.path_length = path_lengths(accum, m.p_es);
+  r.aligned_estimate = aligned(estimate, r.transform);
   return r;
 }
 

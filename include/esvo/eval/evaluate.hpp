@@ -3,7 +3,7 @@
 // sub-trajectory length, with its quirks), the paper's figure, TUM evaluate_rpe with a fixed 1 s
 // delta, and path lengths. JSON-free: see report_json.hpp for the serialisation.
 //
-// Definitions (../shared/formats.md §4, ../shared/outputs.md):
+// Definitions:
 //  * Frames. `estimate` holds T_world_cam; when `T_ref_cam` is given, each estimate pose becomes
 //      T_world_ref = T_world_cam · T_ref_cam⁻¹
 //    before anything else (T_ref_cam maps points of the camera frame into the reference body frame),

@@ -1,6 +1,6 @@
 #pragma once
 // JSON serialisation of an EvaluationResult: the `evaluation` object of metrics.json
-// (../shared/outputs.md). Keys are in a fixed order (nlohmann::ordered_json); doubles are printed
+// (README "Output formats"). Keys are in a fixed order (nlohmann::ordered_json); doubles are printed
 // round-trip by nlohmann's dump(); NaN and ±inf (rpg's scale quirk, undefined ratios) become null.
 //
 // Layout:
