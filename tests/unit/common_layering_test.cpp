@@ -1,5 +1,5 @@
-// Architecture: the algorithm modules never include HDF5, JSON, YAML, OpenCV or logging sinks, and
-// modules only include the modules below them (README "Layout"); and the project stands on its own.
+// Architecture: the algorithm modules never include HDF5, JSON, YAML, OpenCV or logging sinks, each
+// module folder includes only the module folders it may (README "Layout"); the project stands alone.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -8,61 +8,75 @@
 #include <regex>
 #include <set>
 #include <string>
+#include <vector>
 
 namespace {
 namespace fs = std::filesystem;
 
-// Allowed esvo/<module> includes per module (a module may always include itself).
+// The module graph: which module folders (include/esvo/<module>/, src/<module>/, and every folder
+// below them) may include which (a module may always include itself). Every folder must be listed.
+//   algorithms: common <- geometry <- frontend, estimation <- pipeline (events in, poses out)
+//   io (files), eval (metrics), sim (simulator); config assembles the module configs into RunConfig;
+//   app wires a run (reader -> pipeline -> writers -> evaluation); cli is the command line.
 const std::map<std::string, std::set<std::string>>& allowed_modules() {
   static const std::map<std::string, std::set<std::string>> kAllowed = {
       {"common", {}},
       {"geometry", {"common"}},
-      {"config", {"common", "frontend", "estimation", "pipeline", "io", "eval", "sim", "geometry"}},
-      {"frontend", {"common", "geometry", "config"}},
-      {"estimation", {"common", "geometry", "config"}},
-      {"io", {"common", "geometry", "config"}},
-      {"eval", {"common", "geometry", "config", "io"}},
-      {"sim", {"common", "geometry", "config", "io"}},
-      {"pipeline", {"common", "geometry", "config", "frontend", "estimation", "io", "eval"}},
+      {"frontend", {"common", "geometry"}},
+      {"estimation", {"common", "geometry"}},
+      {"pipeline", {"common", "geometry", "frontend", "estimation"}},
+      {"io", {"common", "geometry"}},
+      {"eval", {"common", "geometry", "io"}},
+      // sim writes sim.json with config's generic JSON visitors (config/json_visitors.hpp).
+      {"sim", {"common", "geometry", "io", "config"}},
+      {"config", {"common", "frontend", "estimation", "pipeline", "io", "eval"}},
+      {"app", {"common", "geometry", "frontend", "estimation", "pipeline", "io", "eval", "sim", "config"}},
+      {"cli", {"common", "geometry", "frontend", "estimation", "pipeline", "io", "eval", "sim", "config", "app"}},
   };
   return kAllowed;
 }
 
-// Third-party headers the algorithm modules must not include.
-const std::set<std::string> kAlgorithmModules = {"common", "geometry", "frontend", "estimation"};
-const std::regex kForbiddenInAlgorithms(R"(#include\s*[<"](hdf5\.h|H5Cpp\.h|nlohmann/|yaml-cpp/|opencv2/|spdlog/sinks/))");
+// Module folders that hold algorithms: no HDF5, JSON, YAML, OpenCV or logging sinks.
+const std::set<std::string> kAlgorithmModules = {"common", "geometry", "frontend", "estimation", "pipeline"};
+const std::regex kForbiddenInAlgorithms(
+    R"(#include\s*[<"](hdf5\.h|H5Cpp\.h|nlohmann/|yaml-cpp/|opencv2/|spdlog/sinks/))");
 const std::regex kEsvoInclude(R"(#include\s*"esvo/([a-z_]+)/)");
+
+// The module of a file: the first folder of its path below include/esvo/ or src/.
+std::string module_of(const fs::path& relative) { return relative.begin()->string(); }
 
 TEST(Layering, ModulesIncludeOnlyWhatTheyMay) {
   const fs::path root(ESVO_SOURCE_DIR);
   std::vector<std::string> violations;
+  std::size_t scanned = 0;
   for (const char* top : {"include/esvo", "src"}) {
-    for (const auto& [module, allowed] : allowed_modules()) {
-      const fs::path dir = root / top / module;
-      if (!fs::exists(dir)) continue;
-      for (const auto& entry : fs::recursive_directory_iterator(dir)) {
-        if (!entry.is_regular_file()) continue;
-        std::ifstream in(entry.path());
-        std::string line;
-        int line_no = 0;
-        while (std::getline(in, line)) {
-          ++line_no;
-          std::smatch m;
-          const std::string where = entry.path().lexically_relative(root).string() + ":" + std::to_string(line_no);
-          if (std::regex_search(line, m, kEsvoInclude)) {
-            const std::string dep = m[1];
-            if (dep != module && allowed.count(dep) == 0) violations.push_back(where + " includes esvo/" + dep);
-          }
-          // pipeline/odometry is an algorithm too; pipeline/run is the wiring layer.
-          const bool algorithm = kAlgorithmModules.count(module) > 0 ||
-                                 (module == "pipeline" && entry.path().filename().string().rfind("odometry", 0) == 0);
-          if (algorithm && std::regex_search(line, kForbiddenInAlgorithms)) {
-            violations.push_back(where + ": " + line);
-          }
+    for (const auto& entry : fs::recursive_directory_iterator(root / top)) {
+      if (!entry.is_regular_file()) continue;
+      const fs::path rel = entry.path().lexically_relative(root / top);
+      if (!rel.has_parent_path()) continue;  // e.g. src/CMakeLists.txt: no module
+      const std::string module = module_of(rel);
+      const auto it = allowed_modules().find(module);
+      if (it == allowed_modules().end()) {
+        violations.push_back(std::string(top) + "/" + module + ": a module folder missing from the graph");
+        continue;
+      }
+      const std::set<std::string>& allowed = it->second;
+      const bool algorithm = kAlgorithmModules.count(module) > 0;
+      ++scanned;
+      std::ifstream in(entry.path());
+      std::string line;
+      for (int line_no = 1; std::getline(in, line); ++line_no) {
+        std::smatch m;
+        const std::string where = std::string(top) + "/" + rel.string() + ":" + std::to_string(line_no);
+        if (std::regex_search(line, m, kEsvoInclude)) {
+          const std::string dep = m[1];
+          if (dep != module && allowed.count(dep) == 0) violations.push_back(where + " includes esvo/" + dep);
         }
+        if (algorithm && std::regex_search(line, kForbiddenInAlgorithms)) violations.push_back(where + ": " + line);
       }
     }
   }
+  EXPECT_GT(scanned, 50u) << "found few files under " << root;
   for (const auto& v : violations) ADD_FAILURE() << v;
 }
 
