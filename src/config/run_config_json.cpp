@@ -8,15 +8,19 @@ namespace esvo::config {
 
 std::vector<ConfigIssue> validate(const RunConfig& c) {
   std::vector<ConfigIssue> issues;
+  const auto add = [&issues](std::string_view at, std::vector<ConfigIssue> found) {
+    for (ConfigIssue& i : prefixed(at, std::move(found))) issues.push_back(std::move(i));
+  };
+  add("/input", c.input.check());
+  // The frontend's rule, until FrontendConfig has its own check().
   if (c.frontend.stereo.max_depth_m <= c.frontend.stereo.min_depth_m) {
     issues.push_back({"/frontend/stereo/max_depth_m",
                       fmt::format("= {}: violated constraint: max_depth_m > min_depth_m ({})",
                                   c.frontend.stereo.max_depth_m, c.frontend.stereo.min_depth_m)});
   }
-  if ((c.input.sensor_width_px == 0) != (c.input.sensor_height_px == 0)) {
-    issues.push_back({"/input/sensor_height_px",
-                      "sensor_width_px and sensor_height_px must be given together (or both 0)"});
-  }
+  add("/estimation", c.estimation.check());
+  add("/pipeline", c.pipeline.check());
+  add("/evaluation", c.evaluation.check());
   return issues;
 }
 

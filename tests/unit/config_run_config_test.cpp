@@ -106,7 +106,28 @@ INSTANTIATE_TEST_SUITE_P(
         InvalidCase{R"({"schema_version": 1, "output": {"write_estimates": 1}})", "/output/write_estimates",
                     "expected a boolean"},
         InvalidCase{R"({"schema_version": 1, "frontend": {"stereo": {"min_depth_m": 5, "max_depth_m": 2}}})",
-                    "/frontend/stereo/max_depth_m", "max_depth_m > min_depth_m"}));
+                    "/frontend/stereo/max_depth_m", "max_depth_m > min_depth_m"},
+        // Cross-field rules of the module configs' check().
+        InvalidCase{R"({"schema_version": 1, "input": {"sensor_width_px": 640}})", "/input/sensor_height_px",
+                    "given together"},
+        InvalidCase{R"({"schema_version": 1, "pipeline": {"trigger": {"events_per_estimate": 500}}})",
+                    "/pipeline/trigger/min_events",
+                    "= 1000: violated constraint: min_events <= events_per_estimate (500)"},
+        InvalidCase{R"({"schema_version": 1, "pipeline": {"keyframe": {"min_flow_px": 0.5, "still_flow_px": 0.6}}})",
+                    "/pipeline/keyframe/still_flow_px", "still_flow_px < min_flow_px (0.5)"},
+        InvalidCase{R"({"schema_version": 1, "evaluation": {"alignment": "sim3", "align_frames": 1}})",
+                    "/evaluation/align_frames", "alignment sim3"},
+        InvalidCase{R"({"schema_version": 1, "evaluation": {"align_frames": 0}})", "/evaluation/align_frames",
+                    "align_frames -1 or >= 1"}));
+
+// Each rule is off where its fields say so: no motion threshold, or no stillness test.
+TEST(RunConfig, CrossFieldRulesAllowTheirOffSettings) {
+  for (const char* json : {R"({"schema_version": 1, "pipeline": {"keyframe": {"min_flow_px": 0, "still_flow_px": 1}}})",
+                           R"({"schema_version": 1, "pipeline": {"keyframe": {"min_flow_px": 1, "still_flow_px": 0}}})",
+                           R"({"schema_version": 1, "evaluation": {"alignment": "se3", "align_frames": 1}})"}) {
+    EXPECT_NO_THROW((void)parse_run_config(Json::parse(json), "t")) << json;
+  }
+}
 
 TEST(RunConfig, AllProblemsReportedAtOnce) {
   try {

@@ -22,8 +22,11 @@
 #include <string>
 #include <string_view>
 #include <utility>
+#include <vector>
 
 #include <fmt/format.h>
+
+#include "esvo/common/error.hpp"
 
 namespace esvo::config {
 
@@ -49,6 +52,19 @@ Constraint<T> at_most(T hi) {
 template <typename T>
 Constraint<T> in_range(T lo, T hi) {
   return {[lo, hi](const T& v) { return v >= lo && v <= hi; }, fmt::format("in [{}, {}]", lo, hi)};
+}
+
+// A cross-field rule broken, worded as a field constraint: "<pointer>: = <value>: violated
+// constraint: <rule>". Each config struct's check() returns these, pointers relative to the struct.
+template <typename T>
+[[nodiscard]] ConfigIssue violated(std::string pointer, const T& value, std::string_view rule) {
+  return {std::move(pointer), fmt::format("= {}: violated constraint: {}", value, rule)};
+}
+
+// `issues` with `prefix` (the struct's own pointer) put before each pointer.
+[[nodiscard]] inline std::vector<ConfigIssue> prefixed(std::string_view prefix, std::vector<ConfigIssue> issues) {
+  for (ConfigIssue& i : issues) i.pointer = std::string(prefix) + i.pointer;
+  return issues;
 }
 
 // Names of an enum's values as they appear in JSON.

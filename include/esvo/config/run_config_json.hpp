@@ -26,7 +26,7 @@ void apply_overrides(Json* document, const std::vector<std::string>& overrides);
 [[nodiscard]] OrderedJson to_json(const RunConfig& config);
 [[nodiscard]] std::string to_json_string(const RunConfig& config);
 
-// Cross-field validation (e.g. depth range); returns the issues, empty when valid.
+// Cross-field validation: every module config's check(), with full pointers; empty when valid.
 [[nodiscard]] std::vector<ConfigIssue> validate(const RunConfig& config);
 
 }  // namespace esvo::config

@@ -1,6 +1,8 @@
 #pragma once
 // Configuration of the pose estimation: 3-point RANSAC around Gauss-Newton on stereo reprojection.
 
+#include <vector>
+
 #include "esvo/common/visit.hpp"
 
 namespace esvo::estimation {
@@ -47,6 +49,8 @@ struct EstimationConfig {
   RansacConfig ransac;
   PoseSolverConfig pose_solver;
   bool operator==(const EstimationConfig&) const = default;
+  // No rule spans two fields here: each field's range is its constraint in visit_fields.
+  [[nodiscard]] std::vector<ConfigIssue> check() const { return {}; }
 };
 
 template <class V>

@@ -1,9 +1,10 @@
 #pragma once
 // Where the events, calibration and reference come from, and which part of the sequence is used.
-// Precedence (outputs.md): CLI flags > explicit paths here > discovery in `path`.
+// Precedence (README "Input precedence"): CLI flags > explicit paths here > discovery in `path`.
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "esvo/common/visit.hpp"
 
@@ -11,11 +12,16 @@ namespace esvo::io {
 
 enum class DatasetKind { Auto, Mvsec, Dsec, Text };
 inline constexpr config::EnumNames<DatasetKind, 4> kDatasetKindNames{{
-    {"auto", DatasetKind::Auto}, {"mvsec", DatasetKind::Mvsec}, {"dsec", DatasetKind::Dsec}, {"text", DatasetKind::Text}}};
+    {"auto", DatasetKind::Auto},
+    {"mvsec", DatasetKind::Mvsec},
+    {"dsec", DatasetKind::Dsec},
+    {"text", DatasetKind::Text}}};
 
 enum class WindowOrigin { Absolute, FirstEvent, FirstPose };
 inline constexpr config::EnumNames<WindowOrigin, 3> kWindowOriginNames{{
-    {"absolute", WindowOrigin::Absolute}, {"first_event", WindowOrigin::FirstEvent}, {"first_pose", WindowOrigin::FirstPose}}};
+    {"absolute", WindowOrigin::Absolute},
+    {"first_event", WindowOrigin::FirstEvent},
+    {"first_pose", WindowOrigin::FirstPose}}};
 
 enum class UnsortedPolicy { Error, Drop };
 inline constexpr config::EnumNames<UnsortedPolicy, 2> kUnsortedPolicyNames{{
@@ -46,6 +52,11 @@ struct InputConfig {
   int sensor_width_px = 0;    // text input only (no calibration file): sensor size
   int sensor_height_px = 0;
   bool operator==(const InputConfig&) const = default;
+  // The sensor size is given whole or not at all.
+  [[nodiscard]] std::vector<ConfigIssue> check() const {
+    if ((sensor_width_px == 0) == (sensor_height_px == 0)) return {};
+    return {{"/sensor_height_px", "sensor_width_px and sensor_height_px must be given together (or both 0)"}};
+  }
 };
 
 template <class V>

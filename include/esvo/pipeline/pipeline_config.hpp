@@ -2,6 +2,7 @@
 // Configuration of the odometry pipeline: estimate trigger and failure policy.
 
 #include <cstdint>
+#include <vector>
 
 #include "esvo/common/visit.hpp"
 
@@ -16,6 +17,13 @@ struct TriggerConfig {
   std::int64_t max_interval_us = 100'000;  // also estimate when this much time passed ...
   int min_events = 1'000;                  // ... with at least this many new left events
   bool operator==(const TriggerConfig&) const = default;
+  // min_events <= events_per_estimate: a max-interval estimate sees fewer than events_per_estimate
+  // new events, so with more required it would always hold the pose.
+  [[nodiscard]] std::vector<ConfigIssue> check() const {
+    if (min_events <= events_per_estimate) return {};
+    return {config::violated("/min_events", min_events, fmt::format("min_events <= events_per_estimate ({})",
+                                                                      events_per_estimate))};
+  }
 };
 
 // Keyframe-style tracking: the frame of the previous estimate stays the matching reference while the
@@ -40,6 +48,13 @@ struct KeyframeConfig {
   // should become the reference but has no corners keeps the old one instead (and Arc* runs on).
   double corner_ahead_ratio = 0.0;
   bool operator==(const KeyframeConfig&) const = default;
+  // still_flow_px < min_flow_px (when both are on): else a frame that moved enough to become the
+  // reference would be taken as standing still, and its motion lost.
+  [[nodiscard]] std::vector<ConfigIssue> check() const {
+    if (min_flow_px <= 0.0 || still_flow_px <= 0.0 || still_flow_px < min_flow_px) return {};
+    return {config::violated("/still_flow_px", still_flow_px,
+                             fmt::format("still_flow_px < min_flow_px ({})", min_flow_px))};
+  }
 };
 
 struct PipelineConfig {
@@ -50,6 +65,11 @@ struct PipelineConfig {
   // frame). Earlier frames are no estimates: nothing can be measured against them.
   int anchor_min_stereo = 0;
   bool operator==(const PipelineConfig&) const = default;
+  [[nodiscard]] std::vector<ConfigIssue> check() const {
+    std::vector<ConfigIssue> issues = config::prefixed("/trigger", trigger.check());
+    for (ConfigIssue& i : config::prefixed("/keyframe", keyframe.check())) issues.push_back(std::move(i));
+    return issues;
+  }
 };
 
 template <class V>
