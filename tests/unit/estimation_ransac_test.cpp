@@ -41,7 +41,8 @@ double max_translation_err_m(const SE3& motion) { return bounds_for(false, motio
 constexpr double kMaxRotationErrRad = 0.1 * kDeg;
 
 // The answer RANSAC should find: Gauss-Newton from the true pose on the true inliers, then the same
-// two refinement passes as estimate_motion (inliers recomputed, refined again).
+// two refinement passes as estimate_motion (inliers recomputed, refined again) with the motion-only
+// refinement (kMotionOnly).
 SE3 oracle_estimate(const test::PoseProblem& p, const EstimationConfig& config) {
   std::vector<StereoPoint> pts;
   triangulate_quads(p.quads, p.camera, config.triangulation, &pts);
@@ -63,6 +64,13 @@ SE3 oracle_estimate(const test::PoseProblem& p, const EstimationConfig& config) 
   return T;
 }
 
+// The default config with the motion-only final refinement that oracle_estimate reproduces.
+const EstimationConfig kMotionOnly = [] {
+  EstimationConfig c;
+  c.pose_solver.refinement = Refinement::Motion;
+  return c;
+}();
+
 struct Case {
   const char* rig;
   double outlier_ratio;
@@ -75,7 +83,7 @@ TEST_P(RansacRecovers, MotionAndInliers) {
   const bool dsec = std::string(c.rig) == "dsec";
   const test::PoseProblem p = test::make_pose_problem(dsec ? test::dsec_like(150, c.outlier_ratio)
                                                            : test::mvsec_like(150, c.outlier_ratio));
-  const EstimationConfig config;
+  const EstimationConfig& config = kMotionOnly;
   Rng rng = Rng::derive(0, "ransac", 0);
   const MotionEstimate est = estimate_motion(p.quads, p.camera, config, rng, SE3());
   ASSERT_EQ(est.status, EstimateStatus::Ok) << status_name(est.status);
@@ -255,11 +263,11 @@ TEST(Ransac, ZeroMotion) {
     o.T_cur_prev = SE3();
     const test::PoseProblem p = test::make_pose_problem(o);
     Rng rng = Rng::derive(0, "ransac", 9);
-    const MotionEstimate est = estimate_motion(p.quads, p.camera, EstimationConfig{}, rng, SE3());
+    const MotionEstimate est = estimate_motion(p.quads, p.camera, kMotionOnly, rng, SE3());
     ASSERT_TRUE(est.ok());
     const Bounds b = bounds_for(dsec, SE3());
     EXPECT_THAT(est.T_cur_prev, SE3Near(SE3(), b.translation_m, b.rotation_rad));
-    EXPECT_THAT(est.T_cur_prev, SE3Near(oracle_estimate(p, EstimationConfig{}), 1e-6, 1e-7));
+    EXPECT_THAT(est.T_cur_prev, SE3Near(oracle_estimate(p, kMotionOnly), 1e-6, 1e-7));
   }
 }
 

@@ -35,10 +35,10 @@ struct KeyframeConfig {
   double min_flow_px = 4.0;
   int max_frames = 10;
   int min_inliers = 8;
-  bool retain_on_failure = false;
+  bool retain_on_failure = false;  // a failed estimate keeps the reference (the next one covers the gap)
   // Median inlier flow since the reference below this [px]: the camera is taken as standing still
   // (the estimate is replaced by no motion; hover). 0 disables it.
-  double still_flow_px = 0.3;  // a failed estimate keeps the reference (the next one covers the gap)
+  double still_flow_px = 0.3;
   // Corners only where a reference may follow (0 = off: Arc* runs through every interval). With
   // deferred references (dense row stereo, dense tracking) only a frame that becomes the reference
   // reads the corners of the interval before it. With this ratio r > 0, Arc* runs on the left camera
@@ -46,7 +46,8 @@ struct KeyframeConfig {
   // pose, or its inlier flow extrapolated at constant speed to the next frame reaches r * min_flow_px,
   // or its inliers are below min_inliers / r, or the next frame reaches max_frames. A frame that
   // should become the reference but has no corners keeps the old one instead (and Arc* runs on).
-  double corner_ahead_ratio = 0.0;
+  // 0.9: event maps + Arc* 37 -> 18 ns/event on a simulated MVSEC flight, trajectory unchanged.
+  double corner_ahead_ratio = 0.9;
   bool operator==(const KeyframeConfig&) const = default;
   // still_flow_px < min_flow_px (when both are on): else a frame that moved enough to become the
   // reference would be taken as standing still, and its motion lost.
@@ -62,8 +63,10 @@ struct PipelineConfig {
   KeyframeConfig keyframe;
   FailurePolicy failure_policy = FailurePolicy::Hold;
   // The world is anchored at the first frame with at least this many stereo matches (0: the first
-  // frame). Earlier frames are no estimates: nothing can be measured against them.
-  int anchor_min_stereo = 0;
+  // frame). Earlier frames are no estimates: nothing can be measured against them. 200: the first
+  // frames, while the event maps fill, have a few dozen and make a poor first reference (a 1.5 s
+  // simulated DSEC clip anchored on 41: t % 6.5, against 2.8 with 200).
+  int anchor_min_stereo = 200;
   bool operator==(const PipelineConfig&) const = default;
   [[nodiscard]] std::vector<ConfigIssue> check() const {
     std::vector<ConfigIssue> issues = config::prefixed("/trigger", trigger.check());
