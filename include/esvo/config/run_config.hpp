@@ -46,7 +46,7 @@ void visit_fields(V& v, RunConfig& c) {
   v.object("input", c.input, "events, calibration, reference and time window");
   v.object("frontend", c.frontend, "event maps, Arc*, descriptors, matching");
   v.object("estimation", c.estimation, "RANSAC and Gauss-Newton");
-  v.object("pipeline", c.pipeline, "estimate trigger and failure policy");
+  v.object("pipeline", c.pipeline, "estimate trigger, keyframes, failure policy, world anchor");
   v.object("evaluation", c.evaluation, "evaluation against a reference");
   v.object("output", c.output, "optional output files");
 }

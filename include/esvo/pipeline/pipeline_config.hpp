@@ -1,5 +1,6 @@
 #pragma once
-// Configuration of the odometry pipeline: estimate trigger and failure policy.
+// Configuration of the odometry pipeline: estimate trigger, keyframe tracking, failure policy and the
+// world anchor.
 
 #include <cstdint>
 #include <vector>
