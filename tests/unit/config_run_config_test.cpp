@@ -157,6 +157,33 @@ TEST(RunConfig, NotJsonIsAConfigError) {
   EXPECT_THROW((void)load_run_config(dir / "c.json"), ConfigError);
 }
 
+// Every leaf of `config` that equals the default at the same pointer.
+void collect_restated_defaults(const Json& config, const Json& defaults, const std::string& pointer,
+                               std::vector<std::string>* out) {
+  for (const auto& [key, value] : config.items()) {
+    const std::string p = pointer + "/" + key;
+    if (!defaults.contains(key)) continue;  // unknown keys are the parser's business
+    if (value.is_object()) {
+      collect_restated_defaults(value, defaults.at(key), p, out);
+    } else if (value == defaults.at(key) && p != "/schema_version") {
+      out->push_back(p);
+    }
+  }
+}
+
+// The shipped configs hold only what differs for their dataset: none restates a default.
+TEST(RunConfig, ShippedConfigsSetOnlyNonDefaults) {
+  const Json defaults = Json::parse(to_json(RunConfig{}).dump());
+  for (const char* name : {"mvsec_indoor_flying.json", "dsec_zurich_city.json"}) {
+    SCOPED_TRACE(name);
+    const std::string text = test::slurp(std::filesystem::path(ESVO_SOURCE_DIR) / "configs" / name);
+    const Json config = Json::parse(text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/true);
+    std::vector<std::string> restated;
+    collect_restated_defaults(config, defaults, "", &restated);
+    EXPECT_THAT(restated, ::testing::IsEmpty());
+  }
+}
+
 TEST(RunConfig, ShippedConfigsAreValid) {
   for (const char* name : {"mvsec_indoor_flying.json", "dsec_zurich_city.json", "defaults.json"}) {
     SCOPED_TRACE(name);
