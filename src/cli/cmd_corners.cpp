@@ -18,7 +18,7 @@
 namespace esvo::cli {
 namespace {
 
-// One corner line `t x y p` (outputs.md "corners"): t as given, raw pixel, polarity 0/1. `line` is a
+// One corner line `t x y p` (README "CLI reference"): t as given, raw pixel, polarity 0/1. `line` is a
 // reused buffer.
 void write_corner_line(const std::string& t, unsigned x, unsigned y, bool positive, std::string* line,
                        std::ostream& out) {
