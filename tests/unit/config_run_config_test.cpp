@@ -106,7 +106,28 @@ INSTANTIATE_TEST_SUITE_P(
         InvalidCase{R"({"schema_version": 1, "output": {"write_estimates": 1}})", "/output/write_estimates",
                     "expected a boolean"},
         InvalidCase{R"({"schema_version": 1, "frontend": {"stereo": {"min_depth_m": 5, "max_depth_m": 2}}})",
-                    "/frontend/stereo/max_depth_m", "max_depth_m > min_depth_m"}));
+                    "/frontend/stereo/max_depth_m", "max_depth_m > min_depth_m"},
+        // Cross-field rules of the module configs' check().
+        InvalidCase{R"({"schema_version": 1, "input": {"sensor_width_px": 640}})", "/input/sensor_height_px",
+                    "given together"},
+        InvalidCase{R"({"schema_version": 1, "pipeline": {"trigger": {"events_per_estimate": 500}}})",
+                    "/pipeline/trigger/min_events",
+                    "= 1000: violated constraint: min_events <= events_per_estimate (500)"},
+        InvalidCase{R"({"schema_version": 1, "pipeline": {"keyframe": {"min_flow_px": 0.5, "still_flow_px": 0.6}}})",
+                    "/pipeline/keyframe/still_flow_px", "still_flow_px < min_flow_px (0.5)"},
+        InvalidCase{R"({"schema_version": 1, "evaluation": {"alignment": "sim3", "align_frames": 1}})",
+                    "/evaluation/align_frames", "alignment sim3"},
+        InvalidCase{R"({"schema_version": 1, "evaluation": {"align_frames": 0}})", "/evaluation/align_frames",
+                    "align_frames -1 or >= 1"}));
+
+// Each rule is off where its fields say so: no motion threshold, or no stillness test.
+TEST(RunConfig, CrossFieldRulesAllowTheirOffSettings) {
+  for (const char* json : {R"({"schema_version": 1, "pipeline": {"keyframe": {"min_flow_px": 0, "still_flow_px": 1}}})",
+                           R"({"schema_version": 1, "pipeline": {"keyframe": {"min_flow_px": 1, "still_flow_px": 0}}})",
+                           R"({"schema_version": 1, "evaluation": {"alignment": "se3", "align_frames": 1}})"}) {
+    EXPECT_NO_THROW((void)parse_run_config(Json::parse(json), "t")) << json;
+  }
+}
 
 TEST(RunConfig, AllProblemsReportedAtOnce) {
   try {
@@ -134,6 +155,33 @@ TEST(RunConfig, NotJsonIsAConfigError) {
   test::TempDir dir;
   io::write_file_atomic(dir / "c.json", "{ \"schema_version\": 1,, }");
   EXPECT_THROW((void)load_run_config(dir / "c.json"), ConfigError);
+}
+
+// Every leaf of `config` that equals the default at the same pointer.
+void collect_restated_defaults(const Json& config, const Json& defaults, const std::string& pointer,
+                               std::vector<std::string>* out) {
+  for (const auto& [key, value] : config.items()) {
+    const std::string p = pointer + "/" + key;
+    if (!defaults.contains(key)) continue;  // unknown keys are the parser's business
+    if (value.is_object()) {
+      collect_restated_defaults(value, defaults.at(key), p, out);
+    } else if (value == defaults.at(key) && p != "/schema_version") {
+      out->push_back(p);
+    }
+  }
+}
+
+// The shipped configs hold only what differs for their dataset: none restates a default.
+TEST(RunConfig, ShippedConfigsSetOnlyNonDefaults) {
+  const Json defaults = Json::parse(to_json(RunConfig{}).dump());
+  for (const char* name : {"mvsec_indoor_flying.json", "dsec_zurich_city.json"}) {
+    SCOPED_TRACE(name);
+    const std::string text = test::slurp(std::filesystem::path(ESVO_SOURCE_DIR) / "configs" / name);
+    const Json config = Json::parse(text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/true);
+    std::vector<std::string> restated;
+    collect_restated_defaults(config, defaults, "", &restated);
+    EXPECT_THAT(restated, ::testing::IsEmpty());
+  }
 }
 
 TEST(RunConfig, ShippedConfigsAreValid) {

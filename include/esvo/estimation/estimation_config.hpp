@@ -1,7 +1,9 @@
 #pragma once
 // Configuration of the pose estimation: 3-point RANSAC around Gauss-Newton on stereo reprojection.
 
-#include "esvo/config/visit.hpp"
+#include <vector>
+
+#include "esvo/common/visit.hpp"
 
 namespace esvo::estimation {
 
@@ -30,7 +32,8 @@ struct RansacConfig {
 //   joint:  the motion and every inlier's 3D point together, on all four observations of its quad
 //           (a two-view stereo bundle adjustment). The previous disparities are noisy too: holding
 //           them fixed is an errors-in-variables fit that shrinks the translation, most of all the
-//           sideways one that a rotation can imitate when depths vary little.
+//           sideways one that a rotation can imitate when depths vary little (simulated MVSEC
+//           flights: 7-13 % short; joint brings the mean t % from 8.8 to 5.5). The default.
 enum class Refinement { Motion, Joint };
 inline constexpr config::EnumNames<Refinement, 2> kRefinementNames{{
     {"motion", Refinement::Motion}, {"joint", Refinement::Joint}}};
@@ -38,7 +41,7 @@ inline constexpr config::EnumNames<Refinement, 2> kRefinementNames{{
 struct PoseSolverConfig {
   int max_iterations = 20;            // Gauss-Newton iterations of each refinement on the inliers
   double convergence_step = 1e-8;     // stop when |δ| falls below this (libviso2: 1e-8)
-  Refinement refinement = Refinement::Motion;
+  Refinement refinement = Refinement::Joint;
   bool operator==(const PoseSolverConfig&) const = default;
 };
 
@@ -47,6 +50,8 @@ struct EstimationConfig {
   RansacConfig ransac;
   PoseSolverConfig pose_solver;
   bool operator==(const EstimationConfig&) const = default;
+  // No rule spans two fields here: each field's range is its constraint in visit_fields.
+  [[nodiscard]] std::vector<ConfigIssue> check() const { return {}; }
 };
 
 template <class V>

@@ -1,9 +1,11 @@
 #pragma once
-// Configuration of the odometry pipeline: estimate trigger and failure policy.
+// Configuration of the odometry pipeline: estimate trigger, keyframe tracking, failure policy and the
+// world anchor.
 
 #include <cstdint>
+#include <vector>
 
-#include "esvo/config/visit.hpp"
+#include "esvo/common/visit.hpp"
 
 namespace esvo::pipeline {
 
@@ -16,6 +18,13 @@ struct TriggerConfig {
   std::int64_t max_interval_us = 100'000;  // also estimate when this much time passed ...
   int min_events = 1'000;                  // ... with at least this many new left events
   bool operator==(const TriggerConfig&) const = default;
+  // min_events <= events_per_estimate: a max-interval estimate sees fewer than events_per_estimate
+  // new events, so with more required it would always hold the pose.
+  [[nodiscard]] std::vector<ConfigIssue> check() const {
+    if (min_events <= events_per_estimate) return {};
+    return {config::violated("/min_events", min_events, fmt::format("min_events <= events_per_estimate ({})",
+                                                                      events_per_estimate))};
+  }
 };
 
 // Keyframe-style tracking: the frame of the previous estimate stays the matching reference while the
@@ -27,10 +36,10 @@ struct KeyframeConfig {
   double min_flow_px = 4.0;
   int max_frames = 10;
   int min_inliers = 8;
-  bool retain_on_failure = false;
+  bool retain_on_failure = false;  // a failed estimate keeps the reference (the next one covers the gap)
   // Median inlier flow since the reference below this [px]: the camera is taken as standing still
   // (the estimate is replaced by no motion; hover). 0 disables it.
-  double still_flow_px = 0.3;  // a failed estimate keeps the reference (the next one covers the gap)
+  double still_flow_px = 0.3;
   // Corners only where a reference may follow (0 = off: Arc* runs through every interval). With
   // deferred references (dense row stereo, dense tracking) only a frame that becomes the reference
   // reads the corners of the interval before it. With this ratio r > 0, Arc* runs on the left camera
@@ -38,8 +47,16 @@ struct KeyframeConfig {
   // pose, or its inlier flow extrapolated at constant speed to the next frame reaches r * min_flow_px,
   // or its inliers are below min_inliers / r, or the next frame reaches max_frames. A frame that
   // should become the reference but has no corners keeps the old one instead (and Arc* runs on).
-  double corner_ahead_ratio = 0.0;
+  // 0.9: event maps + Arc* 37 -> 18 ns/event on a simulated MVSEC flight, trajectory unchanged.
+  double corner_ahead_ratio = 0.9;
   bool operator==(const KeyframeConfig&) const = default;
+  // still_flow_px < min_flow_px (when both are on): else a frame that moved enough to become the
+  // reference would be taken as standing still, and its motion lost.
+  [[nodiscard]] std::vector<ConfigIssue> check() const {
+    if (min_flow_px <= 0.0 || still_flow_px <= 0.0 || still_flow_px < min_flow_px) return {};
+    return {config::violated("/still_flow_px", still_flow_px,
+                             fmt::format("still_flow_px < min_flow_px ({})", min_flow_px))};
+  }
 };
 
 struct PipelineConfig {
@@ -47,9 +64,16 @@ struct PipelineConfig {
   KeyframeConfig keyframe;
   FailurePolicy failure_policy = FailurePolicy::Hold;
   // The world is anchored at the first frame with at least this many stereo matches (0: the first
-  // frame). Earlier frames are no estimates: nothing can be measured against them.
-  int anchor_min_stereo = 0;
+  // frame). Earlier frames are no estimates: nothing can be measured against them. 200: the first
+  // frames, while the event maps fill, have a few dozen and make a poor first reference (a 1.5 s
+  // simulated DSEC clip anchored on 41: t % 6.5, against 2.8 with 200).
+  int anchor_min_stereo = 200;
   bool operator==(const PipelineConfig&) const = default;
+  [[nodiscard]] std::vector<ConfigIssue> check() const {
+    std::vector<ConfigIssue> issues = config::prefixed("/trigger", trigger.check());
+    for (ConfigIssue& i : config::prefixed("/keyframe", keyframe.check())) issues.push_back(std::move(i));
+    return issues;
+  }
 };
 
 template <class V>
