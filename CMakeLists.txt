@@ -59,7 +59,8 @@ endif()
 set(ESVO_MODULES common geometry frontend estimation pipeline io config sim eval)
 set(ESVO_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/generated/version.cpp)
 foreach(module IN LISTS ESVO_MODULES)
-  file(GLOB _module_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/*.cpp)
+  file(GLOB _module_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/*.cpp
+       ${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/kernels/*.cpp)
   list(APPEND ESVO_SOURCES ${_module_sources})
 endforeach()
 

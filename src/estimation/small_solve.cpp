@@ -90,26 +90,6 @@ bool ldlt_inverse3(const Mat3& A, Mat3* inverse) noexcept {
   return true;
 }
 
-namespace {
-int isa_cap = 4;
-}  // namespace
-
-int lanes_isa_level() noexcept {
-  static const int detected = [] {
-    __builtin_cpu_init();
-    if (__builtin_cpu_supports("x86-64-v4") != 0) return 4;
-    if (__builtin_cpu_supports("x86-64-v3") != 0) return 3;
-    return 0;
-  }();
-  return detected < isa_cap ? detected : isa_cap;
-}
-
-int cap_lanes_isa_level(int cap) noexcept {
-  const int previous = isa_cap;
-  isa_cap = cap;
-  return previous;
-}
-
 SO3 nearest_so3(const Mat3& R) noexcept {
   const Eigen::Quaterniond q(R);
   if (!q.coeffs().allFinite() || q.norm() < 0.5) return SO3();

@@ -1,20 +1,51 @@
 #pragma once
-// The estimation lane kernels at every instruction set, for the tests that compare them with their
-// scalar references.
+// Kernel tests run once per instruction-set level: a TEST_P of a fixture derived from IsaTest runs with
+// active_isa() capped at its level, and reports a skip (GTEST_SKIP, naming the level) where this
+// machine cannot run it (the CPU lacks it, or ESVO_ISA caps below it). Nothing runs in its place.
 
-#include "esvo/estimation/small_solve.hpp"
+#include <gtest/gtest.h>
+
+#include <ostream>
+#include <string>
+
+#include "esvo/common/isa.hpp"
+
+namespace esvo {
+// gtest's name for a level in messages.
+inline void PrintTo(Isa isa, std::ostream* os) { *os << isa_name(isa); }
+}  // namespace esvo
 
 namespace esvo::test {
 
-// Runs `body` with the vector kernels capped at each instruction set (x86-64-v4, x86-64-v3, the
-// baseline; a level the CPU lacks runs the best one it has), then restores the level.
-template <class F>
-void for_each_lanes_isa(F body) {
-  for (const int cap : {4, 3, 0}) {
-    const int previous = estimation::cap_lanes_isa_level(cap);
-    body();
-    estimation::cap_lanes_isa_level(previous);
+// Whether kernels of `isa` run here: the CPU has it and ESVO_ISA does not cap below it.
+inline bool isa_runnable(Isa isa) {
+  const Isa previous = cap_isa(Isa::Avx512);
+  const bool runs = isa <= active_isa();
+  cap_isa(previous);
+  return runs;
+}
+
+class IsaTest : public ::testing::TestWithParam<Isa> {
+ protected:
+  void SetUp() override {
+    if (!isa_runnable(GetParam())) {
+      GTEST_SKIP() << isa_name(GetParam()) << " kernels cannot run on this machine (CPU "
+                   << isa_name(detected_isa()) << ", or capped by ESVO_ISA)";
+    }
+    previous_ = cap_isa(GetParam());
   }
+  void TearDown() override { cap_isa(previous_); }
+
+ private:
+  Isa previous_ = Isa::Avx512;
+};
+
+inline std::string isa_param_name(const ::testing::TestParamInfo<Isa>& info) {
+  return std::string(isa_name(info.param));
 }
 
 }  // namespace esvo::test
+
+// Instantiates the TEST_Ps of `Suite` (derived from test::IsaTest) for every level, best first.
+#define ESVO_INSTANTIATE_ISA_TESTS(Suite) \
+  INSTANTIATE_TEST_SUITE_P(Isa, Suite, ::testing::ValuesIn(::esvo::kAllIsas), ::esvo::test::isa_param_name)

@@ -16,6 +16,8 @@
 namespace esvo::estimation {
 namespace {
 
+class HypothesisLanes : public test::IsaTest {};
+
 bool same_bits(const SolverResult& a, const SolverResult& b) {
   const auto& qa = a.T_cur_prev.so3().quaternion().coeffs();
   const auto& qb = b.T_cur_prev.so3().quaternion().coeffs();
@@ -64,7 +66,7 @@ void expect_lanes_match_one(const std::vector<Sample>& samples, const RectifiedS
 
 void expect_lanes_match(const std::vector<Sample>& samples, const RectifiedStereoCamera& camera, const SE3& prior,
                         int max_iterations, double step, std::map<SolverStatus, int>* statuses) {
-  test::for_each_lanes_isa([&] { expect_lanes_match_one(samples, camera, prior, max_iterations, step, statuses); });
+  expect_lanes_match_one(samples, camera, prior, max_iterations, step, statuses);
 }
 
 std::vector<Sample> random_samples(Rng& rng, const std::vector<StereoPoint>& pts, int count) {
@@ -76,7 +78,7 @@ std::vector<Sample> random_samples(Rng& rng, const std::vector<StereoPoint>& pts
   return out;
 }
 
-TEST(HypothesisLanes, MatchSolvePoseOnPoseProblems) {
+TEST_P(HypothesisLanes, MatchSolvePoseOnPoseProblems) {
   std::map<SolverStatus, int> statuses;
   for (int problem = 0; problem < 4; ++problem) {
     test::PoseProblemOptions o = problem % 2 == 0 ? test::mvsec_like(60, 0.4) : test::dsec_like(60, 0.4);
@@ -102,7 +104,7 @@ TEST(HypothesisLanes, MatchSolvePoseOnPoseProblems) {
   EXPECT_GT(statuses[SolverStatus::Failed], 100);
 }
 
-TEST(HypothesisLanes, PointsBehindTheCameraAndNonFinitePriors) {
+TEST_P(HypothesisLanes, PointsBehindTheCameraAndNonFinitePriors) {
   const test::PoseProblem p = test::make_pose_problem(test::mvsec_like(20, 0.0));
   std::vector<StereoPoint> pts;
   triangulate_quads(p.quads, p.camera, TriangulationConfig{}, &pts);
@@ -112,13 +114,15 @@ TEST(HypothesisLanes, PointsBehindTheCameraAndNonFinitePriors) {
   // Pushes the points to z <= 0 in the current frame: the initial cost is infinite.
   const SE3 behind(SO3(), Vec3(0.0, 0.0, -10.0));
   expect_lanes_match(samples, p.camera, behind, 10, 1e-6, &statuses);
-  EXPECT_EQ(statuses[SolverStatus::Failed], 3 * 40);  // 40 samples, each instruction set
+  EXPECT_EQ(statuses[SolverStatus::Failed], 40);  // 40 samples
   SE3 nan_prior;
   nan_prior.translation().x() = std::numeric_limits<double>::quiet_NaN();
   statuses.clear();
   expect_lanes_match(samples, p.camera, nan_prior, 10, 1e-6, &statuses);
-  EXPECT_EQ(statuses[SolverStatus::Failed], 3 * 40);  // 40 samples, each instruction set
+  EXPECT_EQ(statuses[SolverStatus::Failed], 40);  // 40 samples
 }
+
+ESVO_INSTANTIATE_ISA_TESTS(HypothesisLanes);
 
 }  // namespace
 }  // namespace esvo::estimation

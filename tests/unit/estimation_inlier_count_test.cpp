@@ -15,6 +15,8 @@
 namespace esvo::estimation {
 namespace {
 
+class InlierCount : public test::IsaTest {};
+
 const RectifiedStereoCamera kCamera{226.38, 173.6, 133.2, 0.0999};
 
 SE3 random_pose(Rng& rng, double scale) {
@@ -80,10 +82,10 @@ void expect_agree_one(const std::vector<StereoPoint>& pts, const Mat3& R, const 
 }
 
 void expect_agree(const std::vector<StereoPoint>& pts, const Mat3& R, const Vec3& t, double thr_sq) {
-  test::for_each_lanes_isa([&] { expect_agree_one(pts, R, t, thr_sq); });
+  expect_agree_one(pts, R, t, thr_sq);
 }
 
-TEST(InlierCount, AgreesWithScalarOnRandomProblems) {
+TEST_P(InlierCount, AgreesWithScalarOnRandomProblems) {
   Rng rng(7);
   for (int trial = 0; trial < 200; ++trial) {
     const SE3 T = random_pose(rng, 0.1);
@@ -96,7 +98,7 @@ TEST(InlierCount, AgreesWithScalarOnRandomProblems) {
 
 // Thresholds set to a point's own squared error (not an inlier: strict <) and the next double up
 // (an inlier): any lane operation done differently from the scalar code flips one of these.
-TEST(InlierCount, DecidesPointsExactlyAtTheThreshold) {
+TEST_P(InlierCount, DecidesPointsExactlyAtTheThreshold) {
   Rng rng(11);
   int flips = 0;
   for (int trial = 0; trial < 100; ++trial) {
@@ -120,7 +122,7 @@ TEST(InlierCount, DecidesPointsExactlyAtTheThreshold) {
   EXPECT_GT(flips, 2000);  // the boundary cases were really exercised
 }
 
-TEST(InlierCount, UnprojectableAndNonFinitePointsAreNeverInliers) {
+TEST_P(InlierCount, UnprojectableAndNonFinitePointsAreNeverInliers) {
   Rng rng(3);
   const SE3 T = random_pose(rng, 0.05);
   std::vector<StereoPoint> pts = random_points(rng, 19, T);
@@ -142,7 +144,7 @@ TEST(InlierCount, UnprojectableAndNonFinitePointsAreNeverInliers) {
   expect_agree(pts, R, Vec3(0.0, 0.0, -100.0), 1e300);
 }
 
-TEST(InlierCount, AssignReusesTheBufferAndPads) {
+TEST_P(InlierCount, AssignReusesTheBufferAndPads) {
   Rng rng(5);
   const SE3 T = random_pose(rng, 0.05);
   StereoPointsSoA soa;
@@ -154,6 +156,8 @@ TEST(InlierCount, AssignReusesTheBufferAndPads) {
   EXPECT_EQ(soa.size(), 3U);
   EXPECT_EQ(soa.stride(), 8U);
 }
+
+ESVO_INSTANTIATE_ISA_TESTS(InlierCount);
 
 }  // namespace
 }  // namespace esvo::estimation

@@ -16,6 +16,8 @@
 namespace esvo::estimation {
 namespace {
 
+class JointLanes : public test::IsaTest {};
+
 // --- The reference: the Eigen code of pose_solver.cpp's joint_step before joint_lanes.
 struct RefProjection {
   Vec4 pred;
@@ -133,10 +135,10 @@ void expect_same_one(std::span<const StereoPoint> pts, const std::vector<Vec3>& 
 
 void expect_same(std::span<const StereoPoint> pts, const std::vector<Vec3>& X, const RectifiedStereoCamera& camera,
                  const SE3& T, Rng& rng) {
-  test::for_each_lanes_isa([&] { expect_same_one(pts, X, camera, T, rng); });
+  expect_same_one(pts, X, camera, T, rng);
 }
 
-TEST(JointLanes, MatchesTheEigenFormulationBitForBit) {
+TEST_P(JointLanes, MatchesTheEigenFormulationBitForBit) {
   int solved = 0;
   for (int problem = 0; problem < 20; ++problem) {
     test::PoseProblemOptions o = problem % 2 == 0 ? test::mvsec_like(0, 0.2) : test::dsec_like(0, 0.2);
@@ -159,7 +161,7 @@ TEST(JointLanes, MatchesTheEigenFormulationBitForBit) {
   EXPECT_EQ(solved, 60);
 }
 
-TEST(JointLanes, FailsWhereTheReferenceFails) {
+TEST_P(JointLanes, FailsWhereTheReferenceFails) {
   const test::PoseProblem p = test::make_pose_problem(test::mvsec_like(21, 0.0));
   std::vector<StereoPoint> pts;
   triangulate_quads(p.quads, p.camera, TriangulationConfig{}, &pts);
@@ -183,7 +185,7 @@ TEST(JointLanes, FailsWhereTheReferenceFails) {
 
 // The lanes' 3×3 inverse against the scalar one (itself tested against Eigen), over SPD matrices
 // with every diagonal order (pivot sequence), ties, and matrices with non-positive pivots.
-TEST(JointLanes, LdltInverseInLanesMatchesTheScalarOne) {
+TEST_P(JointLanes, LdltInverseInLanesMatchesTheScalarOne) {
   Rng rng(77);
   int failures = 0;
   for (int trial = 0; trial < 20000; ++trial) {
@@ -202,23 +204,23 @@ TEST(JointLanes, LdltInverseInLanesMatchesTheScalarOne) {
       if (rng.uniform01() < 0.1) M -= 2.0 * M(2, 2) * Mat3::Identity();  // indefinite
       A[k] = M;
     }
-    test::for_each_lanes_isa([&] {
-      Mat3 inv[8];
-      bool ok[8];
-      ldlt_inverse3_lanes(std::span<const Mat3>(A, count), inv, ok);
-      for (std::size_t k = 0; k < count; ++k) {
-        Mat3 expected;
-        const bool expected_ok = ldlt_inverse3(A[k], &expected);
-        ASSERT_EQ(ok[k], expected_ok) << "A =\n" << A[k];
-        if (ok[k]) {
-          ASSERT_TRUE(same_bits(inv[k], expected)) << "A =\n" << A[k];
-        }
-        failures += ok[k] ? 0 : 1;
+    Mat3 inv[8];
+    bool ok[8];
+    ldlt_inverse3_lanes(std::span<const Mat3>(A, count), inv, ok);
+    for (std::size_t k = 0; k < count; ++k) {
+      Mat3 expected;
+      const bool expected_ok = ldlt_inverse3(A[k], &expected);
+      ASSERT_EQ(ok[k], expected_ok) << "A =\n" << A[k];
+      if (ok[k]) {
+        ASSERT_TRUE(same_bits(inv[k], expected)) << "A =\n" << A[k];
       }
-    });
+      failures += ok[k] ? 0 : 1;
+    }
   }
-  EXPECT_GT(failures, 3000);  // over the three instruction sets
+  EXPECT_GT(failures, 1000);
 }
+
+ESVO_INSTANTIATE_ISA_TESTS(JointLanes);
 
 }  // namespace
 }  // namespace esvo::estimation

@@ -17,6 +17,8 @@
 namespace esvo::estimation {
 namespace {
 
+class PoseLanes : public test::IsaTest {};
+
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // --- The reference: pose_solver.cpp's scalar loops before pose_lanes.
@@ -132,10 +134,10 @@ void expect_same_one(std::span<const StereoPoint> pts, const std::vector<Vec3>& 
 
 void expect_same(std::span<const StereoPoint> pts, const std::vector<Vec3>& X, const RectifiedStereoCamera& camera,
                  const SE3& T) {
-  test::for_each_lanes_isa([&] { expect_same_one(pts, X, camera, T); });
+  expect_same_one(pts, X, camera, T);
 }
 
-TEST(PoseLanes, MatchTheScalarLoopsBitForBit) {
+TEST_P(PoseLanes, MatchTheScalarLoopsBitForBit) {
   int finite = 0;
   for (int problem = 0; problem < 30; ++problem) {
     test::PoseProblemOptions o = problem % 2 == 0 ? test::mvsec_like(0, 0.3) : test::dsec_like(0, 0.3);
@@ -157,7 +159,7 @@ TEST(PoseLanes, MatchTheScalarLoopsBitForBit) {
   EXPECT_GT(finite, 60);
 }
 
-TEST(PoseLanes, InfiniteWhereAPointCannotBeProjected) {
+TEST_P(PoseLanes, InfiniteWhereAPointCannotBeProjected) {
   const test::PoseProblem p = test::make_pose_problem(test::mvsec_like(19, 0.0));
   std::vector<StereoPoint> pts;
   triangulate_quads(p.quads, p.camera, TriangulationConfig{}, &pts);
@@ -176,6 +178,8 @@ TEST(PoseLanes, InfiniteWhereAPointCannotBeProjected) {
     expect_same(q, X, p.camera, p.T_cur_prev);
   }
 }
+
+ESVO_INSTANTIATE_ISA_TESTS(PoseLanes);
 
 }  // namespace
 }  // namespace esvo::estimation

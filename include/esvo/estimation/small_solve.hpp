@@ -19,13 +19,4 @@ namespace esvo::estimation {
 // ~1e-15 per update).
 [[nodiscard]] SO3 nearest_so3(const Mat3& R) noexcept;
 
-// The instruction set the vector kernels of this module run (inlier_count, hypothesis_lanes,
-// joint_lanes, pose_lanes): each is compiled three times, under `#pragma GCC target` for x86-64-v4
-// (AVX-512) and x86-64-v3 (AVX2) and for the baseline, and dispatches on this level: 4, 3 or 0, the
-// best the CPU runs. All builds perform the same IEEE operations (-ffp-contract=off, no fast-math):
-// the same results. cap_lanes_isa_level lowers it (tests run every build on one machine) and returns
-// the previous cap.
-[[nodiscard]] int lanes_isa_level() noexcept;
-int cap_lanes_isa_level(int cap) noexcept;
-
 }  // namespace esvo::estimation

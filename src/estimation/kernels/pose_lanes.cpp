@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "esvo/common/isa.hpp"
 #include "esvo/estimation/small_solve.hpp"
 
 namespace esvo::estimation {
@@ -12,36 +13,39 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 #define ESVO_LANES_KERNEL "pose_lanes.inc"
-#include "lanes_isa.inc"
+#include "isa_builds.inc"
 
 }  // namespace
 
-// The kernels compiled for x86-64-v4 (AVX-512), x86-64-v3 (AVX2) or the baseline (lanes_isa_level, small_solve.hpp).
+// The kernels compiled for x86-64-v4 (AVX-512), x86-64-v3 (AVX2) or the baseline, as active_isa() says.
 double accumulate_lanes(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
                         const Vec3& t, Mat6* H, Vec6* b) noexcept {
-  switch (lanes_isa_level()) {
-    case 4: return v4::accumulate_impl(points, camera, R, t, H, b);
-    case 3: return v3::accumulate_impl(points, camera, R, t, H, b);
-    default: return baseline::accumulate_impl(points, camera, R, t, H, b);
+  switch (active_isa()) {
+    case Isa::Avx512: return v4::accumulate_impl(points, camera, R, t, H, b);
+    case Isa::Avx2: return v3::accumulate_impl(points, camera, R, t, H, b);
+    case Isa::Scalar: break;
   }
+  return baseline::accumulate_impl(points, camera, R, t, H, b);
 }
 
 double cost_lanes(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
                   const Vec3& t) noexcept {
-  switch (lanes_isa_level()) {
-    case 4: return v4::cost_impl(points, camera, R, t);
-    case 3: return v3::cost_impl(points, camera, R, t);
-    default: return baseline::cost_impl(points, camera, R, t);
+  switch (active_isa()) {
+    case Isa::Avx512: return v4::cost_impl(points, camera, R, t);
+    case Isa::Avx2: return v3::cost_impl(points, camera, R, t);
+    case Isa::Scalar: break;
   }
+  return baseline::cost_impl(points, camera, R, t);
 }
 
 double joint_cost_lanes(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
                         const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t) noexcept {
-  switch (lanes_isa_level()) {
-    case 4: return v4::joint_cost_impl(points, X, camera, R, t);
-    case 3: return v3::joint_cost_impl(points, X, camera, R, t);
-    default: return baseline::joint_cost_impl(points, X, camera, R, t);
+  switch (active_isa()) {
+    case Isa::Avx512: return v4::joint_cost_impl(points, X, camera, R, t);
+    case Isa::Avx2: return v3::joint_cost_impl(points, X, camera, R, t);
+    case Isa::Scalar: break;
   }
+  return baseline::joint_cost_impl(points, X, camera, R, t);
 }
 
 double accumulate_lanes_baseline(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,

@@ -1,6 +1,6 @@
 // Included by a kernel source after `#define ESVO_LANES_KERNEL "<kernels>.inc"`, inside an anonymous
 // namespace: compiles those kernels three times, into namespaces v4 (x86-64-v4, AVX-512), v3
-// (x86-64-v3, AVX2) and baseline, which the caller dispatches on lanes_isa_level() (small_solve.hpp).
+// (x86-64-v3, AVX2) and baseline, which the caller dispatches on active_isa() (esvo/common/isa.hpp).
 // The same C++ under -ffp-contract=off in each: the results are bit-identical, only the instruction
 // selection differs. GCC does not define __AVX512*__ under the target pragma, so the kernels see
 // ESVO_LANES_X86_64_V4 instead (1 in v4, else 0).
