@@ -217,7 +217,6 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
   window.stride = config_.temporal.search_stride;
   window.lk_max_iterations = config_.stereo.lk_max_iterations;
   window.lk_min_step_px = config_.stereo.lk_min_step_px;
-  const double max_err2 = config_.circular.max_loop_error_px * config_.circular.max_loop_error_px;
   selector_.clear();  // dedup of the tracked positions (1 px): the first (lowest j) wins
   for (std::size_t j = 0; j < prev_.size(); ++j) {
     if (!predicted[j].valid) continue;
@@ -264,14 +263,9 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
       right = track_right();
       if (!right) continue;
     }
-    if (!stereo || (stereo->right - *right).squaredNorm() > max_err2) continue;
+    if (!stereo || !loop_closes(loop_error_sq(stereo->right, *right), config_.circular)) continue;
     selector_.accept(f.pos);
-    QuadMatch q;
-    q.prev_left = prev_[j].left;
-    q.prev_right = prev_[j].right;
-    q.cur_left = f.pos;
-    q.cur_right = stereo->right;
-    q.id = static_cast<std::uint32_t>(j);
+    const QuadMatch q = quad_of(prev_[j], f.pos, stereo->right, static_cast<std::uint32_t>(j));
     result->quads.push_back(q);
   }
 }

@@ -4,11 +4,7 @@
 #include <cmath>
 
 #include "esvo/common/check.hpp"
-
-#if defined(__GNUC__) && defined(__x86_64__)
-#include <immintrin.h>
-#define ESVO_TAU_SIMD 1
-#endif
+#include "surface_rows.hpp"
 
 namespace esvo::frontend {
 namespace {
@@ -23,192 +19,6 @@ inline float bilerp(float t00, float t10, float t01, float t11, float fx, float 
   return top + fy * (bottom - top);
 }
 
-#if defined(ESVO_TAU_SIMD)
-// GCC 12 warns inside its own AVX-512 headers (_mm512_undefined_* operands of masked builtins).
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-// The loops of ensure_tau() in vector lanes, chosen at run time where the CPU has them. Every lane
-// does exactly the IEEE operations of the scalar code (detail::tau_of_age(), bilerp(); the build has
-// -ffp-contract=off and these targets no FMA) on the same values, so the results are bit-identical.
-
-#define ESVO_AVX512_TARGET gnu::target("avx2,avx512f,avx512dq,avx512vl")
-
-// The constants of detail::tau_of_age() in vector registers.
-struct TauConsts {
-  __m512d inv_decay, steps, limit;
-  __m256 one;
-};
-[[ESVO_AVX512_TARGET]] inline TauConsts tau_consts(double inv_decay) noexcept {
-  return {_mm512_set1_pd(inv_decay), _mm512_set1_pd(detail::kExpSteps),
-          _mm512_set1_pd(static_cast<double>(detail::kExpRange) * detail::kExpSteps), _mm256_set1_ps(1.0F)};
-}
-
-// detail::tau_of_age(dt[k], true) of 8 ages dt >= 0.
-[[ESVO_AVX512_TARGET]] inline __m256 tau_of_age8(__m512i dt, const TauConsts& c, const float* table) noexcept {
-  const __m512d x = _mm512_mul_pd(_mm512_mul_pd(_mm512_cvtepi64_pd(dt), c.inv_decay), c.steps);
-  // std::min(x, limit) = limit < x ? limit : x
-  const __m512d xc = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(c.limit, x, _CMP_LT_OQ), x, c.limit);
-  const __m256i ki = _mm512_cvttpd_epi32(xc);
-  const __m256 frac = _mm512_cvtpd_ps(_mm512_sub_pd(xc, _mm512_cvtepi32_pd(ki)));
-  // table[k] and table[k + 1] by one 64-bit gather (the low and high half of each lane)
-  const __m512i pair = _mm512_i32gather_epi64(ki, table, 4);
-  const __m256 t0 = _mm256_castsi256_ps(_mm512_cvtepi64_epi32(pair));
-  const __m256 t1 = _mm256_castsi256_ps(_mm512_cvtepi64_epi32(_mm512_srli_epi64(pair, 32)));
-  const __m256 value = _mm256_add_ps(t0, _mm256_mul_ps(frac, _mm256_sub_ps(t1, t0)));
-  const __m256 scale = _mm256_maskz_mov_ps(_mm512_cmp_pd_mask(x, c.limit, _CMP_LT_OQ), c.one);
-  return _mm256_mul_ps(value, scale);
-}
-
-// out[k] = tau_of_age(max(t_us - max(t_last[2k], t_last[2k + 1]), 0), true) for k in [0, n); returns
-// how many it did (a multiple of 8).
-[[ESVO_AVX512_TARGET]] std::size_t raw_tau_avx512(const std::int64_t* t_last, std::size_t n, std::int64_t t_us,
-                                                  double inv_decay, const float* table, float* out) noexcept {
-  const __m512i even = _mm512_setr_epi64(0, 2, 4, 6, 8, 10, 12, 14);
-  const __m512i odd = _mm512_setr_epi64(1, 3, 5, 7, 9, 11, 13, 15);
-  const __m512i vt = _mm512_set1_epi64(t_us), zero = _mm512_setzero_si512();
-  const TauConsts c = tau_consts(inv_decay);
-  std::size_t k = 0;
-  for (; k + 8 <= n; k += 8) {
-    const std::int64_t* p = t_last + 2 * k;
-    const __m512i a = _mm512_loadu_si512(p), b = _mm512_loadu_si512(p + 8);
-    const __m512i latest = _mm512_max_epi64(_mm512_permutex2var_epi64(a, even, b), _mm512_permutex2var_epi64(a, odd, b));
-    const __m512i dt = _mm512_max_epi64(_mm512_sub_epi64(vt, latest), zero);
-    _mm256_storeu_ps(out + k, tau_of_age8(dt, c, table));
-  }
-  return k;
-}
-
-// dst[q] = bilerp of the cell of rect pixel q (cell[q] < 0: 0) for q in [0, n); `tau` is the raw tau
-// of the raw image (row stride rw). Returns how many pixels it did (a multiple of 8).
-[[gnu::target("avx2")]] int bilerp_avx2(const std::int32_t* cell, const float* fx, const float* fy, int n,
-                                        const float* tau, std::int32_t rw, float* dst) noexcept {
-  const __m256i minus_one = _mm256_set1_epi32(-1);
-  const __m256 zero = _mm256_setzero_ps();
-  int q = 0;
-  for (; q + 8 <= n; q += 8) {
-    const __m256i c = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(cell + q));
-    const __m256i valid = _mm256_cmpgt_epi32(c, minus_one);
-    const __m256 mask = _mm256_castsi256_ps(valid);
-    const __m256i off = _mm256_and_si256(c, valid);  // 0 where invalid
-    const __m256 t00 = _mm256_mask_i32gather_ps(zero, tau, off, mask, 4);
-    const __m256 t10 = _mm256_mask_i32gather_ps(zero, tau + 1, off, mask, 4);
-    const __m256 t01 = _mm256_mask_i32gather_ps(zero, tau + rw, off, mask, 4);
-    const __m256 t11 = _mm256_mask_i32gather_ps(zero, tau + rw + 1, off, mask, 4);
-    const __m256 vfx = _mm256_loadu_ps(fx + q), vfy = _mm256_loadu_ps(fy + q);
-    const __m256 top = _mm256_add_ps(t00, _mm256_mul_ps(vfx, _mm256_sub_ps(t10, t00)));
-    const __m256 bottom = _mm256_add_ps(t01, _mm256_mul_ps(vfx, _mm256_sub_ps(t11, t01)));
-    const __m256 value = _mm256_add_ps(top, _mm256_mul_ps(vfy, _mm256_sub_ps(bottom, top)));
-    _mm256_storeu_ps(dst + q, _mm256_blendv_ps(zero, value, mask));
-  }
-  return q;
-}
-
-// bilerp_avx2() in blocks of 16 pixels: a planned block (detail::BilerpBlock, rows > 0) takes its
-// four corner values from runs of 32 raw values of its rows by permutation; the others gather. Same
-// values, same arithmetic: same bits. Returns how many pixels it did.
-[[ESVO_AVX512_TARGET]] int bilerp_avx512(const std::int32_t* cell,
-                                                                     const detail::BilerpBlock* blocks,
-                                                                     const float* fx, const float* fy, int n,
-                                                                     const float* tau, std::int32_t rw,
-                                                                     float* dst) noexcept {
-  const __m512i one = _mm512_set1_epi32(1), minus_one = _mm512_set1_epi32(-1), vrw = _mm512_set1_epi32(rw);
-  const __m512 zero = _mm512_setzero_ps();
-  int q = 0;
-  for (int i = 0; q + detail::kBilerpBlock <= n; ++i, q += detail::kBilerpBlock) {
-    const __m512i c = _mm512_loadu_si512(cell + q);
-    const detail::BilerpBlock& blk = blocks[i];
-    __m512 t00, t10, t01, t11;
-    __mmask16 valid = 0xFFFF;
-    if (blk.rows > 0) {
-      // Column of each cell within the runs: c - base - d * rw for a cell d rows below the first.
-      __m512i o = _mm512_sub_epi32(c, _mm512_set1_epi32(blk.base));
-      for (int r = 1; r < blk.rows; ++r) o = _mm512_mask_sub_epi32(o, blk.below[r - 1], o, vrw);
-      const __m512i o1 = _mm512_add_epi32(o, one);
-      const float* run = tau + blk.base;
-      __m512 lo = _mm512_loadu_ps(run), hi = _mm512_loadu_ps(run + 16);
-      t00 = _mm512_permutex2var_ps(lo, o, hi);
-      t10 = _mm512_permutex2var_ps(lo, o1, hi);
-      run += rw;
-      lo = _mm512_loadu_ps(run);
-      hi = _mm512_loadu_ps(run + 16);
-      t01 = _mm512_permutex2var_ps(lo, o, hi);
-      t11 = _mm512_permutex2var_ps(lo, o1, hi);
-      for (int r = 1; r < blk.rows; ++r) {
-        // Cells in rows >= r below the first: their top corners are in this run, their bottom ones next.
-        const __mmask16 k = blk.below[r - 1];
-        t00 = _mm512_mask_mov_ps(t00, k, t01);
-        t10 = _mm512_mask_mov_ps(t10, k, t11);
-        run += rw;
-        lo = _mm512_loadu_ps(run);
-        hi = _mm512_loadu_ps(run + 16);
-        t01 = _mm512_mask_mov_ps(t01, k, _mm512_permutex2var_ps(lo, o, hi));
-        t11 = _mm512_mask_mov_ps(t11, k, _mm512_permutex2var_ps(lo, o1, hi));
-      }
-    } else {
-      valid = _mm512_cmpgt_epi32_mask(c, minus_one);
-      t00 = _mm512_mask_i32gather_ps(zero, valid, c, tau, 4);
-      t10 = _mm512_mask_i32gather_ps(zero, valid, c, tau + 1, 4);
-      t01 = _mm512_mask_i32gather_ps(zero, valid, c, tau + rw, 4);
-      t11 = _mm512_mask_i32gather_ps(zero, valid, c, tau + rw + 1, 4);
-    }
-    const __m512 vfx = _mm512_loadu_ps(fx + q), vfy = _mm512_loadu_ps(fy + q);
-    const __m512 top = _mm512_add_ps(t00, _mm512_mul_ps(vfx, _mm512_sub_ps(t10, t00)));
-    const __m512 bottom = _mm512_add_ps(t01, _mm512_mul_ps(vfx, _mm512_sub_ps(t11, t01)));
-    const __m512 value = _mm512_add_ps(top, _mm512_mul_ps(vfy, _mm512_sub_ps(bottom, top)));
-    _mm512_storeu_ps(dst + q, _mm512_maskz_mov_ps(valid, value));
-  }
-  return q;
-}
-
-// dst[q] = tau[index[q]] (0 where index[q] < 0) in blocks of 16 pixels, planned blocks by permutations
-// of runs of tau as in bilerp_avx512(). Returns how many pixels it did.
-[[ESVO_AVX512_TARGET]] int nearest_avx512(const std::int32_t* index, const detail::BilerpBlock* blocks, int n,
-                                          const float* tau, std::int32_t rw, float* dst) noexcept {
-  const __m512i minus_one = _mm512_set1_epi32(-1), vrw = _mm512_set1_epi32(rw);
-  const __m512 zero = _mm512_setzero_ps();
-  int q = 0;
-  for (int i = 0; q + detail::kBilerpBlock <= n; ++i, q += detail::kBilerpBlock) {
-    const __m512i c = _mm512_loadu_si512(index + q);
-    const detail::BilerpBlock& blk = blocks[i];
-    __m512 t;
-    if (blk.rows > 0) {
-      __m512i o = _mm512_sub_epi32(c, _mm512_set1_epi32(blk.base));
-      for (int r = 1; r < blk.rows; ++r) o = _mm512_mask_sub_epi32(o, blk.below[r - 1], o, vrw);
-      const float* run = tau + blk.base;
-      t = _mm512_permutex2var_ps(_mm512_loadu_ps(run), o, _mm512_loadu_ps(run + 16));
-      for (int r = 1; r < blk.rows; ++r) {
-        run += rw;
-        t = _mm512_mask_mov_ps(t, blk.below[r - 1],
-                               _mm512_permutex2var_ps(_mm512_loadu_ps(run), o, _mm512_loadu_ps(run + 16)));
-      }
-    } else {
-      t = _mm512_mask_i32gather_ps(zero, _mm512_cmpgt_epi32_mask(c, minus_one), c, tau, 4);
-    }
-    _mm512_storeu_ps(dst + q, t);
-  }
-  return q;
-}
-
-#undef ESVO_AVX512_TARGET
-#pragma GCC diagnostic pop
-
-bool cpu_has_avx512_tau() noexcept {
-  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("avx512f") &&
-         __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
-}
-#endif
-
-}  // namespace
-
-namespace {
-// The fastest kernels this CPU runs.
-detail::SurfaceIsa best_isa() noexcept {
-  using detail::SurfaceIsa;
-  for (const SurfaceIsa isa : {SurfaceIsa::Avx512, SurfaceIsa::Avx2}) {
-    if (detail::surface_isa_available(isa)) return isa;
-  }
-  return SurfaceIsa::Scalar;
-}
 }  // namespace
 
 double zncc(const float* a, const float* b, int n) noexcept {
@@ -261,21 +71,6 @@ void box3(const float* in, int cols, int rows, float* out) noexcept {
 
 namespace detail {
 
-bool surface_isa_available(SurfaceIsa isa) noexcept {
-  switch (isa) {
-    case SurfaceIsa::Scalar:
-      return true;
-#if defined(ESVO_TAU_SIMD)
-    case SurfaceIsa::Avx2:
-      return __builtin_cpu_supports("avx2");
-    case SurfaceIsa::Avx512:
-      return cpu_has_avx512_tau();
-#endif
-    default:
-      return false;
-  }
-}
-
 float tau_of_age(std::int64_t dt, bool valid, double inv_decay, const float* table) noexcept {
   constexpr double kLimit = static_cast<double>(kExpRange) * kExpSteps;
   const double x = static_cast<double>(dt) * inv_decay * kExpSteps;
@@ -288,31 +83,16 @@ float tau_of_age(std::int64_t dt, bool valid, double inv_decay, const float* tab
   return value * static_cast<float>(valid & (x < kLimit));
 }
 
-void raw_tau_row(SurfaceIsa isa, const std::int64_t* t_last, std::size_t n, std::int64_t t_us, double inv_decay,
-                 const float* table, float* out) noexcept {
-  std::size_t k = 0;
-#if defined(ESVO_TAU_SIMD)
-  if (isa == SurfaceIsa::Avx512) k = raw_tau_avx512(t_last, n, t_us, inv_decay, table, out);
-#else
-  (void)isa;
-#endif
-  for (; k < n; ++k) {
+void raw_tau_row_scalar(const std::int64_t* t_last, std::size_t n, std::int64_t t_us, double inv_decay,
+                        const float* table, float* out) noexcept {
+  for (std::size_t k = 0; k < n; ++k) {
     const std::int64_t tl = std::max(t_last[2 * k], t_last[2 * k + 1]);
     out[k] = tau_of_age(std::max<std::int64_t>(t_us - tl, 0), true, inv_decay, table);
   }
 }
 
-void nearest_row(SurfaceIsa isa, const std::int32_t* index, const BilerpBlock* blocks, int n, const float* tau,
-                 std::int32_t rw, float* dst) noexcept {
-  int q = 0;
-#if defined(ESVO_TAU_SIMD)
-  if (isa == SurfaceIsa::Avx512) q = nearest_avx512(index, blocks, n, tau, rw, dst);
-#else
-  (void)isa;
-  (void)blocks;
-  (void)rw;
-#endif
-  for (; q < n; ++q) dst[q] = index[q] >= 0 ? tau[index[q]] : 0.0F;
+void nearest_row_scalar(const std::int32_t* index, int n, const float* tau, float* dst) noexcept {
+  for (int q = 0; q < n; ++q) dst[q] = index[q] >= 0 ? tau[index[q]] : 0.0F;
 }
 
 void plan_bilerp_blocks(const std::int32_t* cell, int n, std::int32_t rw, std::size_t tau_size,
@@ -345,18 +125,10 @@ void plan_bilerp_blocks(const std::int32_t* cell, int n, std::int32_t rw, std::s
   }
 }
 
-void bilerp_row(SurfaceIsa isa, const std::int32_t* cell, const BilerpBlock* blocks, const float* fx,
-                const float* fy, int n, const float* tau, std::int32_t rw, float* dst) noexcept {
-  int q = 0;
-#if defined(ESVO_TAU_SIMD)
-  if (isa == SurfaceIsa::Avx512) q = bilerp_avx512(cell, blocks, fx, fy, n, tau, rw, dst);
-  if (isa != SurfaceIsa::Scalar) q += bilerp_avx2(cell + q, fx + q, fy + q, n - q, tau, rw, dst + q);
-#else
-  (void)isa;
-  (void)blocks;
-#endif
+void bilerp_row_scalar(const std::int32_t* cell, const float* fx, const float* fy, int n, const float* tau,
+                       std::int32_t rw, float* dst) noexcept {
   const auto w = static_cast<std::size_t>(rw);
-  for (; q < n; ++q) {
+  for (int q = 0; q < n; ++q) {
     const std::int32_t c = cell[q];
     if (c < 0) {
       dst[q] = 0.0F;
@@ -515,7 +287,6 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
     return;
   }
   const auto rw = static_cast<std::size_t>(raw_width_);
-  static const detail::SurfaceIsa kIsa = best_isa();
   for (int r = lo; r <= hi;) {
     if (raw_row_stamp_[static_cast<std::size_t>(r)] == frame_) {
       ++r;
@@ -526,7 +297,7 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
     for (int q = r; q <= r_end; ++q) raw_row_stamp_[static_cast<std::size_t>(q)] = frame_;
     const std::size_t first = static_cast<std::size_t>(r) * rw;
     const std::size_t n = static_cast<std::size_t>(r_end - r + 1) * rw;
-    detail::raw_tau_row(kIsa, maps.t_last_data() + 2 * first, n, t_us, inv_decay_, exp_table_.data(),
+    detail::raw_tau_row(maps.t_last_data() + 2 * first, n, t_us, inv_decay_, exp_table_.data(),
                         raw_tau_.data() + first);
     r = r_end + 1;
   }
@@ -536,10 +307,10 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
     const detail::BilerpBlock* blocks =
         cell_blocks_.data() + static_cast<std::ptrdiff_t>(v) * blocks_per_row_ + u0 / detail::kBilerpBlock;
     if (bilinear_) {
-      detail::bilerp_row(kIsa, cell_index_.data() + j0, blocks, cell_fx_.data() + j0, cell_fy_.data() + j0,
+      detail::bilerp_row(cell_index_.data() + j0, blocks, cell_fx_.data() + j0, cell_fy_.data() + j0,
                          u_end - u0, raw_tau_.data(), static_cast<std::int32_t>(rw), dst + j0);
     } else {
-      detail::nearest_row(kIsa, raw_index_.data() + j0, blocks, u_end - u0, raw_tau_.data(),
+      detail::nearest_row(raw_index_.data() + j0, blocks, u_end - u0, raw_tau_.data(),
                           static_cast<std::int32_t>(rw), dst + j0);
     }
   }
@@ -547,9 +318,6 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
 
 // Values of the tile: box3 of tau (the 3x3 sum in box3's order, times 1/9) where the 3x3 lies inside
 // the image (0 on the image border, which no descriptor reads), else tau itself.
-// Compiled for AVX-512 CPUs too (16 pixels per vector instead of SSE's 4; the same float additions
-// per pixel in the same order: bit-identical).
-[[gnu::target_clones("arch=x86-64-v4", "default")]]
 void RectifiedTimeSurface::ensure_values(int tx, int ty) const {
   const std::size_t tile = static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
   if (value_stamp_[tile] == frame_) return;
@@ -564,23 +332,11 @@ void RectifiedTimeSurface::ensure_values(int tx, int ty) const {
   const int w = rect_size_.width_px, h = rect_size_.height_px;
   const int u_beg = std::max(1, tx * kTileW), u_end = std::min(w - 1, (tx + 1) * kTileW);
   const int v_beg = std::max(1, ty * kTileH), v_end = std::min(h - 1, (ty + 1) * kTileH);
-  for (int v = v_beg; v < v_end; ++v) {
-    const float* a = tau_.data() + static_cast<std::ptrdiff_t>(v - 1) * w - 1;
-    const float* b = a + w;
-    const float* c = b + w;
-    float* o = value_.data() + static_cast<std::ptrdiff_t>(v) * w;
-    for (int q = u_beg; q < u_end; ++q) {
-      const float sum = a[q] + a[q + 1] + a[q + 2] + b[q] + b[q + 1] + b[q + 2] + c[q] + c[q + 1] + c[q + 2];
-      o[q] = sum * (1.0F / 9.0F);
-    }
-  }
+  detail::box3_rows(tau_.data(), w, u_beg, u_end, v_beg, v_end, value_.data());
 }
 
 // Window statistics of the tile's centres (those whose 5x5 window lies inside the image): the mean
-// and the sum of squared deviations sum(x^2) - sum(x) * mean, as BlockScorer computed them.
-// Compiled for AVX-512 CPUs and the baseline (refine_lk_strided in matching.cpp: bit-identical
-// results): the sums vectorise over 8 window centres instead of 2.
-[[gnu::target_clones("arch=x86-64-v4", "default")]]
+// and the sum of squared deviations sum(x^2) - sum(x) * mean.
 void RectifiedTimeSurface::ensure_windows(int tx, int ty) const {
   const std::size_t tile = static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
   if (window_stamp_[tile] == frame_) return;
@@ -592,37 +348,8 @@ void RectifiedTimeSurface::ensure_windows(int tx, int ty) const {
   const int u_beg = std::max(kPatchRadius, tx * kTileW), u_end = std::min(w - kPatchRadius, (tx + 1) * kTileW);
   const int v_beg = std::max(kPatchRadius, ty * kTileH), v_end = std::min(h - kPatchRadius, (ty + 1) * kTileH);
   if (u_beg >= u_end || v_beg >= v_end) return;
-  const int n = u_end - u_beg;
-  // Row sums over the 5 values centred at u of rows v_beg - 2 .. v_end + 1 (a block scan's hsum).
-  for (int y = v_beg - kPatchRadius; y < v_end + kPatchRadius; ++y) {
-    const float* row = value_.data() + static_cast<std::ptrdiff_t>(y) * w + (u_beg - kPatchRadius);
-    double* hs = hsum_.data() + static_cast<std::ptrdiff_t>(y - (v_beg - kPatchRadius)) * kTileW;
-    double* hq = hsq_.data() + static_cast<std::ptrdiff_t>(y - (v_beg - kPatchRadius)) * kTileW;
-    for (int q = 0; q < n; ++q) {
-      double a = 0.0, b = 0.0;
-      for (int k = 0; k < kPatchSide; ++k) {
-        a += row[q + k];
-        b += static_cast<double>(row[q + k]) * row[q + k];
-      }
-      hs[q] = a;
-      hq[q] = b;
-    }
-  }
-  for (int v = v_beg; v < v_end; ++v) {
-    const std::ptrdiff_t r = v - v_beg;  // hsum row of the window's top row
-    double* mean = mean_.data() + static_cast<std::ptrdiff_t>(v) * w + u_beg;
-    double* sq_dev = ss_.data() + static_cast<std::ptrdiff_t>(v) * w + u_beg;
-    for (int q = 0; q < n; ++q) {
-      double a = 0.0, b = 0.0;
-      for (int k = 0; k < kPatchSide; ++k) {
-        a += hsum_[static_cast<std::size_t>((r + k) * kTileW + q)];
-        b += hsq_[static_cast<std::size_t>((r + k) * kTileW + q)];
-      }
-      const double m = a / kPatchSize;
-      mean[q] = m;
-      sq_dev[q] = b - a * m;
-    }
-  }
+  detail::window_stats(value_.data(), w, u_beg, u_end, v_beg, v_end, kTileW, hsum_.data(), hsq_.data(),
+                       mean_.data(), ss_.data());
 }
 
 SurfaceView RectifiedTimeSurface::values(const ArcStarDetector& maps, std::int64_t t_us, int u_lo, int v_lo, int u_hi,

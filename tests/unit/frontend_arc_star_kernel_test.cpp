@@ -1,6 +1,6 @@
 // The AVX-512 arc-length kernels behind ArcStarDetector::process_range() against the scalar walk
-// (arc_length_doubled), value for value, and process_range() with and without them. Skipped on a CPU
-// without AVX-512 (the scalar path is then the only one).
+// (arc_length_doubled), value for value (skipped where AVX-512 cannot run), and process_range() at each
+// level against its plain C++ twin and against process().
 #include <gtest/gtest.h>
 
 #include <array>
@@ -11,6 +11,7 @@
 #include "esvo/common/rng.hpp"
 #include "esvo/common/types.hpp"
 #include "esvo/frontend/arc_star.hpp"
+#include "support/lanes_isa.hpp"
 
 namespace esvo::frontend {
 namespace {
@@ -39,7 +40,7 @@ bool any_far(const std::int64_t* v, int n, std::int64_t t) {
 }
 
 TEST(ArcStarKernel, SmallCircleEqualsTheWalk) {
-  if (!detail::arc_star_avx512_available()) GTEST_SKIP() << "no AVX-512";
+  if (!test::isa_runnable(Isa::Avx512)) GTEST_SKIP() << "avx512 kernels cannot run on this machine";
   Rng rng(21);
   int exact = 0;
   for (int trial = 0; trial < 300'000; ++trial) {
@@ -59,7 +60,7 @@ TEST(ArcStarKernel, SmallCircleEqualsTheWalk) {
 }
 
 TEST(ArcStarKernel, LargeCircleEqualsTheWalk) {
-  if (!detail::arc_star_avx512_available()) GTEST_SKIP() << "no AVX-512";
+  if (!test::isa_runnable(Isa::Avx512)) GTEST_SKIP() << "avx512 kernels cannot run on this machine";
   Rng rng(22);
   int exact = 0;
   for (int trial = 0; trial < 300'000; ++trial) {
@@ -129,17 +130,17 @@ void expect_int32_kernel_equals_walk(std::uint64_t seed, std::int64_t max_exact,
 }
 
 TEST(ArcStarKernel, SmallCircleInt32EqualsTheWalk) {
-  if (!detail::arc_star_avx512_available()) GTEST_SKIP() << "no AVX-512";
+  if (!test::isa_runnable(Isa::Avx512)) GTEST_SKIP() << "avx512 kernels cannot run on this machine";
   expect_int32_kernel_equals_walk<kSmallCircleSize, 3>(23, kMaxExactAge32Small, detail::arc_length_small32_avx512);
 }
 
 TEST(ArcStarKernel, LargeCircleInt32EqualsTheWalk) {
-  if (!detail::arc_star_avx512_available()) GTEST_SKIP() << "no AVX-512";
+  if (!test::isa_runnable(Isa::Avx512)) GTEST_SKIP() << "avx512 kernels cannot run on this machine";
   expect_int32_kernel_equals_walk<kLargeCircleSize, 4>(24, kMaxExactAge32Large, detail::arc_length_large32_avx512);
 }
 
 TEST(ArcStarKernel, EdgesOfTheInt32AgeRange) {
-  if (!detail::arc_star_avx512_available()) GTEST_SKIP() << "no AVX-512";
+  if (!test::isa_runnable(Isa::Avx512)) GTEST_SKIP() << "avx512 kernels cannot run on this machine";
   const std::int64_t t = 5'000'000'000;
   std::array<std::int64_t, 48> w{};
   // All values at the oldest exact age (or one older, or kLongAgo), two / three newer ones. Also with
@@ -176,7 +177,7 @@ TEST(ArcStarKernel, EdgesOfTheInt32AgeRange) {
 }
 
 TEST(ArcStarKernel, EdgesOfTheExactAgeRange) {
-  if (!detail::arc_star_avx512_available()) GTEST_SKIP() << "no AVX-512";
+  if (!test::isa_runnable(Isa::Avx512)) GTEST_SKIP() << "avx512 kernels cannot run on this machine";
   const std::int64_t t = 5'000'000'000;
   std::array<std::int64_t, 48> w{};
   // All values at the oldest exact age, one newer: exact. One step older: not exact. kLongAgo: exact.
@@ -235,14 +236,16 @@ EventChunk sweep_stream(SensorSize s, std::size_t n, std::int64_t dt_max, std::u
   return c;
 }
 
+class ArcStarProcessRange : public test::IsaTest {};
+
 void expect_same_corners(const EventChunk& chunk, SensorSize s, std::int64_t kappa) {
+  // The test's level (test::IsaTest), and the plain C++ twin.
   ArcStarDetector vec(s, kappa), scalar(s, kappa);
-  scalar.use_vector_kernels(false);
-  ASSERT_FALSE(scalar.vector_kernels());
-  ASSERT_EQ(vec.vector_kernels(), detail::arc_star_avx512_available());
   std::vector<std::size_t> a, b, c;
   vec.process_range(chunk, 0, chunk.size(), [&](std::size_t i) { a.push_back(i); });
+  const Isa level = cap_isa(Isa::Scalar);
   scalar.process_range(chunk, 0, chunk.size(), [&](std::size_t i) { b.push_back(i); });
+  cap_isa(level);
   ArcStarDetector single(s, kappa);
   for (std::size_t i = 0; i < chunk.size(); ++i) {
     if (single.process(chunk.t_us[i], chunk.x[i], chunk.y[i], chunk.polarity[i] > 0)) c.push_back(i);
@@ -253,7 +256,7 @@ void expect_same_corners(const EventChunk& chunk, SensorSize s, std::int64_t kap
   EXPECT_EQ(vec.generation(), scalar.generation());
 }
 
-TEST(ArcStarKernel, ProcessRangeGivesTheCornersOfProcess) {
+TEST_P(ArcStarProcessRange, GivesTheCornersOfProcess) {
   expect_same_corners(sweep_stream({64, 48}, 60'000, 30, 3), {64, 48}, 50'000);
   // Nanosecond ticks over ~ 10 s: many circle values beyond the exact age range (the walk decides).
   expect_same_corners(sweep_stream({64, 48}, 60'000, 300'000, 4), {64, 48}, 50'000'000);
@@ -261,14 +264,13 @@ TEST(ArcStarKernel, ProcessRangeGivesTheCornersOfProcess) {
   expect_same_corners(sweep_stream({64, 48}, 60'000, 3'000, 6), {64, 48}, 50'000);
 }
 
-TEST(ArcStarKernel, OutOfRangeEventStopsAfterTheEarlierCorners) {
+TEST_P(ArcStarProcessRange, OutOfRangeEventStopsAfterTheEarlierCorners) {
   const SensorSize s{64, 48};
   EventChunk chunk = sweep_stream(s, 5'000, 30, 5);
   const std::size_t bad = 3'000;
   chunk.x[bad] = 64;
-  for (const bool vector : {true, false}) {
+  {
     ArcStarDetector d(s, 50'000);
-    d.use_vector_kernels(vector);
     std::vector<std::size_t> corners;
     EXPECT_THROW(d.process_range(chunk, 0, chunk.size(), [&](std::size_t i) { corners.push_back(i); }), DataError);
     ArcStarDetector ref(s, 50'000);
@@ -280,6 +282,8 @@ TEST(ArcStarKernel, OutOfRangeEventStopsAfterTheEarlierCorners) {
     EXPECT_EQ(d.generation(), ref.generation());
   }
 }
+
+ESVO_INSTANTIATE_ISA_TESTS(ArcStarProcessRange);
 
 }  // namespace
 }  // namespace esvo::frontend

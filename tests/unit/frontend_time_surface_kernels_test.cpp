@@ -1,5 +1,5 @@
-// The vector kernels of the time-surface memo (detail:: in time_surface.hpp) against the scalar code
-// and against the formulas written out here: bit for bit, on random data, on rectification-like cell
+// The vector kernels of the time-surface memo (detail:: in time_surface.hpp) at each level (their
+// twins at Isa::Scalar) against the formulas written out here: bit for bit, on random data, on rectification-like cell
 // tables (runs of +1, repeats, skips and row changes as a distorted camera gives them), with invalid
 // cells and row ends that are no multiple of the vector width.
 #include <gtest/gtest.h>
@@ -11,23 +11,17 @@
 
 #include "esvo/common/rng.hpp"
 #include "esvo/frontend/time_surface.hpp"
+#include "support/lanes_isa.hpp"
 
 namespace esvo::frontend {
 namespace {
 
-using detail::SurfaceIsa;
+class TimeSurfaceKernels : public test::IsaTest {};
 
 bool same_bits(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
-std::vector<SurfaceIsa> vector_isas() {
-  std::vector<SurfaceIsa> out;
-  for (const SurfaceIsa isa : {SurfaceIsa::Avx2, SurfaceIsa::Avx512}) {
-    if (detail::surface_isa_available(isa)) out.push_back(isa);
-  }
-  return out;
-}
-
-std::string name(SurfaceIsa isa) { return isa == SurfaceIsa::Avx512 ? "avx512" : isa == SurfaceIsa::Avx2 ? "avx2" : "scalar"; }
+// The level the kernels run at (the test's, see test::IsaTest).
+std::string name() { return std::string(isa_name(active_isa())); }
 
 // -------------------------------------------------------------------------------------------------
 // bilerp_row
@@ -87,14 +81,12 @@ int bilerp_mismatches(const CellRow& r, const std::vector<float>& tau, int rw, s
   for (const auto& b : blocks) ++(*planned)[b.rows];
   const std::vector<float> want = bilerp_reference(r, tau, rw);
   int mismatches = 0;
-  std::vector<SurfaceIsa> isas = vector_isas();
-  isas.push_back(SurfaceIsa::Scalar);
-  for (const SurfaceIsa isa : isas) {
+  {
     std::vector<float> got(static_cast<std::size_t>(n), -1.0F);
-    detail::bilerp_row(isa, r.cell.data(), blocks.data(), r.fx.data(), r.fy.data(), n, tau.data(), rw, got.data());
+    detail::bilerp_row(r.cell.data(), blocks.data(), r.fx.data(), r.fy.data(), n, tau.data(), rw, got.data());
     for (int q = 0; q < n; ++q) {
       if (!same_bits(got[static_cast<std::size_t>(q)], want[static_cast<std::size_t>(q)])) {
-        ADD_FAILURE() << name(isa) << " pixel " << q << " of " << n << ": " << got[static_cast<std::size_t>(q)]
+        ADD_FAILURE() << name() << " pixel " << q << " of " << n << ": " << got[static_cast<std::size_t>(q)]
                       << " vs " << want[static_cast<std::size_t>(q)];
         ++mismatches;
       }
@@ -103,7 +95,7 @@ int bilerp_mismatches(const CellRow& r, const std::vector<float>& tau, int rw, s
   return mismatches;
 }
 
-TEST(TimeSurfaceKernels, BilerpOfDistortedRowsIsBitIdentical) {
+TEST_P(TimeSurfaceKernels, BilerpOfDistortedRowsIsBitIdentical) {
   const int rw = 346, rh = 260;
   Rng rng(5);
   std::vector<float> tau = random_tau(static_cast<std::size_t>(rw) * rh + detail::kBilerpRun, rng);
@@ -123,7 +115,7 @@ TEST(TimeSurfaceKernels, BilerpOfDistortedRowsIsBitIdentical) {
   for (int rows = 0; rows <= detail::kBilerpMaxRows; ++rows) EXPECT_GT(planned[static_cast<std::size_t>(rows)], 0) << rows;
 }
 
-TEST(TimeSurfaceKernels, BilerpOfRandomAndInvalidCellsIsBitIdentical) {
+TEST_P(TimeSurfaceKernels, BilerpOfRandomAndInvalidCellsIsBitIdentical) {
   const int rw = 40, rh = 30;
   Rng rng(6);
   const std::vector<float> tau = random_tau(static_cast<std::size_t>(rw) * rh + detail::kBilerpRun, rng);
@@ -149,7 +141,7 @@ TEST(TimeSurfaceKernels, BilerpOfRandomAndInvalidCellsIsBitIdentical) {
   EXPECT_GT(planned[0], 0);
 }
 
-TEST(TimeSurfaceKernels, BilerpBlocksAtTheEndOfTheRawImage) {
+TEST_P(TimeSurfaceKernels, BilerpBlocksAtTheEndOfTheRawImage) {
   // Cells on the last raw rows: planned only if their runs of kBilerpRun values fit into tau; the
   // kernels never read past it (tau exactly as long as the cells need without padding, then padded).
   const int rw = 64, rh = 8;
@@ -172,7 +164,7 @@ TEST(TimeSurfaceKernels, BilerpBlocksAtTheEndOfTheRawImage) {
   }
 }
 
-TEST(TimeSurfaceKernels, BilerpPlanDescribesTheCells) {
+TEST_P(TimeSurfaceKernels, BilerpPlanDescribesTheCells) {
   const int rw = 346, rh = 260;
   const CellRow r = distorted_row(346, rw, rh, 10.0, 0.9, 12.0, 0.01, 3e-4);
   const int n = static_cast<int>(r.cell.size());
@@ -218,16 +210,14 @@ int nearest_mismatches(const std::vector<std::int32_t>& index, const std::vector
   detail::plan_bilerp_blocks(index.data(), n, rw, tau.size(), blocks.data());
   for (const auto& b : blocks) ++(*planned)[b.rows];
   int mismatches = 0;
-  std::vector<SurfaceIsa> isas = vector_isas();
-  isas.push_back(SurfaceIsa::Scalar);
-  for (const SurfaceIsa isa : isas) {
+  {
     std::vector<float> got(static_cast<std::size_t>(n), -1.0F);
-    detail::nearest_row(isa, index.data(), blocks.data(), n, tau.data(), rw, got.data());
+    detail::nearest_row(index.data(), blocks.data(), n, tau.data(), rw, got.data());
     for (int q = 0; q < n; ++q) {
       const std::int32_t i = index[static_cast<std::size_t>(q)];
       const float want = i >= 0 ? tau[static_cast<std::size_t>(i)] : 0.0F;
       if (!same_bits(got[static_cast<std::size_t>(q)], want)) {
-        ADD_FAILURE() << name(isa) << " pixel " << q << " of " << n;
+        ADD_FAILURE() << name() << " pixel " << q << " of " << n;
         ++mismatches;
       }
     }
@@ -235,7 +225,7 @@ int nearest_mismatches(const std::vector<std::int32_t>& index, const std::vector
   return mismatches;
 }
 
-TEST(TimeSurfaceKernels, NearestOfDistortedRowsIsBitIdentical) {
+TEST_P(TimeSurfaceKernels, NearestOfDistortedRowsIsBitIdentical) {
   const int rw = 640, rh = 480;
   Rng rng(10);
   const std::vector<float> tau = random_tau(static_cast<std::size_t>(rw) * rh + detail::kBilerpRun, rng);
@@ -253,7 +243,7 @@ TEST(TimeSurfaceKernels, NearestOfDistortedRowsIsBitIdentical) {
   for (int rows = 0; rows <= detail::kBilerpMaxRows; ++rows) EXPECT_GT(planned[static_cast<std::size_t>(rows)], 0) << rows;
 }
 
-TEST(TimeSurfaceKernels, NearestAtTheEndOfTheRawImage) {
+TEST_P(TimeSurfaceKernels, NearestAtTheEndOfTheRawImage) {
   // The last raw pixels (last row, last column): no read past tau with or without padding.
   const int rw = 64, rh = 8;
   Rng rng(11);
@@ -298,7 +288,7 @@ std::vector<std::int64_t> ages_for(std::int64_t decay_us, Rng& rng, int n) {
   return ages;
 }
 
-TEST(TimeSurfaceKernels, RawTauAtTheTableEdgesIsBitIdentical) {
+TEST_P(TimeSurfaceKernels, RawTauAtTheTableEdgesIsBitIdentical) {
   Rng rng(8);
   const std::vector<float> table = random_table(rng);
   const std::int64_t t_us = 1'000'000'000;
@@ -312,21 +302,19 @@ TEST(TimeSurfaceKernels, RawTauAtTheTableEdgesIsBitIdentical) {
       t_last.push_back(t_us - age);
     }
     for (const std::size_t n : {ages.size(), std::size_t{5}, std::size_t{0}}) {
-      std::vector<SurfaceIsa> isas = vector_isas();
-      isas.push_back(SurfaceIsa::Scalar);
-      for (const SurfaceIsa isa : isas) {
+      {
         std::vector<float> got(n + 1, -1.0F);
-        detail::raw_tau_row(isa, t_last.data(), n, t_us, inv_decay, table.data(), got.data());
+        detail::raw_tau_row(t_last.data(), n, t_us, inv_decay, table.data(), got.data());
         int mismatches = 0;
         for (std::size_t k = 0; k < n; ++k) mismatches += same_bits(got[k], tau_reference(ages[k], inv_decay, table)) ? 0 : 1;
-        EXPECT_EQ(mismatches, 0) << name(isa) << " decay " << decay_us << " n " << n;
+        EXPECT_EQ(mismatches, 0) << name() << " decay " << decay_us << " n " << n;
         EXPECT_EQ(got[n], -1.0F) << "wrote past n";
       }
     }
   }
 }
 
-TEST(TimeSurfaceKernels, RawTauIsBitIdentical) {
+TEST_P(TimeSurfaceKernels, RawTauIsBitIdentical) {
   Rng rng(9);
   const std::vector<float> table = random_table(rng);
   const std::int64_t decay_us = 60'000, t_us = 5'000'000'000;
@@ -348,16 +336,16 @@ TEST(TimeSurfaceKernels, RawTauIsBitIdentical) {
   t_last.push_back(-(std::int64_t{1} << 60));
   want_age.push_back(t_us + (std::int64_t{1} << 60));
   const std::size_t n = want_age.size();
-  std::vector<SurfaceIsa> isas = vector_isas();
-  isas.push_back(SurfaceIsa::Scalar);
-  for (const SurfaceIsa isa : isas) {
+  {
     std::vector<float> got(n, -1.0F);
-    detail::raw_tau_row(isa, t_last.data(), n, t_us, inv_decay, table.data(), got.data());
+    detail::raw_tau_row(t_last.data(), n, t_us, inv_decay, table.data(), got.data());
     int mismatches = 0;
     for (std::size_t k = 0; k < n; ++k) mismatches += same_bits(got[k], tau_reference(want_age[k], inv_decay, table)) ? 0 : 1;
-    EXPECT_EQ(mismatches, 0) << name(isa);
+    EXPECT_EQ(mismatches, 0) << name();
   }
 }
+
+ESVO_INSTANTIATE_ISA_TESTS(TimeSurfaceKernels);
 
 }  // namespace
 }  // namespace esvo::frontend

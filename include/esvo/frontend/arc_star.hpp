@@ -160,8 +160,8 @@ class ArcStarDetector {
 
   // Processes events [begin, end) of `chunk` in order and calls on_corner(i) for every corner, in
   // order. Same result as process() on each event; faster: the map lines of the event
-  // `kPrefetchDistance` ahead are prefetched (the maps are much larger than the caches), and on a CPU
-  // with AVX-512 the arc lengths come from a branch-free vector kernel (arc_star.cpp; exactly the
+  // `kPrefetchDistance` ahead are prefetched (the maps are much larger than the caches), and at
+  // Isa::Avx512 the arc lengths come from a branch-free vector kernel (kernels/; exactly the
   // same sizes as arc_length_doubled(), tested). Events are processed in blocks of kCornerBlock;
   // on_corner is called after each block, before the next one is processed.
   template <class OnCorner>
@@ -177,10 +177,6 @@ class ArcStarDetector {
     }
   }
   static constexpr std::size_t kCornerBlock = 512;
-  // Whether process_range() uses the vector kernels (default: if the CPU has AVX-512F/DQ/VL/BW).
-  // Setting true on a CPU without them is ignored. The result never depends on it (tests compare).
-  void use_vector_kernels(bool on) noexcept;
-  [[nodiscard]] bool vector_kernels() const noexcept { return vector_; }
   static constexpr std::size_t kPrefetchDistance = 8;
   static constexpr std::size_t kUpdatePrefetchDistance = 32;
 
@@ -306,18 +302,16 @@ class ArcStarDetector {
   std::array<std::vector<std::int64_t>, 2> t_ref_;   // [polarity][pixel]
   std::array<std::ptrdiff_t, kSmallCircleSize> small_delta_{};
   std::array<std::ptrdiff_t, kLargeCircleSize> large_delta_{};
-  bool vector_ = false;
 };
 
 namespace detail {
-// The vector kernels behind process_range() (tests compare them with arc_length_doubled()).
-// Whether this CPU runs them (AVX-512F/DQ/VL/BW).
-[[nodiscard]] bool arc_star_avx512_available() noexcept;
+// The vector kernels behind process_range() at Isa::Avx512 (kernels/arc_star_avx512.cpp; tests compare
+// them with arc_length_doubled()).
 // The arc length on the small circle (16 values in circle order, m = 3) / the large circle (20 values
 // in circle order, m = 4) of an event at time t. Returns -1 instead when the kernel cannot be exact:
 // a value that is not kLongAgo and lies more than 2^31 - 2 ticks before t (or after it); the caller
 // then uses arc_length_doubled().
-// Only callable if arc_star_avx512_available().
+// Only callable if isa_supported(Isa::Avx512).
 [[nodiscard]] int arc_length_small_avx512(const std::int64_t* v, std::int64_t t) noexcept;
 [[nodiscard]] int arc_length_large_avx512(const std::int64_t* w, std::int64_t t) noexcept;
 // The same on 16 x int32 lanes (tried first): -1 also for a value that is not kLongAgo and lies more

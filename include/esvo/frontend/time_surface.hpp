@@ -48,10 +48,8 @@ void box3(const float* in, int cols, int rows, float* out) noexcept;
 inline constexpr double kFlatWindowSs = 1e-8 * kPatchSize;
 
 namespace detail {
-// The vector kernels behind RectifiedTimeSurface's memo (tests compare them with the scalar code).
-enum class SurfaceIsa { Scalar, Avx2, Avx512 };
-// Whether this CPU runs `isa` (Scalar: always; Avx512: AVX-512F/DQ/VL with AVX2).
-[[nodiscard]] bool surface_isa_available(SurfaceIsa isa) noexcept;
+// The row loops behind RectifiedTimeSurface's memo: each X_row runs the kernels of active_isa()
+// (kernels/time_surface_rows.cpp) and X_row_scalar, its plain C++ twin, for the rest; the same bits.
 
 // tau from the table of exp(-k / kExpSteps), k in [0, kExpTableSize), with linear interpolation:
 // tau_of_age(dt) for an age dt >= 0 (branch-free; 0 beyond kExpRange decay constants or unless valid).
@@ -60,9 +58,11 @@ inline constexpr int kExpSteps = 256;
 inline constexpr std::size_t kExpTableSize = static_cast<std::size_t>(kExpRange) * kExpSteps + 2;
 [[nodiscard]] float tau_of_age(std::int64_t dt, bool valid, double inv_decay, const float* table) noexcept;
 // out[k] = tau_of_age(max(t_us - max(t_last[2k], t_last[2k + 1]), 0), true) for k in [0, n) (t_last as
-// ArcStarDetector::t_last_data(); |t_us|, |t_last| < 2^61). Every ISA gives the same bits.
-void raw_tau_row(SurfaceIsa isa, const std::int64_t* t_last, std::size_t n, std::int64_t t_us, double inv_decay,
-                 const float* table, float* out) noexcept;
+// ArcStarDetector::t_last_data(); |t_us|, |t_last| < 2^61).
+void raw_tau_row(const std::int64_t* t_last, std::size_t n, std::int64_t t_us, double inv_decay, const float* table,
+                 float* out) noexcept;
+void raw_tau_row_scalar(const std::int64_t* t_last, std::size_t n, std::int64_t t_us, double inv_decay,
+                        const float* table, float* out) noexcept;
 
 inline constexpr int kBilerpBlock = 16;     // rect pixels per block of bilerp_row()'s AVX-512 path
 inline constexpr int kBilerpMaxRows = 4;    // raw rows of top-left corners a block may span
@@ -81,14 +81,17 @@ struct BilerpBlock {
 void plan_bilerp_blocks(const std::int32_t* cell, int n, std::int32_t rw, std::size_t tau_size,
                         BilerpBlock* out) noexcept;
 // dst[q] = the bilinear interpolation at (fx[q], fy[q]) of tau[c], tau[c + 1], tau[c + rw], tau[c + rw + 1],
-// c = cell[q] (0 where c < 0), for q in [0, n). `blocks` (used by Avx512): plan_bilerp_blocks() of the
-// same cells, rw and tau. Every ISA gives the same bits.
-void bilerp_row(SurfaceIsa isa, const std::int32_t* cell, const BilerpBlock* blocks, const float* fx,
-                const float* fy, int n, const float* tau, std::int32_t rw, float* dst) noexcept;
+// c = cell[q] (0 where c < 0), for q in [0, n). `blocks` (used at Isa::Avx512): plan_bilerp_blocks() of
+// the same cells, rw and tau.
+void bilerp_row(const std::int32_t* cell, const BilerpBlock* blocks, const float* fx, const float* fy, int n,
+                const float* tau, std::int32_t rw, float* dst) noexcept;
+void bilerp_row_scalar(const std::int32_t* cell, const float* fx, const float* fy, int n, const float* tau,
+                       std::int32_t rw, float* dst) noexcept;
 // dst[q] = tau[index[q]] (0 where index[q] < 0) for q in [0, n) (nearest sampling); `blocks`: as for
 // bilerp_row(), planned from the same indices (conservatively: a planned block may read one run more).
-void nearest_row(SurfaceIsa isa, const std::int32_t* index, const BilerpBlock* blocks, int n, const float* tau,
-                 std::int32_t rw, float* dst) noexcept;
+void nearest_row(const std::int32_t* index, const BilerpBlock* blocks, int n, const float* tau, std::int32_t rw,
+                 float* dst) noexcept;
+void nearest_row_scalar(const std::int32_t* index, int n, const float* tau, float* dst) noexcept;
 }  // namespace detail
 
 // One frame's memoised surface of one camera, in absolute rectified pixels (index v * stride + u).
