@@ -226,13 +226,57 @@ TEST(DenseRowStride, FindsTheKnownDisparityOnASmoothSurface) {
   EXPECT_EQ(matched, 3 * 2 * 4);
 }
 
+// lk_max_iterations bounds the Gauss-Newton steps of the sub-pixel refinement: on a fractional
+// disparity one step stops short of where the default number of steps converges.
+TEST(DenseRowStride, LkMaxIterationsBoundsTheRefinement) {
+  const SensorSize s{120, 60};
+  ArcStarDetector left(s, 50'000), right(s, 50'000);
+  const double disparity = 9.35;
+  auto bumps = [](double x, double y) {
+    const double i = std::floor(x / SmoothImage::kSpacing + 0.5), j = std::floor(y / SmoothImage::kSpacing + 0.5);
+    const double dx = x - i * SmoothImage::kSpacing, dy = y - j * SmoothImage::kSpacing;
+    return std::int64_t{5'000} + std::lround(25'000.0 * std::exp(-(dx * dx + dy * dy) / (2.0 * 3.5 * 3.5)));
+  };
+  paint(left, [&](int x, int y) { return bumps(x, y); });
+  paint(right, [&](int x, int y) { return bumps(x + disparity, y); });
+  const TimeSurfaceConfig tcfg;
+  const RectificationLut lut = identity_lut(s);
+  RectifiedTimeSurface ls(lut, s, tcfg), rs(lut, s, tcfg);
+  DenseRowScratch scratch;
+  const DisparityRange range{2.0, 19.0};
+  int shorter = 0, features = 0;
+  for (int v = 20; v <= 40; v += SmoothImage::kSpacing) {
+    for (int u = 40; u <= 100; u += SmoothImage::kSpacing) {
+      FeaturePoint f;
+      f.pos = Vec2(u, v);
+      f.uc = u;
+      f.vc = v;
+      ASSERT_TRUE(ls.descriptor(left, 40'100, u, v, &f.desc));
+      auto disparity_with = [&](int iterations) {
+        StereoMatchConfig cfg;
+        cfg.subpixel_method = SubpixelMethod::Lk;
+        cfg.lk_max_iterations = iterations;
+        const auto m = match_dense_row(f, 0, rs, right, 40'100, range, cfg, &scratch);
+        return m ? m->disparity_px() : std::numeric_limits<double>::quiet_NaN();
+      };
+      const double one = disparity_with(1), converged = disparity_with(kLkMaxIterations);
+      ASSERT_TRUE(std::isfinite(one) && std::isfinite(converged)) << u << "," << v;
+      ++features;
+      EXPECT_NEAR(converged, disparity, 0.05) << u << "," << v;
+      EXPECT_LE(std::abs(converged - disparity), std::abs(one - disparity) + 1e-9) << u << "," << v;
+      shorter += one != converged ? 1 : 0;
+    }
+  }
+  EXPECT_EQ(features, 2 * 4);
+  EXPECT_GT(shorter, features / 2);
+}
+
 TEST(StrideConfig, DefaultsAreExactAndOutOfRangeValuesAreConfigErrors) {
   EXPECT_EQ(TemporalMatchConfig{}.search_stride, 1);
   EXPECT_EQ(StereoMatchConfig{}.search_stride, 1);
   EXPECT_EQ(config::parse_struct<TemporalMatchConfig>(config::Json::parse(R"({"search_stride": 3})"), "t.json")
                 .search_stride,
             3);
-  EXPECT_EQ(StereoMatchConfig{}.lk_max_iterations, kLkMaxIterations);
   for (const char* bad : {R"({"lk_max_iterations": 0})", R"({"lk_max_iterations": 51})"}) {
     EXPECT_THROW((void)config::parse_struct<StereoMatchConfig>(config::Json::parse(bad), "s.json"), ConfigError)
         << bad;
