@@ -8,9 +8,8 @@
 
 namespace esvo::estimation {
 
-// Eigen 3.4's ldlt_inplace<Lower>::unblocked and LDLT::solve on a 3×3, step by step (a unit lower L
-// and D in m's lower triangle and diagonal; triangular_solve_matrix with one panel for the two
-// substitutions). Products are commutative in IEEE arithmetic, sums are kept in Eigen's order.
+// The pivoted LDLᵀ on a 3×3, step by step (a unit lower L and D in m's lower triangle and diagonal),
+// then the two substitutions per column of the identity.
 bool ldlt_inverse3(const Mat3& A, Mat3* inverse) noexcept {
   double m[3][3];
   for (int r = 0; r < 3; ++r) {
@@ -18,7 +17,7 @@ bool ldlt_inverse3(const Mat3& A, Mat3* inverse) noexcept {
   }
   int perm[3];
   for (int k = 0; k < 3; ++k) {
-    // Largest remaining diagonal entry (Eigen's maxCoeff: the first one on ties).
+    // Largest remaining diagonal entry (the first one on ties).
     int p = k;
     double biggest = std::abs(m[k][k]);
     for (int j = k + 1; j < 3; ++j) {

@@ -1,8 +1,9 @@
-// Estimation: the RANSAC hypotheses solved in vector lanes are bit-identical to solve_pose on each
-// 3-point sample (status, pose, cost, iterations), for the dispatched kernel and the baseline build,
-// over converging, stalling, iteration-capped and failing samples.
+// Estimation: the RANSAC hypotheses solved in vector lanes are bit-identical to their plain C++ twin
+// (solve_pose3_scalar: status, pose, cost, iterations) at every level, over converging, stalling,
+// iteration-capped and failing samples; the twin agrees with solve_pose to rounding.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <map>
 #include <vector>
@@ -28,25 +29,37 @@ bool same_bits(const SolverResult& a, const SolverResult& b) {
 
 using Sample = std::array<const StereoPoint*, 3>;
 
-// Every batch size 1..8 of consecutive samples, both kernels, against solve_pose sample by sample.
+// The twin against solve_pose (the solver it stands for): the same outcome, the same cost to rounding.
+void expect_like_solve_pose(const Sample& sample, const SolverResult& twin, const RectifiedStereoCamera& camera,
+                            const SE3& prior, int max_iterations, double step) {
+  const std::array<StereoPoint, 3> pts{*sample[0], *sample[1], *sample[2]};
+  const SolverResult expected = solve_pose(pts, camera, prior, max_iterations, step, 0);
+  ASSERT_EQ(twin.status, expected.status);
+  if (std::isfinite(expected.cost)) {
+    ASSERT_NEAR(twin.cost, expected.cost, 1e-9 * (1.0 + expected.cost));
+  }
+}
+
+// Every batch size 1..11 of consecutive samples through the kernel at the test's level, against the
+// twin sample by sample, bit for bit.
 void expect_lanes_match_one(const std::vector<Sample>& samples, const RectifiedStereoCamera& camera, const SE3& prior,
                         int max_iterations, double step, std::map<SolverStatus, int>* statuses) {
+  std::vector<SolverResult> twin(samples.size());
+  solve_pose3_scalar(samples, camera, prior, max_iterations, step, twin.data());
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    expect_like_solve_pose(samples[k], twin[k], camera, prior, max_iterations, step);
+    ++(*statuses)[twin[k].status];
+  }
   std::size_t begin = 0;
   std::size_t width = 1;
   while (begin < samples.size()) {
     const std::size_t count = std::min(width, samples.size() - begin);
     const std::span<const Sample> batch(samples.data() + begin, count);
     SolverResult lanes[kHypothesisLanes + 3];
-    SolverResult base[kHypothesisLanes + 3];
     solve_pose3_lanes(batch, camera, prior, max_iterations, step, lanes);
-    solve_pose3_lanes_baseline(batch, camera, prior, max_iterations, step, base);
     for (std::size_t k = 0; k < count; ++k) {
-      const std::array<StereoPoint, 3> pts{*batch[k][0], *batch[k][1], *batch[k][2]};
-      const SolverResult expected = solve_pose(pts, camera, prior, max_iterations, step, 0);
-      ASSERT_TRUE(same_bits(lanes[k], expected)) << "sample " << begin + k << " status " << int(expected.status)
-                                                 << " vs " << int(lanes[k].status);
-      ASSERT_TRUE(same_bits(base[k], expected)) << "sample " << begin + k;
-      ++(*statuses)[expected.status];
+      ASSERT_TRUE(same_bits(lanes[k], twin[begin + k])) << "sample " << begin + k << " status "
+                                                        << int(twin[begin + k].status) << " vs " << int(lanes[k].status);
     }
     begin += count;
     width = width % (kHypothesisLanes + 3) + 1;  // 1 .. 11: fewer and more samples than lanes
@@ -54,14 +67,7 @@ void expect_lanes_match_one(const std::vector<Sample>& samples, const RectifiedS
   // All samples through the lanes at once.
   std::vector<SolverResult> all(samples.size());
   solve_pose3_lanes(samples, camera, prior, max_iterations, step, all.data());
-  std::vector<SolverResult> all_base(samples.size());
-  solve_pose3_lanes_baseline(samples, camera, prior, max_iterations, step, all_base.data());
-  for (std::size_t k = 0; k < samples.size(); ++k) {
-    const std::array<StereoPoint, 3> pts{*samples[k][0], *samples[k][1], *samples[k][2]};
-    const SolverResult expected = solve_pose(pts, camera, prior, max_iterations, step, 0);
-    ASSERT_TRUE(same_bits(all[k], expected)) << "sample " << k;
-    ASSERT_TRUE(same_bits(all_base[k], expected)) << "sample " << k;
-  }
+  for (std::size_t k = 0; k < samples.size(); ++k) ASSERT_TRUE(same_bits(all[k], twin[k])) << "sample " << k;
 }
 
 void expect_lanes_match(const std::vector<Sample>& samples, const RectifiedStereoCamera& camera, const SE3& prior,

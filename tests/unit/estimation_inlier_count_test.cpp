@@ -1,8 +1,9 @@
-// Estimation: the vectorised RANSAC inlier count (and inlier collection) agrees with the scalar stereo_residual + is_inlier
-// decisions bit for bit (dispatched kernel and baseline build), including points exactly at the
-// threshold, unprojectable and non-finite points, and the early-exit contract.
+// Estimation: the vectorised RANSAC inlier count (and inlier collection) agrees with its plain C++ twin
+// bit for bit at every level, including points exactly at the threshold, unprojectable and non-finite
+// points, and the early-exit contract; the twin agrees with stereo_residual + is_inlier.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -42,41 +43,41 @@ std::vector<StereoPoint> random_points(Rng& rng, std::size_t n, const SE3& T) {
   return pts;
 }
 
-std::uint32_t exact_count(const std::vector<StereoPoint>& pts, const Mat3& R, const Vec3& t, double thr_sq) {
-  std::uint32_t count = 0;
+// The twin's decision for every point (collect_inliers_scalar), checked against its definition:
+// stereo_residual + is_inlier, away from the threshold (the two orders of R X + t may differ there).
+std::vector<std::uint32_t> twin_inliers(const StereoPointsSoA& soa, const std::vector<StereoPoint>& pts,
+                                        const Mat3& R, const Vec3& t, double thr_sq) {
+  std::vector<std::uint32_t> indices{5};
+  collect_inliers_scalar(soa, kCamera, R, t, thr_sq, &indices);
+  std::vector<std::uint32_t> near, far;
   Vec4 r;
-  for (const StereoPoint& p : pts) count += (stereo_residual(kCamera, R, t, p, &r) && is_inlier(r, thr_sq)) ? 1 : 0;
-  return count;
+  for (std::uint32_t i = 0; i < pts.size(); ++i) {
+    if (stereo_residual(kCamera, R, t, pts[i], &r) && is_inlier(r, thr_sq * (1.0 - 1e-9))) near.push_back(i);
+    if (stereo_residual(kCamera, R, t, pts[i], &r) && is_inlier(r, thr_sq * (1.0 + 1e-9))) far.push_back(i);
+  }
+  EXPECT_TRUE(std::includes(indices.begin(), indices.end(), near.begin(), near.end()));
+  EXPECT_TRUE(std::includes(far.begin(), far.end(), indices.begin(), indices.end()));
+  return indices;
 }
 
-// Every kernel against the exact count, for every must_beat: exact when above must_beat, else <= it.
+// The kernels at the test's level against the twins: the same indices, and for every must_beat the
+// same count (exact when above must_beat, else <= it).
 void expect_agree_one(const std::vector<StereoPoint>& pts, const Mat3& R, const Vec3& t, double thr_sq) {
   StereoPointsSoA soa;
   soa.assign(pts);
-  const std::uint32_t exact = exact_count(pts, R, t, thr_sq);
+  const std::vector<std::uint32_t> expected_indices = twin_inliers(soa, pts, R, t, thr_sq);
+  const auto exact = static_cast<std::uint32_t>(expected_indices.size());
   const auto n = static_cast<std::uint32_t>(pts.size());
-  std::vector<std::uint32_t> expected_indices;
-  Vec4 r;
-  for (std::uint32_t i = 0; i < n; ++i) {
-    if (stereo_residual(kCamera, R, t, pts[i], &r) && is_inlier(r, thr_sq)) expected_indices.push_back(i);
-  }
   std::vector<std::uint32_t> indices{99};  // collect_inliers clears it first
   collect_inliers(soa, kCamera, R, t, thr_sq, &indices);
   EXPECT_EQ(indices, expected_indices);
-  indices = {7, 7};
-  collect_inliers_baseline(soa, kCamera, R, t, thr_sq, &indices);
-  EXPECT_EQ(indices, expected_indices);
   for (std::uint32_t must_beat = 0; must_beat <= n + 1; ++must_beat) {
-    const std::uint32_t got[3] = {count_inliers(soa, kCamera, R, t, thr_sq, must_beat),
-                                  count_inliers_baseline(soa, kCamera, R, t, thr_sq, must_beat),
-                                  count_inliers_scalar(pts, kCamera, R, t, thr_sq, must_beat)};
-    for (int k = 0; k < 3; ++k) {
-      const std::uint32_t g = got[k];
-      if (exact > must_beat || must_beat == 0) {
-        EXPECT_EQ(g, exact) << "kernel " << k << " n " << n << " must_beat " << must_beat;
-      } else {
-        EXPECT_LE(g, must_beat) << "n " << n << " must_beat " << must_beat;
-      }
+    const std::uint32_t got = count_inliers(soa, kCamera, R, t, thr_sq, must_beat);
+    EXPECT_EQ(got, count_inliers_scalar(soa, kCamera, R, t, thr_sq, must_beat)) << "must_beat " << must_beat;
+    if (exact > must_beat || must_beat == 0) {
+      EXPECT_EQ(got, exact) << "n " << n << " must_beat " << must_beat;
+    } else {
+      EXPECT_LE(got, must_beat) << "n " << n << " must_beat " << must_beat;
     }
   }
 }
@@ -96,8 +97,22 @@ TEST_P(InlierCount, AgreesWithScalarOnRandomProblems) {
   }
 }
 
+// The larger of a point's two squared errors, computed as count_inliers_scalar does.
+double twin_worst_error(const StereoPoint& s, const Mat3& R, const Vec3& t) {
+  const Vec3& X = s.X_prev;
+  const double px = ((R(0, 0) * X(0) + R(0, 1) * X(1)) + R(0, 2) * X(2)) + t(0);
+  const double py = ((R(1, 0) * X(0) + R(1, 1) * X(1)) + R(1, 2) * X(2)) + t(1);
+  const double pz = (R(2, 0) * X(0) + (R(2, 1) * X(1) + R(2, 2) * X(2))) + t(2);
+  const double inv_z = 1.0 / pz;
+  const double e0 = s.obs_cur(0) - (kCamera.f * (px * inv_z) + kCamera.cx);
+  const double e1 = s.obs_cur(1) - (kCamera.f * (py * inv_z) + kCamera.cy);
+  const double e2 = s.obs_cur(2) - (kCamera.f * ((px - kCamera.baseline_m) * inv_z) + kCamera.cx);
+  const double e3 = s.obs_cur(3) - (kCamera.f * (py * inv_z) + kCamera.cy);
+  return std::max(e0 * e0 + e1 * e1, e2 * e2 + e3 * e3);
+}
+
 // Thresholds set to a point's own squared error (not an inlier: strict <) and the next double up
-// (an inlier): any lane operation done differently from the scalar code flips one of these.
+// (an inlier): any lane operation done differently from the twin flips one of these.
 TEST_P(InlierCount, DecidesPointsExactlyAtTheThreshold) {
   Rng rng(11);
   int flips = 0;
@@ -106,14 +121,12 @@ TEST_P(InlierCount, DecidesPointsExactlyAtTheThreshold) {
     const std::vector<StereoPoint> pts = random_points(rng, 29, T);
     const Mat3 R = T.rotation_matrix();
     const Vec3& t = T.translation();
+    StereoPointsSoA soa;
+    soa.assign(pts);
     for (const StereoPoint& p : pts) {
-      Vec4 r;
-      ASSERT_TRUE(stereo_residual(kCamera, R, t, p, &r));
-      const double el = r(0) * r(0) + r(1) * r(1);
-      const double er = r(2) * r(2) + r(3) * r(3);
-      const double worst = std::max(el, er);
-      const std::uint32_t at = exact_count(pts, R, t, worst);
-      const std::uint32_t above = exact_count(pts, R, t, std::nextafter(worst, 1e300));
+      const double worst = twin_worst_error(p, R, t);
+      const std::uint32_t at = count_inliers_scalar(soa, kCamera, R, t, worst, 0);
+      const std::uint32_t above = count_inliers_scalar(soa, kCamera, R, t, std::nextafter(worst, 1e300), 0);
       flips += above > at ? 1 : 0;
       expect_agree(pts, R, t, worst);
       expect_agree(pts, R, t, std::nextafter(worst, 1e300));

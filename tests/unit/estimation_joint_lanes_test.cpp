@@ -1,9 +1,10 @@
-// Estimation: the joint refinement's reduced system computed in vector lanes (joint_lanes.hpp) is
-// bit-identical to the Eigen formulation it replaced (kept here as the reference), for the
-// dispatched kernel and the baseline build, and so are the back-substituted point steps.
+// Estimation: the joint refinement's reduced system computed in vector lanes (joint_lanes.hpp), and the
+// back-substituted point steps, are bit-identical to their plain C++ twins at every level; the twins
+// equal the Eigen formulation written out here to rounding.
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
+#include <cmath>
 #include <cstring>
 #include <vector>
 
@@ -95,41 +96,49 @@ bool same_bits(const A& a, const A& b) {
   return std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
 }
 
+bool close(const double* a, const double* b, int n) {
+  for (int k = 0; k < n; ++k) {
+    if (!(std::abs(a[k] - b[k]) <= 1e-9 * (1.0 + std::abs(b[k])))) return false;
+  }
+  return true;
+}
+
+// The kernels at the test's level against the twins, bit for bit; the twins against the Eigen
+// formulation above (the maths they stand for), to rounding.
 void expect_same_one(std::span<const StereoPoint> pts, const std::vector<Vec3>& X, const RectifiedStereoCamera& camera,
                  const SE3& T, Rng& rng) {
   const Mat3 R = T.rotation_matrix();
   const Vec3& t = T.translation();
   RefBlocks ref_ws;
-  Mat6 S_ref;
-  Vec6 g_ref;
+  Mat6 S_ref, S_twin, S;
+  Vec6 g_ref, g_twin, g;
   const bool ref_ok = ref_reduced(pts, X, camera, R, t, &ref_ws, &S_ref, &g_ref);
-  for (int kernel = 0; kernel < 2; ++kernel) {
-    JointBlocks blocks;
-    Mat6 S;
-    Vec6 g;
-    const bool ok = kernel == 0 ? joint_reduced_system(pts, X, camera, R, t, &blocks, &S, &g)
-                                : joint_reduced_system_baseline(pts, X, camera, R, t, &blocks, &S, &g);
-    ASSERT_EQ(ok, ref_ok) << "kernel " << kernel;
-    if (!ok) continue;
-    for (int r = 0; r < 6; ++r) {
-      for (int c = r; c < 6; ++c) {
-        ASSERT_EQ(std::memcmp(&S(r, c), &S_ref(r, c), sizeof(double)), 0) << "S(" << r << "," << c << ") kernel " << kernel;
-        ASSERT_EQ(S(c, r) == 0.0 || r == c, true);  // the strictly lower part is left zero
-      }
+  JointBlocks blocks, blocks_twin;
+  const bool twin_ok = joint_reduced_system_scalar(pts, X, camera, R, t, &blocks_twin, &S_twin, &g_twin);
+  const bool ok = joint_reduced_system(pts, X, camera, R, t, &blocks, &S, &g);
+  ASSERT_EQ(ok, twin_ok);
+  ASSERT_EQ(twin_ok, ref_ok);
+  if (!ok) return;
+  for (int r = 0; r < 6; ++r) {
+    for (int c = r; c < 6; ++c) {
+      ASSERT_EQ(std::memcmp(&S(r, c), &S_twin(r, c), sizeof(double)), 0) << "S(" << r << "," << c << ")";
+      ASSERT_EQ(S(c, r) == 0.0 || r == c, true);  // the strictly lower part is left zero
+      ASSERT_TRUE(close(&S_twin(r, c), &S_ref(r, c), 1)) << "S(" << r << "," << c << ")";
     }
-    ASSERT_TRUE(same_bits(g, g_ref)) << "kernel " << kernel;
-    Vec6 delta;
-    for (int k = 0; k < 6; ++k) delta(k) = 1e-3 * rng.uniform(-1.0, 1.0);
-    std::vector<Vec3> dX, dX_base;
-    joint_back_substitute(blocks, delta, &dX);
-    joint_back_substitute_baseline(blocks, delta, &dX_base);
-    ASSERT_EQ(dX.size(), pts.size());
-    ASSERT_EQ(dX_base.size(), pts.size());
-    for (std::size_t i = 0; i < pts.size(); ++i) {
-      const Vec3 expected = ref_ws.HXX_inv[i] * (ref_ws.bX[i] - ref_ws.HpX[i].transpose() * delta);
-      ASSERT_TRUE(same_bits(dX[i], expected)) << "point " << i << " kernel " << kernel;
-      ASSERT_TRUE(same_bits(dX_base[i], expected)) << "point " << i << " kernel " << kernel;
-    }
+  }
+  ASSERT_TRUE(same_bits(g, g_twin));
+  ASSERT_TRUE(close(g_twin.data(), g_ref.data(), 6));
+  Vec6 delta;
+  for (int k = 0; k < 6; ++k) delta(k) = 1e-3 * rng.uniform(-1.0, 1.0);
+  std::vector<Vec3> dX, dX_twin;
+  joint_back_substitute(blocks, delta, &dX);
+  joint_back_substitute_scalar(blocks_twin, delta, &dX_twin);
+  ASSERT_EQ(dX.size(), pts.size());
+  ASSERT_EQ(dX_twin.size(), pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const Vec3 expected = ref_ws.HXX_inv[i] * (ref_ws.bX[i] - ref_ws.HpX[i].transpose() * delta);
+    ASSERT_TRUE(same_bits(dX[i], dX_twin[i])) << "point " << i;
+    ASSERT_TRUE(close(dX_twin[i].data(), expected.data(), 3)) << "point " << i;
   }
 }
 
@@ -138,7 +147,7 @@ void expect_same(std::span<const StereoPoint> pts, const std::vector<Vec3>& X, c
   expect_same_one(pts, X, camera, T, rng);
 }
 
-TEST_P(JointLanes, MatchesTheEigenFormulationBitForBit) {
+TEST_P(JointLanes, MatchesTheTwinsBitForBit) {
   int solved = 0;
   for (int problem = 0; problem < 20; ++problem) {
     test::PoseProblemOptions o = problem % 2 == 0 ? test::mvsec_like(0, 0.2) : test::dsec_like(0, 0.2);

@@ -1,6 +1,6 @@
-// Estimation: the solvers' per-point sums in vector lanes (pose_lanes.hpp) are bit-identical to the
-// scalar loops they replaced (kept here as the reference): cost, H, b of the motion-only normal
-// equations, the reprojection cost and the joint cost, for the dispatched kernel and the baseline.
+// Estimation: the solvers' per-point sums in vector lanes (pose_lanes.hpp) are bit-identical to their
+// plain C++ twins at every level (cost, H, b of the motion-only normal equations, the reprojection cost
+// and the joint cost), and the twins equal the scalar loops written out here to rounding.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -21,7 +21,7 @@ class PoseLanes : public test::IsaTest {};
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// --- The reference: pose_solver.cpp's scalar loops before pose_lanes.
+// --- The reference: the normal equations and costs as Eigen expressions.
 // Cost at (R, t) and the normal equations there (upper triangle of H only); +inf if a point cannot
 // be projected. Same maths as stereo_residual's Jacobian, specialised: the two v rows of a point are
 // identical, so they enter H once with weight 2, and H gets rank-1 updates of its upper triangle.
@@ -107,29 +107,41 @@ double ref_joint_cost(std::span<const StereoPoint> points, const std::vector<Vec
 
 bool same(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
+// Within rounding of each other (both infinite, or relatively 1e-9 apart).
+void expect_close(double a, double b, const char* what) {
+  if (std::isinf(a) || std::isinf(b)) {
+    EXPECT_EQ(a, b) << what;
+  } else {
+    EXPECT_NEAR(a, b, 1e-9 * (1.0 + std::abs(b))) << what;
+  }
+}
+
+// The kernels at the test's level against the twins, bit for bit; the twins against the reference
+// loops above (the maths they stand for), to rounding.
 void expect_same_one(std::span<const StereoPoint> pts, const std::vector<Vec3>& X, const RectifiedStereoCamera& camera,
                  const SE3& T) {
   const Mat3 R = T.rotation_matrix();
   const Vec3& t = T.translation();
-  Mat6 H_ref;
-  Vec6 b_ref;
-  const double c_ref = ref_accumulate(pts, camera, R, t, &H_ref, &b_ref);
-  for (int kernel = 0; kernel < 2; ++kernel) {
-    Mat6 H;
-    Vec6 b;
-    const double c = kernel == 0 ? accumulate_lanes(pts, camera, R, t, &H, &b)
-                                 : accumulate_lanes_baseline(pts, camera, R, t, &H, &b);
-    ASSERT_TRUE(same(c, c_ref)) << c << " vs " << c_ref << " kernel " << kernel << " n " << pts.size();
-    if (std::isfinite(c)) {
-      ASSERT_EQ(std::memcmp(H.data(), H_ref.data(), sizeof(double) * 36), 0) << "kernel " << kernel;
-      ASSERT_EQ(std::memcmp(b.data(), b_ref.data(), sizeof(double) * 6), 0) << "kernel " << kernel;
-    }
-    const double rc = kernel == 0 ? cost_lanes(pts, camera, R, t) : cost_lanes_baseline(pts, camera, R, t);
-    ASSERT_TRUE(same(rc, ref_cost_at(pts, camera, R, t))) << "kernel " << kernel;
-    const double jc = kernel == 0 ? joint_cost_lanes(pts, X, camera, R, t)
-                                  : joint_cost_lanes_baseline(pts, X, camera, R, t);
-    ASSERT_TRUE(same(jc, ref_joint_cost(pts, X, camera, R, t))) << "kernel " << kernel;
+  Mat6 H_twin, H, H_ref;
+  Vec6 b_twin, b, b_ref;
+  const double c_twin = accumulate_scalar(pts, camera, R, t, &H_twin, &b_twin);
+  const double c = accumulate_lanes(pts, camera, R, t, &H, &b);
+  ASSERT_TRUE(same(c, c_twin)) << c << " vs " << c_twin << " n " << pts.size();
+  if (std::isfinite(c)) {
+    ASSERT_EQ(std::memcmp(H.data(), H_twin.data(), sizeof(double) * 36), 0);
+    ASSERT_EQ(std::memcmp(b.data(), b_twin.data(), sizeof(double) * 6), 0);
   }
+  const double rc = cost_scalar(pts, camera, R, t);
+  ASSERT_TRUE(same(cost_lanes(pts, camera, R, t), rc));
+  const double jc = joint_cost_scalar(pts, X, camera, R, t);
+  ASSERT_TRUE(same(joint_cost_lanes(pts, X, camera, R, t), jc));
+  expect_close(c_twin, ref_accumulate(pts, camera, R, t, &H_ref, &b_ref), "accumulate");
+  if (std::isfinite(c_twin)) {
+    for (int k = 0; k < 36; ++k) expect_close(H_twin.data()[k], H_ref.data()[k], "H");
+    for (int k = 0; k < 6; ++k) expect_close(b_twin(k), b_ref(k), "b");
+  }
+  expect_close(rc, ref_cost_at(pts, camera, R, t), "cost");
+  expect_close(jc, ref_joint_cost(pts, X, camera, R, t), "joint cost");
 }
 
 void expect_same(std::span<const StereoPoint> pts, const std::vector<Vec3>& X, const RectifiedStereoCamera& camera,

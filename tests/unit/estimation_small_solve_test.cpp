@@ -1,6 +1,6 @@
-// Estimation: ldlt_inverse3 reproduces Eigen::LDLT<Mat3>(A).solve(Identity) bit for bit (the joint
-// refinement's outputs depend on it), over every pivot order, and fails exactly when that LDLT has
-// a non-positive pivot.
+// Estimation: ldlt_inverse3 (the plain C++ twin of the joint step's lane LDLT) agrees with
+// Eigen::LDLT<Mat3>(A).solve(Identity) to rounding over every pivot order, and fails exactly when that
+// LDLT has a non-positive pivot. Bit-identity is pinned to ldlt_inverse3 itself, not to Eigen.
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
@@ -30,7 +30,7 @@ Mat3 random_spd(Rng& rng) {
   return A;
 }
 
-TEST(LdltInverse3, MatchesEigenBitForBitOnSpdMatrices) {
+TEST(LdltInverse3, MatchesEigenToRoundingOnSpdMatrices) {
   Rng rng(42);
   std::set<int> first_pivots;
   for (int trial = 0; trial < 200000; ++trial) {
@@ -41,8 +41,9 @@ TEST(LdltInverse3, MatchesEigenBitForBitOnSpdMatrices) {
     const Mat3 expected = ldlt.solve(Mat3::Identity());
     Mat3 got;
     ASSERT_TRUE(ldlt_inverse3(A, &got));
-    ASSERT_TRUE(same_bits(got, expected)) << "trial " << trial << "\nA =\n" << A << "\ngot\n" << got << "\nexpected\n"
-                                          << expected;
+    const double tolerance = 1e-8 * expected.cwiseAbs().maxCoeff();
+    ASSERT_LE((got - expected).cwiseAbs().maxCoeff(), tolerance) << "trial " << trial << "\nA =\n" << A << "\ngot\n"
+                                                                 << got << "\nexpected\n" << expected;
     first_pivots.insert(static_cast<int>(ldlt.transpositionsP().indices()(0)) * 3 +
                         static_cast<int>(ldlt.transpositionsP().indices()(1)));
   }
@@ -93,7 +94,8 @@ TEST(LdltInverse3, FailsExactlyWhenAPivotIsNotPositive) {
     const bool ok = ldlt_inverse3(A, &got);
     ASSERT_EQ(ok, eigen_ok) << "A =\n" << A;
     if (ok) {
-      EXPECT_TRUE(same_bits(got, ldlt.solve(Mat3::Identity())));
+      const Mat3 expected = ldlt.solve(Mat3::Identity());
+      EXPECT_LE((got - expected).cwiseAbs().maxCoeff(), 1e-8 * expected.cwiseAbs().maxCoeff()) << "A =\n" << A;
     }
     failures += ok ? 0 : 1;
   }

@@ -1,8 +1,7 @@
 #pragma once
 // The RANSAC inlier count, vectorised: a structure-of-arrays copy of the StereoPoints and a kernel
-// that scores a pose on 8 points per step (AVX-512 or AVX2 when the CPU has it, else the baseline ISA),
-// each lane doing exactly the IEEE operations of stereo_residual + is_inlier in the same order, so
-// that it decides every point exactly as the scalar code does (tested bit for bit).
+// that scores a pose on 8 points per step (at active_isa()), each lane doing exactly the IEEE
+// operations of the plain C++ twin count_inliers_scalar in its order (tested bit for bit).
 
 #include <cstddef>
 #include <cstdint>
@@ -45,18 +44,14 @@ class StereoPointsSoA {
 // ascending order, written into `out` (cleared first).
 void collect_inliers(const StereoPointsSoA& points, const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t,
                      double threshold_sq, std::vector<std::uint32_t>* out);
-void collect_inliers_baseline(const StereoPointsSoA& points, const RectifiedStereoCamera& camera, const Mat3& R,
-                              const Vec3& t, double threshold_sq, std::vector<std::uint32_t>* out);
-
-// The same kernel compiled for the baseline ISA only (what count_inliers runs on CPUs without
-// AVX2), for tests: both must agree with the scalar reference on every input.
-[[nodiscard]] std::uint32_t count_inliers_baseline(const StereoPointsSoA& points, const RectifiedStereoCamera& camera,
-                                                   const Mat3& R, const Vec3& t, double threshold_sq,
-                                                   std::uint32_t must_beat) noexcept;
-
-// The scalar reference: stereo_residual + is_inlier point by point, same contract.
-[[nodiscard]] std::uint32_t count_inliers_scalar(std::span<const StereoPoint> points,
-                                                 const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t,
-                                                 double threshold_sq, std::uint32_t must_beat) noexcept;
+// The plain C++ twins of the two kernels (kernels/inlier_count_lanes.cpp, which must equal them bit for
+// bit; Isa::Scalar runs them): per point p = R X + t with rows 0 and 1 summed left to right and row 2
+// as a0 + (a1 + a2), then the residuals of stereo_residual, their squared norms as e0² + e1² per view,
+// compared with threshold_sq; count_inliers_scalar tests its early exit once per kLanes points.
+[[nodiscard]] std::uint32_t count_inliers_scalar(const StereoPointsSoA& points, const RectifiedStereoCamera& camera,
+                                                 const Mat3& R, const Vec3& t, double threshold_sq,
+                                                 std::uint32_t must_beat) noexcept;
+void collect_inliers_scalar(const StereoPointsSoA& points, const RectifiedStereoCamera& camera, const Mat3& R,
+                            const Vec3& t, double threshold_sq, std::vector<std::uint32_t>* out);
 
 }  // namespace esvo::estimation

@@ -1,8 +1,8 @@
 #pragma once
-// The per-point sums of the Gauss-Newton solvers (pose_solver.cpp), 8 points per vector lane group
-// (AVX-512 or AVX2 when the CPU has it, else the baseline ISA): each lane computes one point's terms with the
-// IEEE operations of the scalar code (Eigen's evaluation order included), and the terms are summed
-// point by point in input order, so every result is bit-identical to the scalar loop (tested).
+// The per-point sums of the Gauss-Newton solvers (pose_solver.cpp), 8 points per vector lane group (at
+// active_isa()): each lane computes one point's terms with the IEEE operations of the plain C++ twins
+// below, in their order, and the terms are summed point by point in input order, so every result is
+// bit-identical to the twin's (tested).
 
 #include <span>
 #include <vector>
@@ -17,7 +17,7 @@ namespace esvo::estimation {
 [[nodiscard]] double accumulate_lanes(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,
                                       const Mat3& R, const Vec3& t, Mat6* H, Vec6* b) noexcept;
 
-// Σ stereo_residual(...).squaredNorm() (Eigen's Vec4 order); +inf as above.
+// Σ |r_i|² (r_i as in stereo_residual); +inf as above.
 [[nodiscard]] double cost_lanes(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,
                                 const Mat3& R, const Vec3& t) noexcept;
 
@@ -25,14 +25,14 @@ namespace esvo::estimation {
 [[nodiscard]] double joint_cost_lanes(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
                                       const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t) noexcept;
 
-// The same three compiled for the baseline ISA only (what runs on CPUs without AVX2), for tests.
-[[nodiscard]] double accumulate_lanes_baseline(std::span<const StereoPoint> points,
-                                               const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t,
-                                               Mat6* H, Vec6* b) noexcept;
-[[nodiscard]] double cost_lanes_baseline(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,
-                                         const Mat3& R, const Vec3& t) noexcept;
-[[nodiscard]] double joint_cost_lanes_baseline(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
-                                               const RectifiedStereoCamera& camera, const Mat3& R,
-                                               const Vec3& t) noexcept;
+// The plain C++ twins of the three (pose_sums.cpp; the kernels must equal them bit for bit, Isa::Scalar
+// runs them): point by point, p = R X + t with rows 0 and 1 summed left to right and row 2 as
+// a0 + (a1 + a2), H's terms as (lu + 2 v) + ru, |r|² as (r0² + r2²) + (r1² + r3²) in the costs.
+[[nodiscard]] double accumulate_scalar(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,
+                                       const Mat3& R, const Vec3& t, Mat6* H, Vec6* b) noexcept;
+[[nodiscard]] double cost_scalar(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,
+                                 const Mat3& R, const Vec3& t) noexcept;
+[[nodiscard]] double joint_cost_scalar(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
+                                       const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t) noexcept;
 
 }  // namespace esvo::estimation

@@ -6,12 +6,12 @@
 namespace esvo::estimation {
 
 // The inverse of a symmetric positive-definite 3×3 A (its lower triangle is read) by a diagonally
-// pivoted LDLᵀ factorisation, computed with exactly the IEEE operations, in the same order, as
-// Eigen::LDLT<Mat3>(A).solve(Mat3::Identity()) in Eigen 3.4 (pivot on the largest remaining diagonal
-// entry, the first one on ties; forward substitution, division by D, back substitution; the unit
-// test compares the two bit for bit). Returns false, `inverse` unspecified, unless every pivot
-// D_k > 0 (the condition `ldlt.info() == Success && ldlt.vectorD().minCoeff() > 0` for any A
-// without NaN; with a NaN anywhere it returns false).
+// pivoted LDLᵀ factorisation, the algorithm of Eigen::LDLT<Mat3>(A).solve(Mat3::Identity()) (pivot on
+// the largest remaining diagonal entry, the first one on ties; forward substitution, division by D,
+// back substitution). The plain C++ twin of the joint step's lane LDLT (joint_lanes.hpp), which equals
+// it bit for bit. Returns false, `inverse` unspecified, unless every pivot D_k > 0 (the condition
+// `ldlt.info() == Success && ldlt.vectorD().minCoeff() > 0` for any A without NaN; with a NaN anywhere
+// it returns false).
 [[nodiscard]] bool ldlt_inverse3(const Mat3& A, Mat3* inverse) noexcept;
 
 // The rotation of a (nearly orthonormal) rotation matrix, through Eigen's quaternion conversion; the

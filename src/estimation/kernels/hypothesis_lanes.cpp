@@ -1,3 +1,5 @@
+// The kernel of solve_pose3_lanes (hypothesis_lanes.hpp): it must equal its plain C++ twin
+// solve_pose3_scalar (hypothesis_solve.cpp) bit for bit (tests/unit/estimation_hypothesis_lanes_test.cpp).
 #include "esvo/estimation/hypothesis_lanes.hpp"
 
 #include <cmath>
@@ -15,7 +17,7 @@ namespace {
 
 }  // namespace
 
-// The kernel compiled for x86-64-v4 (AVX-512), x86-64-v3 (AVX2) or the baseline, as active_isa() says.
+// The kernel at active_isa(); Isa::Scalar: the twin (hypothesis_solve.cpp).
 void solve_pose3_lanes(std::span<const std::array<const StereoPoint*, 3>> samples, const RectifiedStereoCamera& camera,
                        const SE3& T_init, int max_iterations, double convergence_step, SolverResult* out) noexcept {
   switch (active_isa()) {
@@ -23,13 +25,7 @@ void solve_pose3_lanes(std::span<const std::array<const StereoPoint*, 3>> sample
     case Isa::Avx2: v3::solve_impl(samples, camera, T_init, max_iterations, convergence_step, out); return;
     case Isa::Scalar: break;
   }
-  baseline::solve_impl(samples, camera, T_init, max_iterations, convergence_step, out);
-}
-
-void solve_pose3_lanes_baseline(std::span<const std::array<const StereoPoint*, 3>> samples,
-                                const RectifiedStereoCamera& camera, const SE3& T_init, int max_iterations,
-                                double convergence_step, SolverResult* out) noexcept {
-  baseline::solve_impl(samples, camera, T_init, max_iterations, convergence_step, out);
+  solve_pose3_scalar(samples, camera, T_init, max_iterations, convergence_step, out);
 }
 
 }  // namespace esvo::estimation

@@ -1,7 +1,7 @@
-// The lane kernel(s) of hypothesis_lanes.cpp, included there three times: under `#pragma GCC target`
-// "arch=x86-64-v4" (namespace v4) and "arch=x86-64-v3" (namespace v3), and for the baseline ISA
-// (namespace baseline). A target attribute on a wrapper would not do: GCC lowers generic vector
-// comparisons to scalar code before inlining (and target_clones clones after that).
+// The lane kernel(s) of hypothesis_lanes.cpp, included there twice: under `#pragma GCC target`
+// "arch=x86-64-v4" (namespace v4) and "arch=x86-64-v3" (namespace v3) (isa_builds.inc). A target
+// attribute on a wrapper would not do: GCC lowers generic vector comparisons to scalar code before
+// inlining.
 
 constexpr int kLanes = static_cast<int>(kHypothesisLanes);
 using D8 = double __attribute__((vector_size(64)));
@@ -34,15 +34,15 @@ struct Pose {
   D8 t[3];
 };
 
-// p = R X + t as Eigen evaluates Mat3 * Vec3 + Vec3 in the baseline build: rows 0 and 1 summed left
-// to right, row 2 as a0 + (a1 + a2) (pinned down by the unit tests against the scalar solver).
+// p = R X + t as the twin (hypothesis_solve.cpp) computes it: rows 0 and 1 summed left to right, row 2
+// as a0 + (a1 + a2).
 [[gnu::always_inline]] inline void transform(const Pose& T, const D8 X[3], D8 p[3]) noexcept {
   p[0] = ((T.R[0][0] * X[0] + T.R[0][1] * X[1]) + T.R[0][2] * X[2]) + T.t[0];
   p[1] = ((T.R[1][0] * X[0] + T.R[1][1] * X[1]) + T.R[1][2] * X[2]) + T.t[1];
   p[2] = (T.R[2][0] * X[0] + (T.R[2][1] * X[1] + T.R[2][2] * X[2])) + T.t[2];
 }
 
-// pose_solver.cpp's accumulate(): the cost and the upper triangle of H (row-major r <= c, 21
+// The twin's accumulate(): the cost and the upper triangle of H (row-major r <= c, 21
 // entries) and b; cost +inf in a lane where a point is not in front of the camera or it is not finite.
 [[gnu::always_inline]] inline D8 accumulate(const Samples& s, const RectifiedStereoCamera& cam, const Pose& T,
                                             D8 H[21], D8 b[6]) noexcept {
@@ -70,7 +70,7 @@ struct Pose {
     const D8 a_lu[3] = {fz, zero, -fz * xl};
     const D8 a_v[3] = {zero, fz, -fz * yn};
     const D8 a_ru[3] = {fz, zero, -fz * xr};
-    // [a, p × a] (Eigen's cross: (p1 a2 - p2 a1, p2 a0 - p0 a2, p0 a1 - p1 a0)).
+    // [a, p × a] (the cross product as (p1 a2 - p2 a1, p2 a0 - p0 a2, p0 a1 - p1 a0)).
     auto row = [&](const D8 a[3], D8 j[6]) {
       j[0] = a[0];
       j[1] = a[1];
@@ -98,7 +98,7 @@ struct Pose {
 // Index of H(r, c), r <= c, in the row-major upper triangle.
 constexpr int up(int r, int c) noexcept { return r * 6 - r * (r - 1) / 2 + (c - r); }
 
-// pose_solver.cpp's solve_ldlt6 (unpivoted LDLᵀ of the upper triangle, H δ = b); the mask says
+// The twin's solve_ldlt6 (unpivoted LDLᵀ of the upper triangle, H δ = b); the mask says
 // where it succeeded.
 [[gnu::always_inline]] inline M8 solve_ldlt6(const D8 H[21], const D8 b[6], D8 x[6]) noexcept {
   D8 h_max = H[up(0, 0)];
@@ -137,8 +137,8 @@ constexpr int up(int r, int c) noexcept { return r * 6 - r * (r - 1) / 2 + (c - 
   return ok;
 }
 
-// pose_solver.cpp's apply_update: T ← exp(δ) T (Eigen's orders: |ω|² left to right, products as in
-// transform()); sin and cos per lane through libm, only where the scalar code calls them.
+// The twin's apply_update: T ← exp(δ) T (|ω|² left to right, products as in transform()); sin and
+// cos per lane through libm, only where the twin calls them.
 [[gnu::always_inline]] inline void apply_update(const D8 delta[6], const Pose& T, M8 lanes, Pose* out) noexcept {
   const D8 nu[3] = {delta[0], delta[1], delta[2]};
   const D8 om[3] = {delta[3], delta[4], delta[5]};
@@ -182,8 +182,8 @@ constexpr int up(int r, int c) noexcept { return r * 6 - r * (r - 1) / 2 + (c - 
               (V[2][0] * nu[0] + (V[2][1] * nu[1] + V[2][2] * nu[2]));
 }
 
-// pose_solver.cpp's cost_at: Σ stereo_residual's |r|², each |r|² as Eigen's Vec4 squaredNorm
-// (r0² + r2²) + (r1² + r3²); +inf where a point cannot be projected or the sum is not finite.
+// The twin's cost_at: Σ |r|², each as (r0² + r2²) + (r1² + r3²); +inf where a point cannot be
+// projected or the sum is not finite.
 [[gnu::always_inline]] inline D8 cost_at(const Samples& s, const RectifiedStereoCamera& cam, const Pose& T) noexcept {
   D8 cost = D8{};
   M8 valid = ~M8{};
@@ -268,7 +268,7 @@ void solve_impl(std::span<const std::array<const StereoPoint*, 3>> samples, cons
     const M8 solved = solve_ldlt6(H, b, delta);
     M8 done_failed = active & ~solved;
     const M8 stepping = active & solved;
-    // Eigen's Vec6 norm: sqrt((δ0² + (δ2² + δ4²)) + (δ1² + (δ3² + δ5²))).
+    // |δ| as the twin computes it: sqrt((δ0² + (δ2² + δ4²)) + (δ1² + (δ3² + δ5²))).
     const D8 norm_sq = (delta[0] * delta[0] + (delta[2] * delta[2] + delta[4] * delta[4])) +
                        (delta[1] * delta[1] + (delta[3] * delta[3] + delta[5] * delta[5]));
     const M8 small = stepping & (sqrt8(norm_sq) < convergence_step);

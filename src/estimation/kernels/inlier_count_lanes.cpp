@@ -3,6 +3,9 @@
 #include <immintrin.h>
 #include <limits>
 
+// The kernels of count_inliers / collect_inliers (inlier_count.hpp): each must equal its plain C++ twin
+// count_inliers_scalar / collect_inliers_scalar (inlier_count.cpp) bit for bit
+// (tests/unit/estimation_inlier_count_test.cpp).
 #include "esvo/common/isa.hpp"
 #include "esvo/estimation/inlier_count.hpp"
 
@@ -15,7 +18,7 @@ namespace {
 
 }  // namespace
 
-// The kernel compiled for x86-64-v4 (AVX-512), x86-64-v3 (AVX2) or the baseline, as active_isa() says.
+// The kernels at active_isa(); Isa::Scalar: the twins (inlier_count.cpp).
 std::uint32_t count_inliers(const StereoPointsSoA& points, const RectifiedStereoCamera& camera, const Mat3& R,
                             const Vec3& t, double threshold_sq, std::uint32_t must_beat) noexcept {
   switch (active_isa()) {
@@ -23,7 +26,7 @@ std::uint32_t count_inliers(const StereoPointsSoA& points, const RectifiedStereo
     case Isa::Avx2: return v3::count_impl(points, camera, R, t, threshold_sq, must_beat);
     case Isa::Scalar: break;
   }
-  return baseline::count_impl(points, camera, R, t, threshold_sq, must_beat);
+  return count_inliers_scalar(points, camera, R, t, threshold_sq, must_beat);
 }
 
 void collect_inliers(const StereoPointsSoA& points, const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t,
@@ -33,18 +36,7 @@ void collect_inliers(const StereoPointsSoA& points, const RectifiedStereoCamera&
     case Isa::Avx2: v3::collect_impl(points, camera, R, t, threshold_sq, out); return;
     case Isa::Scalar: break;
   }
-  baseline::collect_impl(points, camera, R, t, threshold_sq, out);
-}
-
-void collect_inliers_baseline(const StereoPointsSoA& points, const RectifiedStereoCamera& camera, const Mat3& R,
-                              const Vec3& t, double threshold_sq, std::vector<std::uint32_t>* out) {
-  baseline::collect_impl(points, camera, R, t, threshold_sq, out);
-}
-
-std::uint32_t count_inliers_baseline(const StereoPointsSoA& points, const RectifiedStereoCamera& camera,
-                                     const Mat3& R, const Vec3& t, double threshold_sq,
-                                     std::uint32_t must_beat) noexcept {
-  return baseline::count_impl(points, camera, R, t, threshold_sq, must_beat);
+  collect_inliers_scalar(points, camera, R, t, threshold_sq, out);
 }
 
 }  // namespace esvo::estimation

@@ -1,18 +1,16 @@
-// The lane kernel(s) of inlier_count.cpp, included there three times: under `#pragma GCC target`
-// "arch=x86-64-v4" (namespace v4) and "arch=x86-64-v3" (namespace v3), and for the baseline ISA
-// (namespace baseline). A target attribute on a wrapper would not do: GCC lowers generic vector
-// comparisons to scalar code before inlining (and target_clones clones after that).
+// The lane kernel(s) of inlier_count.cpp, included there twice: under `#pragma GCC target`
+// "arch=x86-64-v4" (namespace v4) and "arch=x86-64-v3" (namespace v3) (isa_builds.inc). A target
+// attribute on a wrapper would not do: GCC lowers generic vector comparisons to scalar code before
+// inlining.
 // Expects: <cstring>, <algorithm>, inlier_count.hpp, inside namespace esvo::estimation::<anonymous>.
 
 using DoubleX8 = double __attribute__((vector_size(64)));
 using MaskX8 = long long __attribute__((vector_size(64)));  // comparison results: -1 (true) or 0 per lane
 static_assert(sizeof(DoubleX8) == StereoPointsSoA::kLanes * sizeof(double));
 
-// The lanes of one 8-point block of stereo_residual + is_inlier. The operations and their order are
-// those of the scalar code, including Eigen's evaluation of R * X + t in the baseline build (rows 0
-// and 1 summed left to right, row 2 as a0 + (a1 + a2); the unit test pins this down bit for bit).
-// A lane is an inlier iff z >= kMinProjectionDepthM and both squared errors are below threshold_sq;
-// non-finite values fail the comparisons exactly as in the scalar code.
+// The lanes of one 8-point block of count_inliers_scalar's test (inlier_count.cpp): its operations in
+// its order. A lane is an inlier iff z >= kMinProjectionDepthM and both squared errors are below
+// threshold_sq; non-finite values fail the comparisons exactly as in the twin.
 struct BlockTest {
   double r00, r01, r02, r10, r11, r12, r20, r21, r22, t0, t1, t2;
   double f, cx, cy, b, threshold_sq;

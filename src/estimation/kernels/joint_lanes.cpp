@@ -1,3 +1,6 @@
+// The kernels of joint_reduced_system, ldlt_inverse3_lanes and joint_back_substitute (joint_lanes.hpp):
+// each must equal its plain C++ twin (joint_reduced_system_scalar, ldlt_inverse3,
+// joint_back_substitute_scalar) bit for bit (tests/unit/estimation_joint_lanes_test.cpp).
 #include "esvo/estimation/joint_lanes.hpp"
 
 #include <algorithm>
@@ -14,7 +17,7 @@ namespace {
 
 }  // namespace
 
-// The kernels compiled for x86-64-v4 (AVX-512), x86-64-v3 (AVX2) or the baseline, as active_isa() says.
+// The kernels at active_isa(); Isa::Scalar: the twins (joint_step.cpp, ldlt_inverse3).
 bool joint_reduced_system(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
                           const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t, JointBlocks* blocks,
                           Mat6* S, Vec6* g) noexcept {
@@ -23,13 +26,7 @@ bool joint_reduced_system(std::span<const StereoPoint> points, const std::vector
     case Isa::Avx2: return v3::reduced_impl(points, X, camera, R, t, blocks, S, g);
     case Isa::Scalar: break;
   }
-  return baseline::reduced_impl(points, X, camera, R, t, blocks, S, g);
-}
-
-bool joint_reduced_system_baseline(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
-                                   const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t,
-                                   JointBlocks* blocks, Mat6* S, Vec6* g) noexcept {
-  return baseline::reduced_impl(points, X, camera, R, t, blocks, S, g);
+  return joint_reduced_system_scalar(points, X, camera, R, t, blocks, S, g);
 }
 
 void ldlt_inverse3_lanes(std::span<const Mat3> A, Mat3* inverse, bool* ok) noexcept {
@@ -38,7 +35,7 @@ void ldlt_inverse3_lanes(std::span<const Mat3> A, Mat3* inverse, bool* ok) noexc
     case Isa::Avx2: v3::ldlt_lanes_impl(A, inverse, ok); return;
     case Isa::Scalar: break;
   }
-  baseline::ldlt_lanes_impl(A, inverse, ok);
+  for (std::size_t k = 0; k < A.size(); ++k) ok[k] = ldlt_inverse3(A[k], &inverse[k]);
 }
 
 void joint_back_substitute(const JointBlocks& blocks, const Vec6& delta, std::vector<Vec3>* dX) {
@@ -47,11 +44,7 @@ void joint_back_substitute(const JointBlocks& blocks, const Vec6& delta, std::ve
     case Isa::Avx2: v3::back_substitute_impl(blocks, delta, dX); return;
     case Isa::Scalar: break;
   }
-  baseline::back_substitute_impl(blocks, delta, dX);
-}
-
-void joint_back_substitute_baseline(const JointBlocks& blocks, const Vec6& delta, std::vector<Vec3>* dX) {
-  baseline::back_substitute_impl(blocks, delta, dX);
+  joint_back_substitute_scalar(blocks, delta, dX);
 }
 
 }  // namespace esvo::estimation

@@ -1,7 +1,7 @@
-// The lane kernel(s) of joint_lanes.cpp, included there three times: under `#pragma GCC target`
-// "arch=x86-64-v4" (namespace v4) and "arch=x86-64-v3" (namespace v3), and for the baseline ISA
-// (namespace baseline). A target attribute on a wrapper would not do: GCC lowers generic vector
-// comparisons to scalar code before inlining (and target_clones clones after that).
+// The lane kernel(s) of joint_lanes.cpp, included there twice: under `#pragma GCC target`
+// "arch=x86-64-v4" (namespace v4) and "arch=x86-64-v3" (namespace v3) (isa_builds.inc). A target
+// attribute on a wrapper would not do: GCC lowers generic vector comparisons to scalar code before
+// inlining.
 
 constexpr int kLanes = 8;
 using D8 = double __attribute__((vector_size(64)));
@@ -17,9 +17,9 @@ constexpr std::size_t kBlock = 30;
 // Index of S(r, c), r <= c, in the row-major upper triangle.
 constexpr int up(int r, int c) noexcept { return r * 6 - r * (r - 1) / 2 + (c - r); }
 
-// Eigen's orders (baseline build, pinned down by the unit test against the Eigen code): a product
-// with an inner dimension of 3 sums left to right, except the third row of a Mat3 * Vec3 product,
-// a0 + (a1 + a2); a transposed product with an inner dimension of 4 sums (a0 + a2) + (a1 + a3).
+// The twin's orders (joint_step.cpp): a product with an inner dimension of 3 sums left to right,
+// except the third row of a Mat3 * Vec3 product, a0 + (a1 + a2); a transposed product with an inner
+// dimension of 4 sums (a0 + a2) + (a1 + a3).
 [[gnu::always_inline]] inline D8 seq3(D8 a0, D8 a1, D8 a2) noexcept { return (a0 + a1) + a2; }
 [[gnu::always_inline]] inline D8 half3(D8 a0, D8 a1, D8 a2) noexcept { return a0 + (a1 + a2); }
 [[gnu::always_inline]] inline D8 pair4(D8 a0, D8 a1, D8 a2, D8 a3) noexcept { return (a0 + a2) + (a1 + a3); }
@@ -109,7 +109,7 @@ constexpr int up(int r, int c) noexcept { return r * 6 - r * (r - 1) / 2 + (c - 
   return ok;
 }
 
-// pose_solver.cpp's project_stereo: both rectified views of p and d pred / d p (4×3).
+// The twin's project(): both rectified views of p and d pred / d p (4×3).
 struct Projection {
   D8 pred[4];
   D8 J[4][3];
@@ -284,7 +284,7 @@ void ldlt_lanes_impl(std::span<const Mat3> A, Mat3* inverse, bool* ok) noexcept 
 }
 
 
-// ΔX = H_XX⁻¹ (b_X - H_δXᵀ δ) per point, 8 points per step from the lane-major blocks (Eigen's orders:
+// ΔX = H_XX⁻¹ (b_X - H_δXᵀ δ) per point, 8 points per step from the lane-major blocks (the twin's orders:
 // the inner dimension of 6 as (t0 + (t2 + t4)) + (t1 + (t3 + t5)), then Mat3 * Vec3).
 void back_substitute_impl(const JointBlocks& blocks, const Vec6& delta, std::vector<Vec3>* dX) {
   dX->resize(blocks.points);

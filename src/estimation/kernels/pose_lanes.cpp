@@ -1,3 +1,6 @@
+// The kernels of accumulate_lanes, cost_lanes and joint_cost_lanes (pose_lanes.hpp): each must equal its
+// plain C++ twin (accumulate_scalar, cost_scalar, joint_cost_scalar in pose_sums.cpp) bit for bit
+// (tests/unit/estimation_pose_lanes_test.cpp).
 #include "esvo/estimation/pose_lanes.hpp"
 
 #include <algorithm>
@@ -17,7 +20,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 }  // namespace
 
-// The kernels compiled for x86-64-v4 (AVX-512), x86-64-v3 (AVX2) or the baseline, as active_isa() says.
+// The kernels at active_isa(); Isa::Scalar: the twins (pose_sums.cpp).
 double accumulate_lanes(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
                         const Vec3& t, Mat6* H, Vec6* b) noexcept {
   switch (active_isa()) {
@@ -25,7 +28,7 @@ double accumulate_lanes(std::span<const StereoPoint> points, const RectifiedSter
     case Isa::Avx2: return v3::accumulate_impl(points, camera, R, t, H, b);
     case Isa::Scalar: break;
   }
-  return baseline::accumulate_impl(points, camera, R, t, H, b);
+  return accumulate_scalar(points, camera, R, t, H, b);
 }
 
 double cost_lanes(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
@@ -35,7 +38,7 @@ double cost_lanes(std::span<const StereoPoint> points, const RectifiedStereoCame
     case Isa::Avx2: return v3::cost_impl(points, camera, R, t);
     case Isa::Scalar: break;
   }
-  return baseline::cost_impl(points, camera, R, t);
+  return cost_scalar(points, camera, R, t);
 }
 
 double joint_cost_lanes(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
@@ -45,22 +48,7 @@ double joint_cost_lanes(std::span<const StereoPoint> points, const std::vector<V
     case Isa::Avx2: return v3::joint_cost_impl(points, X, camera, R, t);
     case Isa::Scalar: break;
   }
-  return baseline::joint_cost_impl(points, X, camera, R, t);
-}
-
-double accumulate_lanes_baseline(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,
-                                 const Mat3& R, const Vec3& t, Mat6* H, Vec6* b) noexcept {
-  return baseline::accumulate_impl(points, camera, R, t, H, b);
-}
-
-double cost_lanes_baseline(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
-                           const Vec3& t) noexcept {
-  return baseline::cost_impl(points, camera, R, t);
-}
-
-double joint_cost_lanes_baseline(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
-                                 const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t) noexcept {
-  return baseline::joint_cost_impl(points, X, camera, R, t);
+  return joint_cost_scalar(points, X, camera, R, t);
 }
 
 }  // namespace esvo::estimation

@@ -1,7 +1,7 @@
-// The lane kernel(s) of pose_lanes.cpp, included there three times: under `#pragma GCC target`
-// "arch=x86-64-v4" (namespace v4) and "arch=x86-64-v3" (namespace v3), and for the baseline ISA
-// (namespace baseline). A target attribute on a wrapper would not do: GCC lowers generic vector
-// comparisons to scalar code before inlining (and target_clones clones after that).
+// The lane kernel(s) of pose_lanes.cpp, included there twice: under `#pragma GCC target`
+// "arch=x86-64-v4" (namespace v4) and "arch=x86-64-v3" (namespace v3) (isa_builds.inc). A target
+// attribute on a wrapper would not do: GCC lowers generic vector comparisons to scalar code before
+// inlining.
 
 constexpr int kLanes = 8;
 using D8 = double __attribute__((vector_size(64)));
@@ -34,7 +34,7 @@ struct Group {
   return true;
 }
 
-// p = R X + t as Eigen evaluates Mat3 * Vec3 + Vec3 (rows 0, 1 left to right; row 2 a0 + (a1 + a2)).
+// p = R X + t as the twin computes it (rows 0, 1 left to right; row 2 a0 + (a1 + a2)).
 [[gnu::always_inline]] inline void transform(const Mat3& R, const Vec3& t, const D8 X[3], D8 p[3]) noexcept {
   p[0] = ((R(0, 0) * X[0] + R(0, 1) * X[1]) + R(0, 2) * X[2]) + t(0);
   p[1] = ((R(1, 0) * X[0] + R(1, 1) * X[1]) + R(1, 2) * X[2]) + t(1);
@@ -65,7 +65,7 @@ struct Group {
   return valid;
 }
 
-// Eigen's Vec4 squaredNorm: (r0² + r2²) + (r1² + r3²).
+// |r|² as the twin sums it: (r0² + r2²) + (r1² + r3²).
 [[gnu::always_inline]] inline D8 squared_norm4(const D8 r[4]) noexcept {
   return (r[0] * r[0] + r[2] * r[2]) + (r[1] * r[1] + r[3] * r[3]);
 }
@@ -91,7 +91,7 @@ double accumulate_impl(std::span<const StereoPoint> points, const RectifiedStere
     const D8 a_lu[3] = {fz, zero, -fz * xl};
     const D8 a_v[3] = {zero, fz, -fz * yn};
     const D8 a_ru[3] = {fz, zero, -fz * xr};
-    // [a, p × a] (Eigen's cross: (p1 a2 - p2 a1, p2 a0 - p0 a2, p0 a1 - p1 a0)).
+    // [a, p × a] (the cross product as (p1 a2 - p2 a1, p2 a0 - p0 a2, p0 a1 - p1 a0)).
     D8 j_lu[6], j_v[6], j_ru[6];
     auto row = [&](const D8 a[3], D8 j[6]) {
       j[0] = a[0];
