@@ -3,10 +3,20 @@
 // Defaults follow ../shared/method.md (paper values where it gives them, our choices otherwise).
 
 #include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "esvo/config/visit.hpp"
 
 namespace esvo::frontend {
+
+// A cross-field rule a configuration breaks: the field (a JSON pointer below the struct) and the rule.
+struct ConfigRuleViolation {
+  std::string field;
+  std::string rule;
+  bool operator==(const ConfigRuleViolation&) const = default;
+};
 
 struct ArcStarConfig {
   std::int64_t filter_us = 50'000;  // kappa of the Arc* filter (reference: 50 ms)
@@ -80,6 +90,12 @@ struct StereoMatchConfig {
   // computed for the whole row anyway), more than 2 px from the winner.
   int search_stride = 1;
   bool operator==(const StereoMatchConfig&) const = default;
+  // The depth range is not empty.
+  [[nodiscard]] std::vector<ConfigRuleViolation> check() const {
+    std::vector<ConfigRuleViolation> out;
+    if (!(max_depth_m > min_depth_m)) out.push_back({"/max_depth_m", "max_depth_m > min_depth_m"});
+    return out;
+  }
 };
 
 enum class TemporalMode { Dense, Corners };
@@ -104,6 +120,14 @@ struct TemporalMatchConfig {
   // or nothing in it reaches min_zncc (a good prediction then costs (2 r_near + 1)^2 windows).
   double near_radius_px = 0.0;
   bool operator==(const TemporalMatchConfig&) const = default;
+  // The near square, when on, lies inside the search square (else it would be the whole search).
+  [[nodiscard]] std::vector<ConfigRuleViolation> check() const {
+    std::vector<ConfigRuleViolation> out;
+    if (near_radius_px > 0.0 && !(near_radius_px < search_radius_px)) {
+      out.push_back({"/near_radius_px", "near_radius_px = 0 (off) or near_radius_px < search_radius_px"});
+    }
+    return out;
+  }
 };
 
 struct CircularMatchConfig {
@@ -122,6 +146,13 @@ struct FrontendConfig {
   TemporalMatchConfig temporal;
   CircularMatchConfig circular;
   bool operator==(const FrontendConfig&) const = default;
+  // The rules of every part, their fields prefixed with the part's key.
+  [[nodiscard]] std::vector<ConfigRuleViolation> check() const {
+    std::vector<ConfigRuleViolation> out;
+    for (ConfigRuleViolation& v : stereo.check()) out.push_back({"/stereo" + v.field, std::move(v.rule)});
+    for (ConfigRuleViolation& v : temporal.check()) out.push_back({"/temporal" + v.field, std::move(v.rule)});
+    return out;
+  }
 };
 
 template <class V>
