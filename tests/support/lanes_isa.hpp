@@ -28,10 +28,10 @@ inline bool isa_runnable(Isa isa) {
 class IsaTest : public ::testing::TestWithParam<Isa> {
  protected:
   void SetUp() override {
-    if (!isa_runnable(GetParam())) {
-      GTEST_SKIP() << isa_name(GetParam()) << " kernels cannot run on this machine (CPU "
-                   << isa_name(detected_isa()) << ", or capped by ESVO_ISA)";
+    if (!isa_supported(GetParam())) {
+      GTEST_SKIP() << isa_name(GetParam()) << ": this CPU runs at most " << isa_name(detected_isa());
     }
+    if (!isa_runnable(GetParam())) GTEST_SKIP() << isa_name(GetParam()) << ": ESVO_ISA caps the level below it";
     previous_ = cap_isa(GetParam());
   }
   void TearDown() override { cap_isa(previous_); }

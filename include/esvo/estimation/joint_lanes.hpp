@@ -1,10 +1,11 @@
 #pragma once
 // The Gauss-Newton step of the joint (two-view bundle adjustment) refinement, 8 points per vector
-// lane group (at active_isa()): per point the 4×6 motion and 4×3 point Jacobians, the 3×3 point block H_XX (inverted by ldlt_inverse3), H_δX and b_X; the reduced
-// 6×6 system S = Σ (J_δᵀJ_δ - H_δX H_XX⁻¹ H_δXᵀ), g = Σ (J_δᵀ r - H_δX H_XX⁻¹ b_X) summed point by
-// point in input order; and the back substitution ΔX_i = H_XX⁻¹ (b_X - H_δXᵀ δ). Every lane performs
-// the IEEE operations of the plain C++ twins (joint_step.cpp) in their order, so S, g and ΔX are
-// bit-identical to theirs (tested).
+// lane group (at active_isa()): per point the 4×6 motion and 4×3 point Jacobians, the 3×3 point
+// block H_XX (inverted by ldlt_inverse3), H_δX and b_X; the reduced 6×6 system
+// S = Σ (J_δᵀJ_δ - H_δX H_XX⁻¹ H_δXᵀ), g = Σ (J_δᵀ r - H_δX H_XX⁻¹ b_X) summed point by point in input
+// order; and the back substitution ΔX_i = H_XX⁻¹ (b_X - H_δXᵀ δ). Every lane performs the IEEE
+// operations of the plain C++ twins (joint_step.cpp) in their order, so S, g and ΔX are bit-identical
+// to theirs (tested).
 
 #include <span>
 #include <vector>

@@ -20,10 +20,11 @@ struct DisparityRange {
   double max_px = 0.0;
 };
 // [f b / max_depth, f b / min_depth].
-[[nodiscard]] DisparityRange disparity_range(const RectifiedStereoCamera& cam, const StereoMatchConfig& config) noexcept;
+[[nodiscard]] DisparityRange disparity_range(const RectifiedStereoCamera& cam,
+                                             const StereoMatchConfig& config) noexcept;
 
-// Scratch buffer of the dense searches (reused, no allocation per call once warm): the descriptor .
-// window dot products of the candidate rows.
+// Scratch buffer of the dense searches (reused, no allocation per call once warm): the dot products
+// of the descriptor with the windows of a row of candidates.
 struct DenseRowScratch {
   std::vector<float> dots;
 };
