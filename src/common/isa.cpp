@@ -48,9 +48,12 @@ Isa cap_isa(Isa cap) noexcept { return static_cast<Isa>(g_cap.exchange(static_ca
 
 std::string_view isa_name(Isa isa) noexcept {
   switch (isa) {
-    case Isa::Avx512: return "avx512";
-    case Isa::Avx2: return "avx2";
-    case Isa::Scalar: break;
+    case Isa::Avx512:
+      return "avx512";
+    case Isa::Avx2:
+      return "avx2";
+    case Isa::Scalar:
+      break;
   }
   return "scalar";
 }

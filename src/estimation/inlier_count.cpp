@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <limits>
 
-
 namespace esvo::estimation {
 
 void StereoPointsSoA::assign(std::span<const StereoPoint> points) {

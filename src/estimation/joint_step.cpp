@@ -86,14 +86,14 @@ bool point_terms(const StereoPoint& point, const Vec3& Xi, const RectifiedStereo
       Jp[r][c] = seq3(cur.J[r][0] * Rm[0][c], cur.J[r][1] * Rm[1][c], cur.J[r][2] * Rm[2][c]);
     }
   }
-  auto dot4 = [](const double (*L)[6], int i, const double (*M)[6], int j) {
+  auto dot4 = [](const double(*L)[6], int i, const double(*M)[6], int j) {
     return pair4(L[0][i] * M[0][j], L[1][i] * M[1][j], L[2][i] * M[2][j], L[3][i] * M[3][j]);
   };
   for (int r = 0; r < 6; ++r) {
     for (int c = r; c < 6; ++c) out->A[up(r, c)] = dot4(Jm, r, Jm, c);
     out->a[r] = pair4(Jm[0][r] * r_cur[0], Jm[1][r] * r_cur[1], Jm[2][r] * r_cur[2], Jm[3][r] * r_cur[3]);
   }
-  auto dot4_3 = [](const double (*L)[3], int i, const double (*M)[3], int j) {
+  auto dot4_3 = [](const double(*L)[3], int i, const double(*M)[3], int j) {
     return pair4(L[0][i] * M[0][j], L[1][i] * M[1][j], L[2][i] * M[2][j], L[3][i] * M[3][j]);
   };
   for (int r = 0; r < 3; ++r) {
@@ -105,9 +105,9 @@ bool point_terms(const StereoPoint& point, const Vec3& Xi, const RectifiedStereo
     }
   }
   for (int r = 0; r < 3; ++r) {
-    out->bX[r] = pair4(prev.J[0][r] * r_prev[0], prev.J[1][r] * r_prev[1], prev.J[2][r] * r_prev[2],
-                       prev.J[3][r] * r_prev[3]) +
-                 pair4(Jp[0][r] * r_cur[0], Jp[1][r] * r_cur[1], Jp[2][r] * r_cur[2], Jp[3][r] * r_cur[3]);
+    out->bX[r] =
+        pair4(prev.J[0][r] * r_prev[0], prev.J[1][r] * r_prev[1], prev.J[2][r] * r_prev[2], prev.J[3][r] * r_prev[3]) +
+        pair4(Jp[0][r] * r_cur[0], Jp[1][r] * r_cur[1], Jp[2][r] * r_cur[2], Jp[3][r] * r_cur[3]);
   }
   return true;
 }
@@ -115,8 +115,8 @@ bool point_terms(const StereoPoint& point, const Vec3& Xi, const RectifiedStereo
 }  // namespace
 
 bool joint_reduced_system_scalar(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
-                                 const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t,
-                                 JointBlocks* blocks, Mat6* S_out, Vec6* g_out) noexcept {
+                                 const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t, JointBlocks* blocks,
+                                 Mat6* S_out, Vec6* g_out) noexcept {
   const std::size_t n = points.size();
   blocks->points = n;
   blocks->data.resize((n + kLanes - 1) / kLanes * kBlock * kLanes);
@@ -138,7 +138,8 @@ bool joint_reduced_system_scalar(std::span<const StereoPoint> points, const std:
     // S -= (H_δX H_XX⁻¹) H_δXᵀ, g -= H_δX (H_XX⁻¹ b_X).
     double T[6][3];
     for (int r = 0; r < 6; ++r) {
-      for (int c = 0; c < 3; ++c) T[r][c] = seq3(q.HpX[r][0] * Hi(0, c), q.HpX[r][1] * Hi(1, c), q.HpX[r][2] * Hi(2, c));
+      for (int c = 0; c < 3; ++c)
+        T[r][c] = seq3(q.HpX[r][0] * Hi(0, c), q.HpX[r][1] * Hi(1, c), q.HpX[r][2] * Hi(2, c));
     }
     const double v[3] = {seq3(Hi(0, 0) * q.bX[0], Hi(0, 1) * q.bX[1], Hi(0, 2) * q.bX[2]),
                          seq3(Hi(1, 0) * q.bX[0], Hi(1, 1) * q.bX[1], Hi(1, 2) * q.bX[2]),

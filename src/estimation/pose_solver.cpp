@@ -9,7 +9,6 @@
 #include "esvo/estimation/pose_lanes.hpp"
 #include "esvo/estimation/small_solve.hpp"
 
-
 namespace esvo::estimation {
 namespace {
 
@@ -98,8 +97,8 @@ double cost_at(std::span<const StereoPoint> points, const RectifiedStereoCamera&
 
 }  // namespace
 
-double normal_equations(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,
-                        const SE3& T_cur_prev, Mat6* H, Vec6* b) noexcept {
+double normal_equations(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const SE3& T_cur_prev,
+                        Mat6* H, Vec6* b) noexcept {
   const double cost = accumulate(points, camera, T_cur_prev.rotation_matrix(), T_cur_prev.translation(), H, b);
   H->triangularView<Eigen::StrictlyLower>() = H->transpose();
   return cost;

@@ -1,10 +1,9 @@
 #include "esvo/estimation/small_solve.hpp"
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
 #include <utility>
-
-#include <Eigen/Geometry>
 
 namespace esvo::estimation {
 

@@ -4,18 +4,16 @@
 #include <string>
 
 #include "esvo/common/check.hpp"
-#include "esvo/common/isa.hpp"
 #include "esvo/common/error.hpp"
+#include "esvo/common/isa.hpp"
 
 namespace esvo::frontend {
-
 
 // ---------------------------------------------------------------------------------------------------
 
 ArcStarDetector::ArcStarDetector(SensorSize sensor, std::int64_t filter_ticks)
     : sensor_(sensor), width_(sensor.width_px), height_(sensor.height_px), filter_ticks_(filter_ticks) {
-  ESVO_CHECK(sensor.width_px > 0 && sensor.height_px > 0)
-      << "sensor " << sensor.width_px << "x" << sensor.height_px;
+  ESVO_CHECK(sensor.width_px > 0 && sensor.height_px > 0) << "sensor " << sensor.width_px << "x" << sensor.height_px;
   ESVO_CHECK(filter_ticks >= 0) << "filter " << filter_ticks;
   ESVO_CHECK(filter_ticks < (std::int64_t{1} << 61)) << "filter " << filter_ticks;
   const std::size_t pixels = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
@@ -65,7 +63,6 @@ std::size_t ArcStarDetector::detect_block_scalar(const EventChunk& chunk, std::s
   *done = end;
   return n;
 }
-
 
 std::size_t ArcStarDetector::detect_block(const EventChunk& chunk, std::size_t begin, std::size_t end,
                                           std::size_t prefetch_end, std::size_t* corners, std::size_t* done) {

@@ -90,9 +90,9 @@ std::uint32_t StereoFrontend::finish_reference() {
     select_features(left_, pending_lo_, reference_t_us_, /*bucketing=*/true, &left_features_);
     prev_.clear();
     for (std::size_t i = 0; i < left_features_.size(); ++i) {
-      std::optional<StereoFeature> m = match_dense_row(left_features_[i], static_cast<std::uint32_t>(i), right_.surface,
-                                                       right_.maps, reference_t_us_, disparity_, config_.stereo,
-                                                       &scratch_);
+      std::optional<StereoFeature> m =
+          match_dense_row(left_features_[i], static_cast<std::uint32_t>(i), right_.surface, right_.maps,
+                          reference_t_us_, disparity_, config_.stereo, &scratch_);
       if (m) prev_.push_back(*m);
     }
     forget_corners_before(pending_keep_from_);
@@ -222,8 +222,8 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
     if (!predicted[j].valid) continue;
     FeaturePoint f;
     const bool ssd = config_.temporal.score == TemporalScore::Ssd;
-    const auto left = match_dense_window(prev_[j].desc_left, predicted[j].left, left_.surface, left_.maps, t_us,
-                                         window, &scratch_, &f.desc, ssd ? &prev_[j].raw_left : nullptr, &f.raw);
+    const auto left = match_dense_window(prev_[j].desc_left, predicted[j].left, left_.surface, left_.maps, t_us, window,
+                                         &scratch_, &f.desc, ssd ? &prev_[j].raw_left : nullptr, &f.raw);
     if (!left) continue;
     ++result->stats.temporal_matches;
     f.pos = *left;

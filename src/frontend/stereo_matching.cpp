@@ -131,8 +131,7 @@ std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint
   f.left_index = left_index;
   f.score = best;
   f.raw_left = left.raw;
-  if (!window_descriptor(sv.at(best_u - kPatchRadius, best_v - kPatchRadius), sv.stride, &f.desc_right,
-                         &f.raw_right)) {
+  if (!window_descriptor(sv.at(best_u - kPatchRadius, best_v - kPatchRadius), sv.stride, &f.desc_right, &f.raw_right)) {
     return std::nullopt;
   }
   return f;

@@ -1,10 +1,9 @@
 #include "esvo/frontend/subpixel.hpp"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <array>
 #include <cmath>
-
-#include <Eigen/Cholesky>
 
 #include "lk_sums.hpp"
 #include "subpixel_strided.hpp"
@@ -24,8 +23,8 @@ namespace {
 // zero step, as a pseudo-inverse would.
 inline void solve_normal4(const std::array<double, 10>& h, const std::array<double, 4>& b,
                           std::array<double, 4>* x) noexcept {
-  const double a[4][4] = {{h[0], h[1], h[2], h[3]}, {h[1], h[4], h[5], h[6]}, {h[2], h[5], h[7], h[8]},
-                          {h[3], h[6], h[8], h[9]}};
+  const double a[4][4] = {
+      {h[0], h[1], h[2], h[3]}, {h[1], h[4], h[5], h[6]}, {h[2], h[5], h[7], h[8]}, {h[3], h[6], h[8], h[9]}};
   double l[4][4] = {};
   double d[4] = {};
   double inv_d[4] = {};
@@ -84,8 +83,7 @@ bool refine_lk_strided(const Descriptor& desc, const float* block, std::ptrdiff_
     if (sii <= 1e-12 || sid <= 0.0) return false;
     const double a = sid / sii, aa = a * a;
     const double sxc = s.xc, sc = s.c;
-    std::array<double, 10> H{aa * s.xx, 0.0, a * sxc, a * s.x, 1.0, 0.0, 0.0, sii, sc,
-                             static_cast<double>(kPatchSize)};
+    std::array<double, 10> H{aa * s.xx, 0.0, a * sxc, a * s.x, 1.0, 0.0, 0.0, sii, sc, static_cast<double>(kPatchSize)};
     std::array<double, 4> g{a * (a * sxc - s.xd), 0.0, a * sii - sid, a * sc - sum_d};
     if (two_d) {
       const double syc = s.yc;

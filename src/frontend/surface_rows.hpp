@@ -12,8 +12,8 @@ namespace esvo::frontend::detail {
 
 // value[v w + q] = the 3x3 sum of tau around (q, v) (row by row, left to right) times 1/9, for v in
 // [v_beg, v_end), q in [u_beg, u_end) (the 3x3 within the image; w = the row stride of both).
-[[gnu::always_inline]] inline void box3_rows_scalar(const float* tau, int w, int u_beg, int u_end, int v_beg,
-                                                    int v_end, float* value) noexcept {
+[[gnu::always_inline]] inline void box3_rows_scalar(const float* tau, int w, int u_beg, int u_end, int v_beg, int v_end,
+                                                    float* value) noexcept {
   for (int v = v_beg; v < v_end; ++v) {
     const float* a = tau + static_cast<std::ptrdiff_t>(v - 1) * w - 1;
     const float* b = a + w;
@@ -31,8 +31,8 @@ namespace esvo::frontend::detail {
 // the window of `value`, through the row sums over 5 values of the rows v_beg - 2 .. v_end + 1, kept in
 // hsum / hsq (row stride hstride >= u_end - u_beg, (v_end - v_beg + 4) rows).
 [[gnu::always_inline]] inline void window_stats_scalar(const float* value, int w, int u_beg, int u_end, int v_beg,
-                                                       int v_end, int hstride, double* hsum, double* hsq,
-                                                       double* mean, double* ss) noexcept {
+                                                       int v_end, int hstride, double* hsum, double* hsq, double* mean,
+                                                       double* ss) noexcept {
   const int n = u_end - u_beg;
   for (int y = v_beg - kPatchRadius; y < v_end + kPatchRadius; ++y) {
     const float* row = value + static_cast<std::ptrdiff_t>(y) * w + (u_beg - kPatchRadius);

@@ -10,8 +10,8 @@
 
 namespace esvo::frontend {
 
-std::vector<PredictedFeature> predict_features(const std::vector<StereoFeature>& prev,
-                                               const RectifiedStereoCamera& cam, const SE3* T_cur_prev) {
+std::vector<PredictedFeature> predict_features(const std::vector<StereoFeature>& prev, const RectifiedStereoCamera& cam,
+                                               const SE3* T_cur_prev) {
   std::vector<PredictedFeature> out(prev.size());
   for (std::size_t j = 0; j < prev.size(); ++j) {
     const StereoFeature& p = prev[j];
@@ -82,8 +82,8 @@ class ZnccScore {
   [[nodiscard]] double zncc(double best, int, int) const noexcept { return best; }
   bool lk(const float* block, int cols, int rows, int q0, int r0, const DenseWindowOptions& o,
           Vec2* shift) const noexcept {
-    return refine_lk_strided(desc_, block, sv_.stride, cols, rows, q0, r0, /*two_d=*/true, shift,
-                             o.lk_max_iterations, o.lk_min_step_px);
+    return refine_lk_strided(desc_, block, sv_.stride, cols, rows, q0, r0, /*two_d=*/true, shift, o.lk_max_iterations,
+                             o.lk_min_step_px);
   }
 
  private:

@@ -208,7 +208,8 @@ RectifiedTimeSurface::RectifiedTimeSurface(const RectificationLut& lut, SensorSi
     auto& [lo, hi] = cell_rows_[static_cast<std::size_t>(ty)];
     for (int v = ty * kTileH; v < std::min(h, (ty + 1) * kTileH); ++v) {
       for (int u = 0; u < w; ++u) {
-        const std::int32_t c = sample[static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u)];
+        const std::int32_t c =
+            sample[static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u)];
         if (c < 0) continue;
         lo = std::min(lo, c / raw_width_);
         hi = std::max(hi, c / raw_width_ + below);
@@ -217,9 +218,8 @@ RectifiedTimeSurface::RectifiedTimeSurface(const RectificationLut& lut, SensorSi
   }
   // The raw tau of the whole raw image, computed row by row when first needed in a frame (rows
   // of tiles share raw rows), padded so that the blocks at the image's end can read their runs too.
-  raw_tau_.assign(static_cast<std::size_t>(raw_size.height_px) * static_cast<std::size_t>(raw_width_) +
-                      detail::kBilerpRun,
-                  0.0F);
+  raw_tau_.assign(
+      static_cast<std::size_t>(raw_size.height_px) * static_cast<std::size_t>(raw_width_) + detail::kBilerpRun, 0.0F);
   raw_row_stamp_.assign(static_cast<std::size_t>(raw_size.height_px), 0U);
   blocks_per_row_ = w / detail::kBilerpBlock;
   cell_blocks_.assign(static_cast<std::size_t>(h) * static_cast<std::size_t>(blocks_per_row_), {});
@@ -270,7 +270,8 @@ void RectifiedTimeSurface::begin_frame(const ArcStarDetector& maps, std::int64_t
 
 // tau of the tile's pixels (the unsmoothed layer; with smoothing off it is the value layer itself).
 void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
-  const std::size_t tile = static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
+  const std::size_t tile =
+      static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
   if (tau_stamp_[tile] == frame_) return;
   tau_stamp_[tile] = frame_;
   const int w = rect_size_.width_px, h = rect_size_.height_px;
@@ -282,7 +283,8 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
   const auto [lo, hi] = cell_rows_[static_cast<std::size_t>(ty)];
   if (lo > hi) {
     for (int v = ty * kTileH; v < v_end; ++v) {
-      std::fill(dst + static_cast<std::ptrdiff_t>(v) * w + tx * kTileW, dst + static_cast<std::ptrdiff_t>(v) * w + u_end, 0.0F);
+      std::fill(dst + static_cast<std::ptrdiff_t>(v) * w + tx * kTileW,
+                dst + static_cast<std::ptrdiff_t>(v) * w + u_end, 0.0F);
     }
     return;
   }
@@ -307,11 +309,11 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
     const detail::BilerpBlock* blocks =
         cell_blocks_.data() + static_cast<std::ptrdiff_t>(v) * blocks_per_row_ + u0 / detail::kBilerpBlock;
     if (bilinear_) {
-      detail::bilerp_row(cell_index_.data() + j0, blocks, cell_fx_.data() + j0, cell_fy_.data() + j0,
-                         u_end - u0, raw_tau_.data(), static_cast<std::int32_t>(rw), dst + j0);
+      detail::bilerp_row(cell_index_.data() + j0, blocks, cell_fx_.data() + j0, cell_fy_.data() + j0, u_end - u0,
+                         raw_tau_.data(), static_cast<std::int32_t>(rw), dst + j0);
     } else {
-      detail::nearest_row(raw_index_.data() + j0, blocks, u_end - u0, raw_tau_.data(),
-                          static_cast<std::int32_t>(rw), dst + j0);
+      detail::nearest_row(raw_index_.data() + j0, blocks, u_end - u0, raw_tau_.data(), static_cast<std::int32_t>(rw),
+                          dst + j0);
     }
   }
 }
@@ -319,7 +321,8 @@ void RectifiedTimeSurface::ensure_tau(int tx, int ty) const {
 // Values of the tile: box3 of tau (the 3x3 sum in box3's order, times 1/9) where the 3x3 lies inside
 // the image (0 on the image border, which no descriptor reads), else tau itself.
 void RectifiedTimeSurface::ensure_values(int tx, int ty) const {
-  const std::size_t tile = static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
+  const std::size_t tile =
+      static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
   if (value_stamp_[tile] == frame_) return;
   value_stamp_[tile] = frame_;
   if (!smooth_) {
@@ -338,7 +341,8 @@ void RectifiedTimeSurface::ensure_values(int tx, int ty) const {
 // Window statistics of the tile's centres (those whose 5x5 window lies inside the image): the mean
 // and the sum of squared deviations sum(x^2) - sum(x) * mean.
 void RectifiedTimeSurface::ensure_windows(int tx, int ty) const {
-  const std::size_t tile = static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
+  const std::size_t tile =
+      static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
   if (window_stamp_[tile] == frame_) return;
   window_stamp_[tile] = frame_;
   for (int y = std::max(0, ty - 1); y <= std::min(tiles_y_ - 1, ty + 1); ++y) {
@@ -348,8 +352,8 @@ void RectifiedTimeSurface::ensure_windows(int tx, int ty) const {
   const int u_beg = std::max(kPatchRadius, tx * kTileW), u_end = std::min(w - kPatchRadius, (tx + 1) * kTileW);
   const int v_beg = std::max(kPatchRadius, ty * kTileH), v_end = std::min(h - kPatchRadius, (ty + 1) * kTileH);
   if (u_beg >= u_end || v_beg >= v_end) return;
-  detail::window_stats(value_.data(), w, u_beg, u_end, v_beg, v_end, kTileW, hsum_.data(), hsq_.data(),
-                       mean_.data(), ss_.data());
+  detail::window_stats(value_.data(), w, u_beg, u_end, v_beg, v_end, kTileW, hsum_.data(), hsq_.data(), mean_.data(),
+                       ss_.data());
 }
 
 SurfaceView RectifiedTimeSurface::values(const ArcStarDetector& maps, std::int64_t t_us, int u_lo, int v_lo, int u_hi,
@@ -370,8 +374,8 @@ SurfaceView RectifiedTimeSurface::windows(const ArcStarDetector& maps, std::int6
   return view();
 }
 
-void RectifiedTimeSurface::sample(const ArcStarDetector& maps, std::int64_t t_us, int u0, int v0, int cols,
-                                  int rows, float* out) const noexcept {
+void RectifiedTimeSurface::sample(const ArcStarDetector& maps, std::int64_t t_us, int u0, int v0, int cols, int rows,
+                                  float* out) const noexcept {
   if (cache_maps_ != &maps || cache_generation_ != maps.generation() || cache_t_ != t_us || stamp_now_ == 0) {
     cache_maps_ = &maps;
     cache_generation_ = maps.generation();
@@ -383,7 +387,8 @@ void RectifiedTimeSurface::sample(const ArcStarDetector& maps, std::int64_t t_us
   }
   const int w = rect_size_.width_px;
   for (int r = 0; r < rows; ++r) {
-    const std::size_t base = static_cast<std::size_t>(v0 + r) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u0);
+    const std::size_t base =
+        static_cast<std::size_t>(v0 + r) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u0);
     float* o = out + static_cast<std::ptrdiff_t>(r) * cols;
     for (int q = 0; q < cols; ++q) {
       const std::size_t j = base + static_cast<std::size_t>(q);
@@ -399,8 +404,8 @@ void RectifiedTimeSurface::sample(const ArcStarDetector& maps, std::int64_t t_us
   }
 }
 
-void RectifiedTimeSurface::block(const ArcStarDetector& maps, std::int64_t t_us, int u0, int v0, int cols,
-                                 int rows, std::vector<float>* scratch, std::vector<float>* out) const {
+void RectifiedTimeSurface::block(const ArcStarDetector& maps, std::int64_t t_us, int u0, int v0, int cols, int rows,
+                                 std::vector<float>* scratch, std::vector<float>* out) const {
   out->resize(static_cast<std::size_t>(cols) * static_cast<std::size_t>(rows));
   if (!smooth_) {
     sample(maps, t_us, u0, v0, cols, rows, out->data());
@@ -411,8 +416,8 @@ void RectifiedTimeSurface::block(const ArcStarDetector& maps, std::int64_t t_us,
   box3(scratch->data(), cols + 2, rows + 2, out->data());
 }
 
-bool RectifiedTimeSurface::descriptor(const ArcStarDetector& maps, std::int64_t t_us, int uc, int vc,
-                                      Descriptor* out, RawPatch* raw_out) const {
+bool RectifiedTimeSurface::descriptor(const ArcStarDetector& maps, std::int64_t t_us, int uc, int vc, Descriptor* out,
+                                      RawPatch* raw_out) const {
   const int m = margin();
   if (uc - m < 0 || vc - m < 0 || uc + m >= rect_size_.width_px || vc + m >= rect_size_.height_px) return false;
   const SurfaceView sv = values(maps, t_us, uc - kPatchRadius, vc - kPatchRadius, uc + kPatchRadius, vc + kPatchRadius);

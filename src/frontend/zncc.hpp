@@ -138,8 +138,7 @@ class WindowScorer {
   // with `descending`). A window that cannot beat the best at the start of the row cannot beat the
   // running best either, so a row without a window that passes the (branch-free) test against that
   // best is skipped, the others are offered in order: same result as offering every window.
-  void offer_row(const float* dots, int u_lo, int u_hi, int v, bool descending, double* best, int* bu,
-                 int* bv) const {
+  void offer_row(const float* dots, int u_lo, int u_hi, int v, bool descending, double* best, int* bu, int* bv) const {
     const int n = u_hi - u_lo + 1;
     const double b = *best;
     if (!(b > 0.0)) {
@@ -165,8 +164,8 @@ class WindowScorer {
   // offer_row() for the grid centres u_lo + first + k step only (dots of the whole row [u_lo, u_hi]):
   // the same branch-free candidate test against the best at the start of the row, then the grid
   // windows that pass are offered in increasing u (or decreasing with `descending`).
-  void offer_row_grid(const float* dots, int u_lo, int u_hi, int v, int first, int step, bool descending,
-                      double* best, int* bu, int* bv) const {
+  void offer_row_grid(const float* dots, int u_lo, int u_hi, int v, int first, int step, bool descending, double* best,
+                      int* bu, int* bv) const {
     const int n = u_hi - u_lo + 1;
     if (first >= n) return;
     const int last = first + step * ((n - 1 - first) / step);
@@ -217,6 +216,5 @@ class WindowScorer {
   const SurfaceView& sv_;
   double dsum_ = 0.0;
 };
-
 
 }  // namespace esvo::frontend

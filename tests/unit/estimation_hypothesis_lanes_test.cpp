@@ -43,7 +43,7 @@ void expect_like_solve_pose(const Sample& sample, const SolverResult& twin, cons
 // Every batch size 1..11 of consecutive samples through the kernel at the test's level, against the
 // twin sample by sample, bit for bit.
 void expect_lanes_match_one(const std::vector<Sample>& samples, const RectifiedStereoCamera& camera, const SE3& prior,
-                        int max_iterations, double step, std::map<SolverStatus, int>* statuses) {
+                            int max_iterations, double step, std::map<SolverStatus, int>* statuses) {
   std::vector<SolverResult> twin(samples.size());
   solve_pose3_scalar(samples, camera, prior, max_iterations, step, twin.data());
   for (std::size_t k = 0; k < samples.size(); ++k) {
@@ -58,8 +58,8 @@ void expect_lanes_match_one(const std::vector<Sample>& samples, const RectifiedS
     SolverResult lanes[kHypothesisLanes + 3];
     solve_pose3_lanes(batch, camera, prior, max_iterations, step, lanes);
     for (std::size_t k = 0; k < count; ++k) {
-      ASSERT_TRUE(same_bits(lanes[k], twin[begin + k])) << "sample " << begin + k << " status "
-                                                        << int(twin[begin + k].status) << " vs " << int(lanes[k].status);
+      ASSERT_TRUE(same_bits(lanes[k], twin[begin + k]))
+          << "sample " << begin + k << " status " << int(twin[begin + k].status) << " vs " << int(lanes[k].status);
     }
     begin += count;
     width = width % (kHypothesisLanes + 3) + 1;  // 1 .. 11: fewer and more samples than lanes

@@ -45,8 +45,8 @@ std::vector<StereoPoint> random_points(Rng& rng, std::size_t n, const SE3& T) {
 
 // The twin's decision for every point (collect_inliers_scalar), checked against its definition:
 // stereo_residual + is_inlier, away from the threshold (the two orders of R X + t may differ there).
-std::vector<std::uint32_t> twin_inliers(const StereoPointsSoA& soa, const std::vector<StereoPoint>& pts,
-                                        const Mat3& R, const Vec3& t, double thr_sq) {
+std::vector<std::uint32_t> twin_inliers(const StereoPointsSoA& soa, const std::vector<StereoPoint>& pts, const Mat3& R,
+                                        const Vec3& t, double thr_sq) {
   std::vector<std::uint32_t> indices{5};
   collect_inliers_scalar(soa, kCamera, R, t, thr_sq, &indices);
   std::vector<std::uint32_t> near, far;
@@ -141,8 +141,8 @@ TEST_P(InlierCount, UnprojectableAndNonFinitePointsAreNeverInliers) {
   std::vector<StereoPoint> pts = random_points(rng, 19, T);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
-  pts[0].X_prev.z() = -1.0;               // behind the camera
-  pts[3].X_prev = Vec3(0.0, 0.0, 0.0);    // z = t_z, possibly below kMinProjectionDepthM
+  pts[0].X_prev.z() = -1.0;             // behind the camera
+  pts[3].X_prev = Vec3(0.0, 0.0, 0.0);  // z = t_z, possibly below kMinProjectionDepthM
   pts[5].X_prev.x() = nan;
   pts[8].X_prev.z() = inf;
   pts[9].obs_cur(2) = nan;

@@ -106,7 +106,7 @@ bool close(const double* a, const double* b, int n) {
 // The kernels at the test's level against the twins, bit for bit; the twins against the Eigen
 // formulation above (the maths they stand for), to rounding.
 void expect_same_one(std::span<const StereoPoint> pts, const std::vector<Vec3>& X, const RectifiedStereoCamera& camera,
-                 const SE3& T, Rng& rng) {
+                     const SE3& T, Rng& rng) {
   const Mat3 R = T.rotation_matrix();
   const Vec3& t = T.translation();
   RefBlocks ref_ws;
@@ -161,7 +161,8 @@ TEST_P(JointLanes, MatchesTheTwinsBitForBit) {
     for (std::size_t i = 0; i < pts.size(); ++i) X[i] = pts[i].X_prev;
     expect_same(pts, X, p.camera, p.T_cur_prev, rng);
     // Perturbed points and motion, as in later iterations.
-    for (Vec3& x : X) x += Vec3(0.01 * rng.uniform(-1.0, 1.0), 0.01 * rng.uniform(-1.0, 1.0), 0.05 * rng.uniform(-1.0, 1.0));
+    for (Vec3& x : X)
+      x += Vec3(0.01 * rng.uniform(-1.0, 1.0), 0.01 * rng.uniform(-1.0, 1.0), 0.05 * rng.uniform(-1.0, 1.0));
     expect_same(pts, X, p.camera, SE3::exp((Vec6() << 0.01, 0.0, 0.02, 0.003, -0.002, 0.001).finished()) * p.T_cur_prev,
                 rng);
     expect_same(pts, X, p.camera, SE3(), rng);
@@ -209,7 +210,7 @@ TEST_P(JointLanes, LdltInverseInLanesMatchesTheScalarOne) {
                      scale.z() * rng.uniform(-1.0, 1.0));
         M += v * v.transpose();
       }
-      if (rng.uniform01() < 0.1) M(1, 1) = M(0, 0);                 // a tie on the diagonal
+      if (rng.uniform01() < 0.1) M(1, 1) = M(0, 0);                      // a tie on the diagonal
       if (rng.uniform01() < 0.1) M -= 2.0 * M(2, 2) * Mat3::Identity();  // indefinite
       A[k] = M;
     }

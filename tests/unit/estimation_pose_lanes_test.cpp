@@ -26,7 +26,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // be projected. Same maths as stereo_residual's Jacobian, specialised: the two v rows of a point are
 // identical, so they enter H once with weight 2, and H gets rank-1 updates of its upper triangle.
 double ref_accumulate(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
-                  const Vec3& t, Mat6* H, Vec6* b) noexcept {
+                      const Vec3& t, Mat6* H, Vec6* b) noexcept {
   H->setZero();
   b->setZero();
   double cost = 0.0;
@@ -65,7 +65,7 @@ double ref_accumulate(std::span<const StereoPoint> points, const RectifiedStereo
 }
 
 double ref_cost_at(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
-               const Vec3& t) noexcept {
+                   const Vec3& t) noexcept {
   double cost = 0.0;
   Vec4 r;
   for (const StereoPoint& point : points) {
@@ -74,7 +74,6 @@ double ref_cost_at(std::span<const StereoPoint> points, const RectifiedStereoCam
   }
   return std::isfinite(cost) ? cost : kInf;
 }
-
 
 // The scalar joint cost as pose_solver.cpp had it (its project_stereo inlined).
 bool ref_project(const RectifiedStereoCamera& camera, const Vec3& p, Vec4* pred) noexcept {
@@ -119,7 +118,7 @@ void expect_close(double a, double b, const char* what) {
 // The kernels at the test's level against the twins, bit for bit; the twins against the reference
 // loops above (the maths they stand for), to rounding.
 void expect_same_one(std::span<const StereoPoint> pts, const std::vector<Vec3>& X, const RectifiedStereoCamera& camera,
-                 const SE3& T) {
+                     const SE3& T) {
   const Mat3 R = T.rotation_matrix();
   const Vec3& t = T.translation();
   Mat6 H_twin, H, H_ref;
@@ -161,7 +160,8 @@ TEST_P(PoseLanes, MatchTheScalarLoopsBitForBit) {
     std::vector<Vec3> X(pts.size());
     Rng rng(static_cast<std::uint64_t>(problem));
     for (std::size_t i = 0; i < pts.size(); ++i) {
-      X[i] = pts[i].X_prev + Vec3(0.01 * rng.uniform(-1.0, 1.0), 0.01 * rng.uniform(-1.0, 1.0), 0.02 * rng.uniform(-1.0, 1.0));
+      X[i] = pts[i].X_prev +
+             Vec3(0.01 * rng.uniform(-1.0, 1.0), 0.01 * rng.uniform(-1.0, 1.0), 0.02 * rng.uniform(-1.0, 1.0));
     }
     for (const SE3& T : {p.T_cur_prev, SE3(), SE3::exp((Vec6() << 0.2, -0.1, 0.3, 0.1, 0.05, -0.2).finished())}) {
       expect_same(pts, X, p.camera, T);

@@ -42,8 +42,10 @@ TEST(LdltInverse3, MatchesEigenToRoundingOnSpdMatrices) {
     Mat3 got;
     ASSERT_TRUE(ldlt_inverse3(A, &got));
     const double tolerance = 1e-8 * expected.cwiseAbs().maxCoeff();
-    ASSERT_LE((got - expected).cwiseAbs().maxCoeff(), tolerance) << "trial " << trial << "\nA =\n" << A << "\ngot\n"
-                                                                 << got << "\nexpected\n" << expected;
+    ASSERT_LE((got - expected).cwiseAbs().maxCoeff(), tolerance) << "trial " << trial << "\nA =\n"
+                                                                 << A << "\ngot\n"
+                                                                 << got << "\nexpected\n"
+                                                                 << expected;
     first_pivots.insert(static_cast<int>(ldlt.transpositionsP().indices()(0)) * 3 +
                         static_cast<int>(ldlt.transpositionsP().indices()(1)));
   }
@@ -78,7 +80,8 @@ TEST(LdltInverse3, FailsExactlyWhenAPivotIsNotPositive) {
         break;
       }
       case 1:  // indefinite
-        A -= 1.5 * A.diagonal().maxCoeff() * Vec3(rng.uniform01(), rng.uniform01(), rng.uniform01()).asDiagonal().toDenseMatrix();
+        A -= 1.5 * A.diagonal().maxCoeff() *
+             Vec3(rng.uniform01(), rng.uniform01(), rng.uniform01()).asDiagonal().toDenseMatrix();
         break;
       case 2:
         A = -A;

@@ -47,7 +47,8 @@ TEST(ArcStarKernel, SmallCircleEqualsTheWalk) {
     const std::int64_t t = static_cast<std::int64_t>(rng.uniform_index(1u << 30)) * 4 - (std::int64_t{1} << 31);
     std::array<std::int64_t, 2 * kSmallCircleSize> w{};
     random_circle(rng, kSmallCircleSize, t, trial % 50 == 0, w.data());
-    for (int i = 0; i < kSmallCircleSize; ++i) w[static_cast<std::size_t>(i + kSmallCircleSize)] = w[static_cast<std::size_t>(i)];
+    for (int i = 0; i < kSmallCircleSize; ++i)
+      w[static_cast<std::size_t>(i + kSmallCircleSize)] = w[static_cast<std::size_t>(i)];
     const int size = detail::arc_length_small_avx512(w.data(), t);
     if (any_far(w.data(), kSmallCircleSize, t)) {
       ASSERT_EQ(size, -1) << "trial " << trial;
@@ -159,7 +160,8 @@ TEST(ArcStarKernel, EdgesOfTheInt32AgeRange) {
           // The int64 kernel decides wherever the int32 one cannot.
           EXPECT_EQ(detail::arc_length_small_avx512(w.data(), t), (arc_length_doubled<kSmallCircleSize, 3>(w.data())));
         } else {
-          for (int i : {5, 6, 7, 18}) w[static_cast<std::size_t>(i)] = w[static_cast<std::size_t>(i + kLargeCircleSize)] = newer;
+          for (int i : {5, 6, 7, 18})
+            w[static_cast<std::size_t>(i)] = w[static_cast<std::size_t>(i + kLargeCircleSize)] = newer;
           const int size = detail::arc_length_large32_avx512(w.data(), t);
           EXPECT_EQ(size, exact ? (arc_length_doubled<kLargeCircleSize, 4>(w.data())) : -1) << oldest << " " << newer;
           EXPECT_EQ(detail::arc_length_large_avx512(w.data(), t), (arc_length_doubled<kLargeCircleSize, 4>(w.data())));

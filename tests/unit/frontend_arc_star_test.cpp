@@ -53,7 +53,10 @@ TEST(ArcStar, LCornerFires) {
 // An edge that swept over the disc: pixel (dx, dy) was hit at t0 + 10 * (distance swept), i.e. the
 // newest values lie along the line through the centre. Fed in time order.
 std::int64_t feed_sweep(ArcStarDetector& d, int cx, int cy, std::int64_t t0, int dir_x, int dir_y) {
-  struct Hit { std::int64_t t; int dx, dy; };
+  struct Hit {
+    std::int64_t t;
+    int dx, dy;
+  };
   std::vector<Hit> hits;
   for (int dy = -5; dy <= 5; ++dy) {
     for (int dx = -5; dx <= 5; ++dx) {
@@ -82,7 +85,8 @@ TEST(ArcStar, SweptCornerFires) {
   std::int64_t t = 1000;
   for (int dy = -5; dy <= 0; ++dy) {
     for (int dx = -5; dx <= 0; ++dx) {
-      if ((dx != 0 || dy != 0) && dx * dx + dy * dy <= 25) d.process(t + 10 * (std::max(dx, dy) + 10), 20 + dx, 15 + dy, true);
+      if ((dx != 0 || dy != 0) && dx * dx + dy * dy <= 25)
+        d.process(t + 10 * (std::max(dx, dy) + 10), 20 + dx, 15 + dy, true);
     }
   }
   EXPECT_TRUE(d.process(t + 1000, 20, 15, true));
@@ -133,7 +137,10 @@ TEST(ArcStar, PolarityChangePassesFilter) {
 TEST(ArcStar, BorderPixelsNeverFire) {
   // The same L pattern fires 4 px from the border and not 3 px from it, on every side.
   const int w = 30, h = 24;
-  struct Case { int x, y; bool fires; };
+  struct Case {
+    int x, y;
+    bool fires;
+  };
   // Quadrant rotated per side so that the pattern stays inside the sensor.
   const std::vector<Case> cases = {{4, 12, true}, {3, 12, false}, {w - 5, 12, true}, {w - 4, 12, false},
                                    {15, 4, true}, {15, 3, false}, {15, h - 5, true}, {15, h - 4, false}};
@@ -186,7 +193,8 @@ TEST(ArcStar, UpdateLeavesTheMapsOfProcess) {
   std::int64_t t = 0;
   for (int i = 0; i < 20'000; ++i) {
     t += static_cast<std::int64_t>(rng.uniform_index(30'000));
-    chunk.push_back({t, static_cast<std::uint16_t>(rng.uniform_index(24)), static_cast<std::uint16_t>(rng.uniform_index(20)),
+    chunk.push_back({t, static_cast<std::uint16_t>(rng.uniform_index(24)),
+                     static_cast<std::uint16_t>(rng.uniform_index(20)),
                      static_cast<std::int8_t>(rng.uniform_index(2) == 0 ? -1 : 1)});
   }
   ArcStarDetector full(size, kKappa), maps_only(size, kKappa);
@@ -242,7 +250,8 @@ TEST(ArcStar, ArcLengthBoundsAreHitExactlyAtTheirEdges) {
 bool oracle(const std::vector<std::int64_t>& v, int m, int big_m, bool ties_left) {
   const int n = static_cast<int>(v.size());
   int k = 0;
-  for (int i = 1; i < n; ++i) if (v[static_cast<std::size_t>(i)] > v[static_cast<std::size_t>(k)]) k = i;
+  for (int i = 1; i < n; ++i)
+    if (v[static_cast<std::size_t>(i)] > v[static_cast<std::size_t>(k)]) k = i;
   auto at = [&](int i) { return v[static_cast<std::size_t>(((i % n) + n) % n)]; };
   std::int64_t seg_min = at(k);
   int l = k - 1, r = k + 1;
@@ -256,7 +265,13 @@ bool oracle(const std::vector<std::int64_t>& v, int m, int big_m, bool ties_left
       if (it >= m) size = it + 1;
       seg_min = std::min(seg_min, side_min);
     }
-    if (take_right) { ++r; rmin = std::min(rmin, at(r)); } else { --l; lmin = std::min(lmin, at(l)); }
+    if (take_right) {
+      ++r;
+      rmin = std::min(rmin, at(r));
+    } else {
+      --l;
+      lmin = std::min(lmin, at(l));
+    }
   }
   return size <= big_m || (size >= n - big_m && size <= n - m);
 }
@@ -321,8 +336,8 @@ void expect_reference_corners(const std::string& sequence, std::size_t expected)
   ASSERT_TRUE(std::filesystem::exists(input)) << input << " missing";
   test::TempDir dir;
   const auto out = dir / "corners.txt";
-  const auto r = test::run_cli({"corners", "--quiet", "--input", input.string(), "--sensor", "240x180",
-                                "--output", out.string()});
+  const auto r =
+      test::run_cli({"corners", "--quiet", "--input", input.string(), "--sensor", "240x180", "--output", out.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto corners = lines_of(test::slurp(out));
   EXPECT_EQ(corners.size(), expected);
@@ -336,9 +351,7 @@ void expect_reference_corners(const std::string& sequence, std::size_t expected)
   }
 }
 
-TEST(ArcStarReal, ShapesRotationGivesTheReference2012Corners) {
-  expect_reference_corners("shapes_rotation", 2012);
-}
+TEST(ArcStarReal, ShapesRotationGivesTheReference2012Corners) { expect_reference_corners("shapes_rotation", 2012); }
 
 TEST(ArcStarReal, Poster6dofGivesTheReference665Corners) { expect_reference_corners("poster_6dof", 665); }
 
@@ -350,17 +363,21 @@ TEST(CornersCommand, UsageAndDataErrors) {
     f << "0.000001 10 10 1\n0.000002 300 10 0\n";
   }
   const auto out = (dir / "c.txt").string();
-  EXPECT_EQ(test::run_cli({"corners", "-q", "--input", events.string(), "--sensor", "240by180", "--output", out})
-                .exit_code, 2);
+  EXPECT_EQ(
+      test::run_cli({"corners", "-q", "--input", events.string(), "--sensor", "240by180", "--output", out}).exit_code,
+      2);
   const auto r = test::run_cli({"corners", "-q", "--input", events.string(), "--sensor", "240x180", "--output", out});
   EXPECT_EQ(r.exit_code, 3);
   EXPECT_NE(r.err.find("ev.txt:2"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(out));
   EXPECT_EQ(test::run_cli({"corners", "-q", "--input", (dir / "x.h5").string(), "--output", out}).exit_code, 3);
   EXPECT_EQ(test::run_cli({"corners", "-q", "--input", events.string(), "--camera", "right", "--sensor", "400x300",
-                           "--output", out}).exit_code, 2);
-  EXPECT_EQ(test::run_cli({"corners", "-q", "--input", events.string(), "--sensor", "400x300", "--output", out})
-                .exit_code, 0);
+                           "--output", out})
+                .exit_code,
+            2);
+  EXPECT_EQ(
+      test::run_cli({"corners", "-q", "--input", events.string(), "--sensor", "400x300", "--output", out}).exit_code,
+      0);
   EXPECT_TRUE(std::filesystem::exists(out));
 }
 

@@ -102,8 +102,8 @@ TEST_P(FrontendKernels, SurfaceRowsEqualTheirTwins) {
     const std::size_t hsize = static_cast<std::size_t>(hstride) * static_cast<std::size_t>(v_end - v_beg + 4);
     std::vector<double> hs_got(hsize, -1.0), hq_got(hsize, -1.0), hs_want(hs_got), hq_want(hq_got);
     std::vector<double> m_got(tau.size(), -1.0), s_got(tau.size(), -1.0), m_want(m_got), s_want(s_got);
-    detail::window_stats(tau.data(), w, s_beg, s_end, v_beg, v_end, hstride, hs_got.data(), hq_got.data(),
-                         m_got.data(), s_got.data());
+    detail::window_stats(tau.data(), w, s_beg, s_end, v_beg, v_end, hstride, hs_got.data(), hq_got.data(), m_got.data(),
+                         s_got.data());
     detail::window_stats_scalar(tau.data(), w, s_beg, s_end, v_beg, v_end, hstride, hs_want.data(), hq_want.data(),
                                 m_want.data(), s_want.data());
     ASSERT_TRUE(same_bits(m_got, m_want) && same_bits(s_got, s_want)) << "window stats, w " << w;

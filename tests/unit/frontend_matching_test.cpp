@@ -39,7 +39,10 @@ struct TimeImage {
 // Feeds pixel (x, y) of the sensor the pattern's pixel (x + dx, y + dy), offset by t0, in time order.
 void paint(ArcStarDetector& maps, const TimeImage& img, int dx, int dy, std::int64_t t0) {
   const SensorSize s = maps.sensor();
-  struct E { std::int64_t t; int x, y; };
+  struct E {
+    std::int64_t t;
+    int x, y;
+  };
   std::vector<E> ev;
   for (int y = 0; y < s.height_px; ++y) {
     for (int x = 0; x < s.width_px; ++x) ev.push_back({t0 + img.at(x + dx, y + dy), x, y});
@@ -131,10 +134,10 @@ TEST(TimeSurface, BilinearSamplingInterpolatesTauBetweenRawPixels) {
   nearest.sample(maps, 14'000, 5, 5, 2, 2, n);
   bilinear.sample(maps, 14'000, 5, 5, 2, 2, b);
   const double tau = std::exp(-1.0);
-  EXPECT_NEAR(n[0], tau, 1e-6);                      // nearest raw pixel of (4.75, 4.5) is (5, 5)
-  EXPECT_NEAR(b[0], 0.75 * 0.5 * tau, 1e-6);         // weight of (5, 5) in the 2x2 cell at (4, 4)
-  EXPECT_NEAR(b[1], 0.25 * 0.5 * tau, 1e-6);         // rect (6, 5) -> raw (5.75, 4.5)
-  EXPECT_NEAR(b[2], 0.75 * 0.5 * tau, 1e-6);         // rect (5, 6) -> raw (4.75, 5.5)
+  EXPECT_NEAR(n[0], tau, 1e-6);               // nearest raw pixel of (4.75, 4.5) is (5, 5)
+  EXPECT_NEAR(b[0], 0.75 * 0.5 * tau, 1e-6);  // weight of (5, 5) in the 2x2 cell at (4, 4)
+  EXPECT_NEAR(b[1], 0.25 * 0.5 * tau, 1e-6);  // rect (6, 5) -> raw (5.75, 4.5)
+  EXPECT_NEAR(b[2], 0.75 * 0.5 * tau, 1e-6);  // rect (5, 6) -> raw (4.75, 5.5)
   EXPECT_NEAR(b[3], 0.25 * 0.5 * tau, 1e-6);
   float sum = 0.0F;
   for (float v : b) sum += v;
@@ -227,7 +230,10 @@ TEST(DenseStereo, UniquenessRejectsRowsThatRepeat) {
   const TimeImage img(s.width_px, s.height_px, 3, 40'000, 5);
   ArcStarDetector left(s, 50'000), right(s, 50'000);
   const auto paint_periodic = [&](ArcStarDetector& maps, int dx) {
-    struct E { std::int64_t t; int x, y; };
+    struct E {
+      std::int64_t t;
+      int x, y;
+    };
     std::vector<E> ev;
     for (int y = 0; y < s.height_px; ++y) {
       for (int x = 0; x < s.width_px; ++x) ev.push_back({img.at((x + dx) % 15, y), x, y});
@@ -279,14 +285,14 @@ TEST(DenseWindow, FindsAShiftedPatch) {
       ++found;
       EXPECT_NEAR(p->x(), u + 4.0, 0.5);
       EXPECT_NEAR(p->y(), v - 3.0, 0.5);
-      const auto by_ssd = match_dense_window(d, Vec2(u + 1.0, v - 1.0), ts, after, 40'100, search6, &scratch,
-                                             nullptr, &raw);
+      const auto by_ssd =
+          match_dense_window(d, Vec2(u + 1.0, v - 1.0), ts, after, 40'100, search6, &scratch, nullptr, &raw);
       ASSERT_TRUE(by_ssd.has_value());
       EXPECT_NEAR(by_ssd->x(), u + 4.0, 0.5);
       EXPECT_NEAR(by_ssd->y(), v - 3.0, 0.5);
       // Outside the search window: not found at the true offset.
       const auto q = match_dense_window(d, Vec2(u - 6.0, v + 6.0), ts, after, 40'100,
-                                      {.radius_px = 3, .min_zncc = 0.8, .subpixel = true}, &scratch);
+                                        {.radius_px = 3, .min_zncc = 0.8, .subpixel = true}, &scratch);
       if (q) {
         EXPECT_GT((*q - Vec2(u + 4.0, v - 3.0)).norm(), 2.0);
       }
@@ -405,8 +411,10 @@ TEST(Circular, ShiftedPatternIsTemporallyMatched) {
   Rng rng(1);
   const Vec2 shift(4.0, -3.0);
   Quad q = consistent_quads(6, shift, rng);
-  std::vector<PredictedFeature> pred = predict_features(q.prev, RectifiedStereoCamera{200.0, 100.0, 60.0, 0.1}, nullptr);
-  const CircularResult r = circular_match(q.prev, pred, q.cur_left, q.cur, TemporalMatchConfig{}, CircularMatchConfig{});
+  std::vector<PredictedFeature> pred =
+      predict_features(q.prev, RectifiedStereoCamera{200.0, 100.0, 60.0, 0.1}, nullptr);
+  const CircularResult r =
+      circular_match(q.prev, pred, q.cur_left, q.cur, TemporalMatchConfig{}, CircularMatchConfig{});
   EXPECT_EQ(r.temporal_matches, 6u);
   ASSERT_EQ(r.quads.size(), 6u);
   for (std::size_t i = 0; i < r.quads.size(); ++i) {

@@ -46,7 +46,10 @@ struct Pattern {
 
 // One camera's events: pixel (x, y) sees the pattern at (x - sx + dx, y - sy), at t0 + pattern time.
 EventChunk stream(const Pattern& p, int sx, int sy, int dx, std::int64_t t0) {
-  struct E { std::int64_t t; int x, y; };
+  struct E {
+    std::int64_t t;
+    int x, y;
+  };
   std::vector<E> ev;
   for (int y = 0; y < kH; ++y) {
     for (int x = 0; x < kW; ++x) ev.push_back({t0 + p.at(x - sx + dx, y - sy), x, y});
@@ -142,7 +145,8 @@ TEST_P(TemporalModes, ShiftedPatternIsCircularlyMatched) {
     int good = 0;
     for (const QuadMatch& q : f.quads) {
       const Vec2 motion = q.cur_left - q.prev_left;
-      const bool ok = (motion - Vec2(3.0, 2.0)).norm() <= 0.75 && std::abs(q.cur_left.x() - q.cur_right.x() - kDisparity) <= 0.5 &&
+      const bool ok = (motion - Vec2(3.0, 2.0)).norm() <= 0.75 &&
+                      std::abs(q.cur_left.x() - q.cur_right.x() - kDisparity) <= 0.5 &&
                       std::abs(q.prev_left.x() - q.prev_right.x() - kDisparity) <= 0.5;
       good += ok ? 1 : 0;
     }

@@ -24,7 +24,10 @@ RectificationLut identity_lut(SensorSize size) {
 template <class F>
 void paint(ArcStarDetector& maps, F&& t_of) {
   const SensorSize s = maps.sensor();
-  struct E { std::int64_t t; int x, y; };
+  struct E {
+    std::int64_t t;
+    int x, y;
+  };
   std::vector<E> ev;
   for (int y = 0; y < s.height_px; ++y) {
     for (int x = 0; x < s.width_px; ++x) ev.push_back({t_of(x, y), x, y});
@@ -114,9 +117,9 @@ TEST(DenseWindowStride, MatchesTheBruteForceDefinitionOnRandomSurfaces) {
       const int cu = static_cast<int>(rng.uniform_index(64)), cv = static_cast<int>(rng.uniform_index(48));
       for (const int stride : {1, 2, 3}) {
         const Best ref = reference_window(d, cu, cv, 6, stride, tb, b, t);
-        const auto p = match_dense_window(d, Vec2(cu, cv), tb, b, t,
-                                          {.radius_px = 6, .min_zncc = -1.0, .subpixel = false, .stride = stride},
-                                          &scratch);
+        const auto p =
+            match_dense_window(d, Vec2(cu, cv), tb, b, t,
+                               {.radius_px = 6, .min_zncc = -1.0, .subpixel = false, .stride = stride}, &scratch);
         if (!std::isfinite(ref.score)) {
           EXPECT_FALSE(p.has_value());
           continue;
@@ -125,9 +128,8 @@ TEST(DenseWindowStride, MatchesTheBruteForceDefinitionOnRandomSurfaces) {
         ++compared;
         // The same winner (up to exact ties of two formulas of the same ZNCC).
         Descriptor w{};
-        const double sc = tb.descriptor(b, t, static_cast<int>(p->x()), static_cast<int>(p->y()), &w)
-                              ? descriptor_score(d, w)
-                              : 0.0;
+        const double sc =
+            tb.descriptor(b, t, static_cast<int>(p->x()), static_cast<int>(p->y()), &w) ? descriptor_score(d, w) : 0.0;
         EXPECT_NEAR(sc, ref.score, 1e-6) << "stride " << stride << " at " << cu << "," << cv;
       }
     }
@@ -152,9 +154,9 @@ TEST(DenseWindowStride, FindsTheKnownShiftOnASmoothSurface) {
       Descriptor d{};
       ASSERT_TRUE(tb.descriptor(before, 40'100, u, v, &d));
       for (const int stride : {1, 2, 3}) {
-        const auto p = match_dense_window(d, Vec2(u, v), ta, after, 40'100,
-                                          {.radius_px = 6, .min_zncc = 0.8, .subpixel = false, .stride = stride},
-                                          &scratch);
+        const auto p =
+            match_dense_window(d, Vec2(u, v), ta, after, 40'100,
+                               {.radius_px = 6, .min_zncc = 0.8, .subpixel = false, .stride = stride}, &scratch);
         ASSERT_TRUE(p.has_value()) << u << "," << v << " stride " << stride;
         ++found;
         EXPECT_EQ(p->x(), u + sx) << "stride " << stride;
@@ -274,19 +276,17 @@ TEST(DenseRowStride, LkMaxIterationsBoundsTheRefinement) {
 TEST(StrideConfig, DefaultsAreExactAndOutOfRangeValuesAreConfigErrors) {
   EXPECT_EQ(TemporalMatchConfig{}.search_stride, 1);
   EXPECT_EQ(StereoMatchConfig{}.search_stride, 1);
-  EXPECT_EQ(config::parse_struct<TemporalMatchConfig>(config::Json::parse(R"({"search_stride": 3})"), "t.json")
-                .search_stride,
-            3);
+  EXPECT_EQ(
+      config::parse_struct<TemporalMatchConfig>(config::Json::parse(R"({"search_stride": 3})"), "t.json").search_stride,
+      3);
   for (const char* bad : {R"({"lk_max_iterations": 0})", R"({"lk_max_iterations": 51})"}) {
-    EXPECT_THROW((void)config::parse_struct<StereoMatchConfig>(config::Json::parse(bad), "s.json"), ConfigError)
-        << bad;
+    EXPECT_THROW((void)config::parse_struct<StereoMatchConfig>(config::Json::parse(bad), "s.json"), ConfigError) << bad;
   }
   for (const char* bad : {R"({"search_stride": 0})", R"({"search_stride": -2})", R"({"search_stride": 17})",
                           R"({"search_stride": 1.5})"}) {
     EXPECT_THROW((void)config::parse_struct<TemporalMatchConfig>(config::Json::parse(bad), "t.json"), ConfigError)
         << bad;
-    EXPECT_THROW((void)config::parse_struct<StereoMatchConfig>(config::Json::parse(bad), "s.json"), ConfigError)
-        << bad;
+    EXPECT_THROW((void)config::parse_struct<StereoMatchConfig>(config::Json::parse(bad), "s.json"), ConfigError) << bad;
   }
 }
 

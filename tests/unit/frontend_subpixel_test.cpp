@@ -22,7 +22,8 @@ struct Block {
   Block(double sx, double sy) : v(static_cast<std::size_t>(cols * rows)) {
     const int c = cols / 2;
     for (int r = 0; r < rows; ++r) {
-      for (int q = 0; q < cols; ++q) v[static_cast<std::size_t>(r * cols + q)] = static_cast<float>(pattern(q - c - sx, r - c - sy));
+      for (int q = 0; q < cols; ++q)
+        v[static_cast<std::size_t>(r * cols + q)] = static_cast<float>(pattern(q - c - sx, r - c - sy));
     }
   }
 };
@@ -45,7 +46,8 @@ TEST(RefineLk, RecoversFractionalShifts2D) {
       const Block b(sx, sy);
       // The template's window in the block starts at the centre - 2 (shift 0).
       Vec2 shift;
-      ASSERT_TRUE(refine_lk(d, b.v.data(), b.cols, b.rows, b.cols / 2 - 2, b.rows / 2 - 2, true, &shift)) << sx << " " << sy;
+      ASSERT_TRUE(refine_lk(d, b.v.data(), b.cols, b.rows, b.cols / 2 - 2, b.rows / 2 - 2, true, &shift))
+          << sx << " " << sy;
       EXPECT_NEAR(shift.x(), sx, 0.05) << sx << " " << sy;
       EXPECT_NEAR(shift.y(), sy, 0.05) << sx << " " << sy;
     }
@@ -77,11 +79,13 @@ TEST(RefineLkRaw, RecoversShiftsOfAnExponentialTrail) {
     for (const double sy : {-0.4, 0.0, 0.3}) {
       std::vector<float> block(15 * 15);
       for (int r = 0; r < 15; ++r) {
-        for (int q = 0; q < 15; ++q) block[static_cast<std::size_t>(r * 15 + q)] = static_cast<float>(trail(q - 7 - sx, r - 7 - sy));
+        for (int q = 0; q < 15; ++q)
+          block[static_cast<std::size_t>(r * 15 + q)] = static_cast<float>(trail(q - 7 - sx, r - 7 - sy));
       }
       RawPatch raw{};
       for (int r = 0; r < kPatchSide; ++r) {
-        for (int q = 0; q < kPatchSide; ++q) raw[static_cast<std::size_t>(r * kPatchSide + q)] = static_cast<float>(trail(q - 2, r - 2));
+        for (int q = 0; q < kPatchSide; ++q)
+          raw[static_cast<std::size_t>(r * kPatchSide + q)] = static_cast<float>(trail(q - 2, r - 2));
       }
       Vec2 shift;
       ASSERT_TRUE(refine_lk_raw(raw, block.data(), 15, 15, 5, 5, &shift)) << sx << " " << sy;

@@ -121,12 +121,11 @@ TEST(SurfaceMemoBilinear, ValuesAreThoseOfBlocks) {
   ArcStarDetector maps(s, 5'000);
   random_maps(maps, 200'000, 12);
   const CameraModel cam(s, {200.0, 200.0, s.width_px / 2.0, s.height_px / 2.0}, DistortionModel::None, {});
-  const RectificationLut lut(cam, SO3::exp(Vec3(0.004, -0.006, 0.02)), {201.0, 199.0, s.width_px / 2.0 + 0.37,
-                                                                      s.height_px / 2.0 - 0.21}, s);
-  for (const auto& [smoothing, sampling] :
-       {std::pair{DescriptorSmoothing::None, TimeSurfaceSampling::Bilinear},
-        std::pair{DescriptorSmoothing::Box3, TimeSurfaceSampling::Bilinear},
-        std::pair{DescriptorSmoothing::Box3, TimeSurfaceSampling::Nearest}}) {
+  const RectificationLut lut(cam, SO3::exp(Vec3(0.004, -0.006, 0.02)),
+                             {201.0, 199.0, s.width_px / 2.0 + 0.37, s.height_px / 2.0 - 0.21}, s);
+  for (const auto& [smoothing, sampling] : {std::pair{DescriptorSmoothing::None, TimeSurfaceSampling::Bilinear},
+                                            std::pair{DescriptorSmoothing::Box3, TimeSurfaceSampling::Bilinear},
+                                            std::pair{DescriptorSmoothing::Box3, TimeSurfaceSampling::Nearest}}) {
     TimeSurfaceConfig cfg;
     cfg.decay_us = 30'000;
     cfg.smoothing = smoothing;
@@ -173,7 +172,8 @@ TEST_P(SurfaceMemo, ForgetsOnNewEventsAndOtherTimes) {
   EXPECT_TRUE(same_bits(later, block[0]));
 }
 
-INSTANTIATE_TEST_SUITE_P(Smoothing, SurfaceMemo, ::testing::Values(DescriptorSmoothing::None, DescriptorSmoothing::Box3));
+INSTANTIATE_TEST_SUITE_P(Smoothing, SurfaceMemo,
+                         ::testing::Values(DescriptorSmoothing::None, DescriptorSmoothing::Box3));
 
 // The ZNCC of a descriptor with the 5x5 window of `block` at (q0, r0), as the old block scorer computed it.
 double reference_score(const Descriptor& d, const std::vector<float>& block, int cols, int q0, int r0) {
@@ -184,8 +184,8 @@ double reference_score(const Descriptor& d, const std::vector<float>& block, int
   float dot = 0.0F;
   for (int r = 0; r < kPatchSide; ++r) {
     for (int q = 0; q < kPatchSide; ++q) {
-      dot += d[static_cast<std::size_t>(r * kPatchSide + q)] *
-             block[static_cast<std::size_t>((r0 + r) * cols + q0 + q)];
+      dot +=
+          d[static_cast<std::size_t>(r * kPatchSide + q)] * block[static_cast<std::size_t>((r0 + r) * cols + q0 + q)];
     }
   }
   return std::clamp((static_cast<double>(dot) - mean * dsum) / std::sqrt(ss), -1.0, 1.0);

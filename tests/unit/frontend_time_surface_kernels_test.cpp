@@ -86,8 +86,8 @@ int bilerp_mismatches(const CellRow& r, const std::vector<float>& tau, int rw, s
     detail::bilerp_row(r.cell.data(), blocks.data(), r.fx.data(), r.fy.data(), n, tau.data(), rw, got.data());
     for (int q = 0; q < n; ++q) {
       if (!same_bits(got[static_cast<std::size_t>(q)], want[static_cast<std::size_t>(q)])) {
-        ADD_FAILURE() << name() << " pixel " << q << " of " << n << ": " << got[static_cast<std::size_t>(q)]
-                      << " vs " << want[static_cast<std::size_t>(q)];
+        ADD_FAILURE() << name() << " pixel " << q << " of " << n << ": " << got[static_cast<std::size_t>(q)] << " vs "
+                      << want[static_cast<std::size_t>(q)];
         ++mismatches;
       }
     }
@@ -103,7 +103,7 @@ TEST_P(TimeSurfaceKernels, BilerpOfDistortedRowsIsBitIdentical) {
   int mismatches = 0;
   for (int k = 0; k < 200; ++k) {
     const int n = 300 + static_cast<int>(rng.uniform_index(60));  // row ends at every phase
-    const double slope = 0.6 + 0.8 * rng.uniform01();            // repeats (< 1) and skips (> 1)
+    const double slope = 0.6 + 0.8 * rng.uniform01();             // repeats (< 1) and skips (> 1)
     const double tilt = 0.1 * (rng.uniform01() - 0.5);
     const double bend = (k % 2 == 0 ? 1.0 : -1.0) * 1e-4 * static_cast<double>(rng.uniform_index(8));
     const double x0 = -20.0 + 40.0 * rng.uniform01();  // some rows start outside the raw image
@@ -112,7 +112,8 @@ TEST_P(TimeSurfaceKernels, BilerpOfDistortedRowsIsBitIdentical) {
   }
   EXPECT_EQ(mismatches, 0);
   // Both paths ran: gathered blocks and planned ones spanning 1 .. kBilerpMaxRows raw rows.
-  for (int rows = 0; rows <= detail::kBilerpMaxRows; ++rows) EXPECT_GT(planned[static_cast<std::size_t>(rows)], 0) << rows;
+  for (int rows = 0; rows <= detail::kBilerpMaxRows; ++rows)
+    EXPECT_GT(planned[static_cast<std::size_t>(rows)], 0) << rows;
 }
 
 TEST_P(TimeSurfaceKernels, BilerpOfRandomAndInvalidCellsIsBitIdentical) {
@@ -128,7 +129,8 @@ TEST_P(TimeSurfaceKernels, BilerpOfRandomAndInvalidCellsIsBitIdentical) {
     const auto start = static_cast<std::int32_t>(rng.uniform_index(static_cast<std::uint32_t>((rh - 1) * rw - n)));
     CellRow r;
     for (int q = 0; q < n; ++q) {
-      std::int32_t c = run ? start + q : static_cast<std::int32_t>(rng.uniform_index(static_cast<std::uint32_t>((rh - 1) * rw)));
+      std::int32_t c =
+          run ? start + q : static_cast<std::int32_t>(rng.uniform_index(static_cast<std::uint32_t>((rh - 1) * rw)));
       if (c % rw == rw - 1) c -= 1;  // a cell's right column must exist
       if (rng.uniform_index(run ? 40 : 6) == 0) c = -1;
       r.cell.push_back(c);
@@ -240,7 +242,8 @@ TEST_P(TimeSurfaceKernels, NearestOfDistortedRowsIsBitIdentical) {
     mismatches += nearest_mismatches(nearest_indices(n, rw, rh, x0, slope, y0, bend), tau, rw, &planned);
   }
   EXPECT_EQ(mismatches, 0);
-  for (int rows = 0; rows <= detail::kBilerpMaxRows; ++rows) EXPECT_GT(planned[static_cast<std::size_t>(rows)], 0) << rows;
+  for (int rows = 0; rows <= detail::kBilerpMaxRows; ++rows)
+    EXPECT_GT(planned[static_cast<std::size_t>(rows)], 0) << rows;
 }
 
 TEST_P(TimeSurfaceKernels, NearestAtTheEndOfTheRawImage) {
@@ -279,11 +282,12 @@ float tau_reference(std::int64_t dt, double inv_decay, const std::vector<float>&
 // Ages with the edge cases: 0, the exact table steps, just below / at / beyond the table's end, huge.
 std::vector<std::int64_t> ages_for(std::int64_t decay_us, Rng& rng, int n) {
   const std::int64_t end_us = detail::kExpRange * decay_us;
-  std::vector<std::int64_t> ages = {0, 1, decay_us / detail::kExpSteps, decay_us, end_us - 1, end_us, end_us + 1,
-                                    std::int64_t{1} << 62};
+  std::vector<std::int64_t> ages = {0,      1,          decay_us / detail::kExpSteps, decay_us, end_us - 1,
+                                    end_us, end_us + 1, std::int64_t{1} << 62};
   while (static_cast<int>(ages.size()) < n) {
-    ages.push_back(rng.uniform_index(4) == 0 ? static_cast<std::int64_t>(rng.uniform_index(1U << 31))
-                                             : static_cast<std::int64_t>(rng.uniform_index(static_cast<std::uint32_t>(end_us + 10))));
+    ages.push_back(rng.uniform_index(4) == 0
+                       ? static_cast<std::int64_t>(rng.uniform_index(1U << 31))
+                       : static_cast<std::int64_t>(rng.uniform_index(static_cast<std::uint32_t>(end_us + 10))));
   }
   return ages;
 }
@@ -306,7 +310,8 @@ TEST_P(TimeSurfaceKernels, RawTauAtTheTableEdgesIsBitIdentical) {
         std::vector<float> got(n + 1, -1.0F);
         detail::raw_tau_row(t_last.data(), n, t_us, inv_decay, table.data(), got.data());
         int mismatches = 0;
-        for (std::size_t k = 0; k < n; ++k) mismatches += same_bits(got[k], tau_reference(ages[k], inv_decay, table)) ? 0 : 1;
+        for (std::size_t k = 0; k < n; ++k)
+          mismatches += same_bits(got[k], tau_reference(ages[k], inv_decay, table)) ? 0 : 1;
         EXPECT_EQ(mismatches, 0) << name() << " decay " << decay_us << " n " << n;
         EXPECT_EQ(got[n], -1.0F) << "wrote past n";
       }
@@ -326,7 +331,8 @@ TEST_P(TimeSurfaceKernels, RawTauIsBitIdentical) {
   for (const std::int64_t a : ages) {
     const std::int64_t age = std::min(a, std::int64_t{1} << 60);  // times stay within +-2^61
     const std::int64_t latest = t_us - age;
-    const std::int64_t other = rng.uniform_index(3) == 0 ? latest + 5 : latest - static_cast<std::int64_t>(rng.uniform_index(1000));
+    const std::int64_t other =
+        rng.uniform_index(3) == 0 ? latest + 5 : latest - static_cast<std::int64_t>(rng.uniform_index(1000));
     const bool first_is_latest = rng.uniform_index(2) == 0;
     t_last.push_back(first_is_latest ? latest : other);
     t_last.push_back(first_is_latest ? other : latest);
@@ -340,7 +346,8 @@ TEST_P(TimeSurfaceKernels, RawTauIsBitIdentical) {
     std::vector<float> got(n, -1.0F);
     detail::raw_tau_row(t_last.data(), n, t_us, inv_decay, table.data(), got.data());
     int mismatches = 0;
-    for (std::size_t k = 0; k < n; ++k) mismatches += same_bits(got[k], tau_reference(want_age[k], inv_decay, table)) ? 0 : 1;
+    for (std::size_t k = 0; k < n; ++k)
+      mismatches += same_bits(got[k], tau_reference(want_age[k], inv_decay, table)) ? 0 : 1;
     EXPECT_EQ(mismatches, 0) << name();
   }
 }

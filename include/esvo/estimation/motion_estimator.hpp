@@ -7,9 +7,9 @@
 //      than max(3, min_inliers) usable quads: TooFewMatches.
 //   2. `ransac.iterations` hypotheses. Each draws 3 distinct usable quads with rng.uniform_index
 //      (a duplicate is redrawn), runs Gauss-Newton from the prior on them (hypothesis_max_iterations,
-//      hypothesis_convergence_step, no step halving: a step that increases the cost ends it) and, if the solver did not fail, counts the inliers: quads with
-//      max(|r_left|, |r_right|) < inlier_threshold_px (both current views within the threshold).
-//      The best hypothesis has the most inliers; ties keep the first one found. Counting stops early
+//      hypothesis_convergence_step, no step halving: a step that increases the cost ends it) and, if the solver did not
+//      fail, counts the inliers: quads with max(|r_left|, |r_right|) < inlier_threshold_px (both current views within
+//      the threshold). The best hypothesis has the most inliers; ties keep the first one found. Counting stops early
 //      once a hypothesis cannot beat the best one any more (deterministic; the result is unchanged).
 //      With ransac.confidence > 0 the loop stops early once an all-inlier sample has been drawn with
 //      that probability (standard RANSAC bound on the best inlier ratio; deterministic).
@@ -59,14 +59,13 @@ struct MotionEstimate {
   SE3 T_cur_prev;                             // p_cur = T_cur_prev * p_prev (rectified left frames)
   std::vector<std::uint32_t> inlier_indices;  // final inliers, ascending indices into the quads vector
   RansacReport ransac;
-  double rmse_px = 0.0;                       // sqrt(mean over inlier image points of |r|²): per-view pixel RMSE
-  std::uint32_t gn_iterations = 0;            // Gauss-Newton iterations of the final refinements
-  std::uint32_t usable_quads = 0;             // quads that survived triangulation
+  double rmse_px = 0.0;             // sqrt(mean over inlier image points of |r|²): per-view pixel RMSE
+  std::uint32_t gn_iterations = 0;  // Gauss-Newton iterations of the final refinements
+  std::uint32_t usable_quads = 0;   // quads that survived triangulation
   [[nodiscard]] bool ok() const noexcept { return status == EstimateStatus::Ok; }
 };
 
 [[nodiscard]] MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const RectifiedStereoCamera& camera,
-                                             const EstimationConfig& config, Rng& rng,
-                                             const SE3& prior_T_cur_prev);
+                                             const EstimationConfig& config, Rng& rng, const SE3& prior_T_cur_prev);
 
 }  // namespace esvo::estimation

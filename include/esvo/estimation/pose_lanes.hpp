@@ -18,8 +18,8 @@ namespace esvo::estimation {
                                       const Mat3& R, const Vec3& t, Mat6* H, Vec6* b) noexcept;
 
 // Σ |r_i|² (r_i as in stereo_residual); +inf as above.
-[[nodiscard]] double cost_lanes(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,
-                                const Mat3& R, const Vec3& t) noexcept;
+[[nodiscard]] double cost_lanes(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
+                                const Vec3& t) noexcept;
 
 // The joint problem's cost Σ |obs_prev_i - π(X_i)|² + |obs_cur_i - π(R X_i + t)|²; +inf as above.
 [[nodiscard]] double joint_cost_lanes(std::span<const StereoPoint> points, const std::vector<Vec3>& X,

@@ -21,8 +21,8 @@ enum class SolverStatus : std::uint8_t { Converged, MaxIterations, Stalled, Fail
 
 struct SolverResult {
   SolverStatus status = SolverStatus::Failed;
-  SE3 T_cur_prev;            // the input pose when status == Failed; always finite
-  double cost = 0.0;         // Σ |r_i|² at T_cur_prev [px²]
+  SE3 T_cur_prev;     // the input pose when status == Failed; always finite
+  double cost = 0.0;  // Σ |r_i|² at T_cur_prev [px²]
   std::uint32_t iterations = 0;
   [[nodiscard]] bool ok() const noexcept { return status != SolverStatus::Failed; }
 };
@@ -50,8 +50,7 @@ inline constexpr double kRelativePivotTolerance = 1e-12;
 // refined points. `cost` is the full cost above; Failed if the reduced system is singular.
 [[nodiscard]] SolverResult refine_joint(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,
                                         const SE3& T_init, int max_iterations, double convergence_step,
-                                        std::vector<Vec3>* X_out = nullptr,
-                                        int max_step_halvings = kMaxStepHalvings);
+                                        std::vector<Vec3>* X_out = nullptr, int max_step_halvings = kMaxStepHalvings);
 
 // Σ |r_i|² of `points` under T; +inf if a point lands behind the camera.
 [[nodiscard]] double reprojection_cost(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera,

@@ -29,9 +29,9 @@ inline constexpr double kMinProjectionDepthM = 1e-6;
 // One usable quad: its 3D point in the previous rectified-left frame and its current observations.
 struct StereoPoint {
   Vec3 X_prev = Vec3::Zero();
-  Vec4 obs_cur = Vec4::Zero();  // (u_L, v_L, u_R, v_R) at the current time
-  Vec4 obs_prev = Vec4::Zero(); // (u_L, v_L, u_R, v_R) at the previous time (X_prev's stereo pair)
-  std::uint32_t quad_index = 0; // index into the quads vector it came from
+  Vec4 obs_cur = Vec4::Zero();   // (u_L, v_L, u_R, v_R) at the current time
+  Vec4 obs_prev = Vec4::Zero();  // (u_L, v_L, u_R, v_R) at the previous time (X_prev's stereo pair)
+  std::uint32_t quad_index = 0;  // index into the quads vector it came from
 };
 
 // The 3D point of a quad's previous stereo pair; nullopt if a coordinate is not finite or the

@@ -31,12 +31,25 @@ inline constexpr int kArcStarBorderPx = 4;
 // Circle offsets (dx, dy) in the fixed order of the reference.
 inline constexpr int kSmallCircleSize = 16;
 inline constexpr int kLargeCircleSize = 20;
-inline constexpr std::array<std::array<int, 2>, kSmallCircleSize> kSmallCircle{{
-    {0, 3}, {1, 3}, {2, 2}, {3, 1}, {3, 0}, {3, -1}, {2, -2}, {1, -3},
-    {0, -3}, {-1, -3}, {-2, -2}, {-3, -1}, {-3, 0}, {-3, 1}, {-2, 2}, {-1, 3}}};
-inline constexpr std::array<std::array<int, 2>, kLargeCircleSize> kLargeCircle{{
-    {0, 4}, {1, 4}, {2, 3}, {3, 2}, {4, 1}, {4, 0}, {4, -1}, {3, -2}, {2, -3}, {1, -4},
-    {0, -4}, {-1, -4}, {-2, -3}, {-3, -2}, {-4, -1}, {-4, 0}, {-4, 1}, {-3, 2}, {-2, 3}, {-1, 4}}};
+inline constexpr std::array<std::array<int, 2>, kSmallCircleSize> kSmallCircle{{{0, 3},
+                                                                                {1, 3},
+                                                                                {2, 2},
+                                                                                {3, 1},
+                                                                                {3, 0},
+                                                                                {3, -1},
+                                                                                {2, -2},
+                                                                                {1, -3},
+                                                                                {0, -3},
+                                                                                {-1, -3},
+                                                                                {-2, -2},
+                                                                                {-3, -1},
+                                                                                {-3, 0},
+                                                                                {-3, 1},
+                                                                                {-2, 2},
+                                                                                {-1, 3}}};
+inline constexpr std::array<std::array<int, 2>, kLargeCircleSize> kLargeCircle{
+    {{0, 4},  {1, 4},   {2, 3},   {3, 2},   {4, 1},   {4, 0},  {4, -1}, {3, -2}, {2, -3}, {1, -4},
+     {0, -4}, {-1, -4}, {-2, -3}, {-3, -2}, {-4, -1}, {-4, 0}, {-4, 1}, {-3, 2}, {-2, 3}, {-1, 4}}};
 
 // The length of the newest arc on one circle of N values (method.md step 4).
 // `w` holds the circle values in circle order TWICE (w[i] == w[i + N], 2N values), so that both
@@ -298,8 +311,8 @@ class ArcStarDetector {
   int height_ = 0;
   std::int64_t filter_ticks_ = 0;
   std::uint64_t generation_ = 0;
-  std::vector<std::int64_t> t_last_;                 // [2 * pixel + polarity]
-  std::array<std::vector<std::int64_t>, 2> t_ref_;   // [polarity][pixel]
+  std::vector<std::int64_t> t_last_;                // [2 * pixel + polarity]
+  std::array<std::vector<std::int64_t>, 2> t_ref_;  // [polarity][pixel]
   std::array<std::ptrdiff_t, kSmallCircleSize> small_delta_{};
   std::array<std::ptrdiff_t, kLargeCircleSize> large_delta_{};
 };

@@ -25,8 +25,8 @@ namespace esvo::frontend {
                                 std::uint32_t id) noexcept;
 
 struct CircularResult {
-  std::vector<QuadMatch> quads;       // ordered by current left feature index
-  std::uint32_t temporal_matches = 0; // previous features with a forward left match L(t-dt) -> L(t)
+  std::vector<QuadMatch> quads;        // ordered by current left feature index
+  std::uint32_t temporal_matches = 0;  // previous features with a forward left match L(t-dt) -> L(t)
 };
 
 // Loop L(t) -> R(t) (the current stereo match) -> R(t-dt) (best previous right within search_radius
@@ -36,8 +36,7 @@ struct CircularResult {
 [[nodiscard]] CircularResult circular_match(const std::vector<StereoFeature>& prev,
                                             const std::vector<PredictedFeature>& predicted,
                                             const std::vector<FeaturePoint>& cur_left,
-                                            const std::vector<StereoFeature>& cur,
-                                            const TemporalMatchConfig& temporal,
+                                            const std::vector<StereoFeature>& cur, const TemporalMatchConfig& temporal,
                                             const CircularMatchConfig& circular);
 
 }  // namespace esvo::frontend

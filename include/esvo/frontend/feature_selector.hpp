@@ -32,10 +32,10 @@ class FeatureSelector {
   int bucket_px_ = 1;
   int buckets_x_ = 0, buckets_y_ = 0;
   int max_per_bucket_ = 0;
-  std::vector<std::int32_t> head_;       // per dedup cell: first accepted point, -1 if none
-  std::vector<std::int32_t> next_;       // per accepted point
+  std::vector<std::int32_t> head_;  // per dedup cell: first accepted point, -1 if none
+  std::vector<std::int32_t> next_;  // per accepted point
   std::vector<Vec2> points_;
-  std::vector<std::int32_t> touched_;    // dedup cells to reset
+  std::vector<std::int32_t> touched_;  // dedup cells to reset
   std::vector<std::uint16_t> bucket_count_;
 };
 

@@ -24,12 +24,12 @@ struct ArcStarConfig {
 };
 
 enum class DescriptorSmoothing { None, Box3 };
-inline constexpr config::EnumNames<DescriptorSmoothing, 2> kDescriptorSmoothingNames{{
-    {"none", DescriptorSmoothing::None}, {"box3", DescriptorSmoothing::Box3}}};
+inline constexpr config::EnumNames<DescriptorSmoothing, 2> kDescriptorSmoothingNames{
+    {{"none", DescriptorSmoothing::None}, {"box3", DescriptorSmoothing::Box3}}};
 
 enum class TimeSurfaceSampling { Nearest, Bilinear };
-inline constexpr config::EnumNames<TimeSurfaceSampling, 2> kTimeSurfaceSamplingNames{{
-    {"nearest", TimeSurfaceSampling::Nearest}, {"bilinear", TimeSurfaceSampling::Bilinear}}};
+inline constexpr config::EnumNames<TimeSurfaceSampling, 2> kTimeSurfaceSamplingNames{
+    {{"nearest", TimeSurfaceSampling::Nearest}, {"bilinear", TimeSurfaceSampling::Bilinear}}};
 
 struct TimeSurfaceConfig {
   std::int64_t decay_us = 30'000;  // tau = exp(-(t - t_last) / decay)
@@ -52,12 +52,12 @@ struct FeatureConfig {
 };
 
 enum class SubpixelMethod { Parabola, Lk };
-inline constexpr config::EnumNames<SubpixelMethod, 2> kSubpixelMethodNames{{
-    {"parabola", SubpixelMethod::Parabola}, {"lk", SubpixelMethod::Lk}}};
+inline constexpr config::EnumNames<SubpixelMethod, 2> kSubpixelMethodNames{
+    {{"parabola", SubpixelMethod::Parabola}, {"lk", SubpixelMethod::Lk}}};
 
 enum class StereoMode { DenseRow, Corners };
-inline constexpr config::EnumNames<StereoMode, 2> kStereoModeNames{{
-    {"dense_row", StereoMode::DenseRow}, {"corners", StereoMode::Corners}}};
+inline constexpr config::EnumNames<StereoMode, 2> kStereoModeNames{
+    {{"dense_row", StereoMode::DenseRow}, {"corners", StereoMode::Corners}}};
 
 // Gauss-Newton steps of the LK sub-pixel refinement at most, and the step (|dx| + |dy|) under which
 // it stops.
@@ -99,17 +99,17 @@ struct StereoMatchConfig {
 };
 
 enum class TemporalMode { Dense, Corners };
-inline constexpr config::EnumNames<TemporalMode, 2> kTemporalModeNames{{
-    {"dense", TemporalMode::Dense}, {"corners", TemporalMode::Corners}}};
+inline constexpr config::EnumNames<TemporalMode, 2> kTemporalModeNames{
+    {{"dense", TemporalMode::Dense}, {"corners", TemporalMode::Corners}}};
 
 enum class TemporalScore { Zncc, Ssd };
-inline constexpr config::EnumNames<TemporalScore, 2> kTemporalScoreNames{{
-    {"zncc", TemporalScore::Zncc}, {"ssd", TemporalScore::Ssd}}};
+inline constexpr config::EnumNames<TemporalScore, 2> kTemporalScoreNames{
+    {{"zncc", TemporalScore::Zncc}, {"ssd", TemporalScore::Ssd}}};
 
 struct TemporalMatchConfig {
   TemporalMode mode = TemporalMode::Dense;
   TemporalScore score = TemporalScore::Zncc;  // dense mode: what picks the best position
-  double search_radius_px = 6.0;  // around the constant-velocity prediction
+  double search_radius_px = 6.0;              // around the constant-velocity prediction
   double min_zncc = 0.8;
   // dense mode, approximate speed option (1 = exact search): the window is first scored on the grid
   // of step s through the (rounded) prediction, then the full-resolution neighbourhood +-(s - 1) in u
@@ -180,9 +180,12 @@ void visit_fields(V& v, FeatureConfig& c) {
 }
 template <class V>
 void visit_fields(V& v, StereoMatchConfig& c) {
-  v.enumeration("mode", c.mode, kStereoModeNames, "dense_row: search the right time surface along the row; corners: right corners only");
-  v.field("min_depth_m", c.min_depth_m, "nearest depth searched [m] (sets the max disparity)", config::greater_than(0.0));
-  v.field("max_depth_m", c.max_depth_m, "farthest depth searched [m] (sets the min disparity)", config::greater_than(0.0));
+  v.enumeration("mode", c.mode, kStereoModeNames,
+                "dense_row: search the right time surface along the row; corners: right corners only");
+  v.field("min_depth_m", c.min_depth_m, "nearest depth searched [m] (sets the max disparity)",
+          config::greater_than(0.0));
+  v.field("max_depth_m", c.max_depth_m, "farthest depth searched [m] (sets the min disparity)",
+          config::greater_than(0.0));
   v.field("max_row_diff_px", c.max_row_diff_px, "rectified row tolerance [px]", config::in_range(0.0, 5.0));
   v.field("min_zncc", c.min_zncc, "minimum normalised ZNCC", config::in_range(-1.0, 1.0));
   v.field("subpixel", c.subpixel, "dense searches: sub-pixel refinement of the best integer position");
@@ -207,7 +210,8 @@ void visit_fields(V& v, TemporalMatchConfig& c) {
                 "dense: search the current time surfaces around the prediction; corners: current corners only");
   v.enumeration("score", c.score, kTemporalScoreNames,
                 "dense mode: best position by zncc, or by ssd of the raw patches (zncc must still pass min_zncc)");
-  v.field("search_radius_px", c.search_radius_px, "radius around the predicted position [px]", config::greater_than(0.0));
+  v.field("search_radius_px", c.search_radius_px, "radius around the predicted position [px]",
+          config::greater_than(0.0));
   v.field("min_zncc", c.min_zncc, "minimum normalised ZNCC", config::in_range(-1.0, 1.0));
   v.field("search_stride", c.search_stride,
           "dense mode, approximate when > 1: score the window on a grid of step s, then the +-(s-1) neighbourhood "
@@ -221,7 +225,8 @@ void visit_fields(V& v, TemporalMatchConfig& c) {
 }
 template <class V>
 void visit_fields(V& v, CircularMatchConfig& c) {
-  v.field("max_loop_error_px", c.max_loop_error_px, "the loop must close within this distance [px]", config::at_least(0.0));
+  v.field("max_loop_error_px", c.max_loop_error_px, "the loop must close within this distance [px]",
+          config::at_least(0.0));
   v.field("local_disparity_px", c.local_disparity_px,
           "dense tracking: current stereo search within this of the tracks' disparity [px]; 0 = whole range",
           config::at_least(0.0));

@@ -28,8 +28,8 @@ namespace esvo::frontend {
 // number of matches, current_left_features() then holds the features), and both are 0 here.
 // tracked_stereo_matches: dense temporal tracking, the tracked left positions with a stereo match.
 struct FrameStats {
-  std::uint32_t corners_left = 0, corners_right = 0, features_left = 0, stereo_matches = 0,
-                tracked_stereo_matches = 0, temporal_matches = 0, circular_matches = 0;
+  std::uint32_t corners_left = 0, corners_right = 0, features_left = 0, stereo_matches = 0, tracked_stereo_matches = 0,
+                temporal_matches = 0, circular_matches = 0;
   bool reference_deferred = false;
 };
 
@@ -45,7 +45,8 @@ class StereoFrontend {
                  const FrontendConfig& config);
 
   // Feeds events [begin, end) of one camera's chunk, in time order (updates the event maps, runs
-  // Arc*, keeps the corners; the right camera in stereo.mode dense_row: the maps only). Throws DataError for an event outside the sensor.
+  // Arc*, keeps the corners; the right camera in stereo.mode dense_row: the maps only). Throws DataError for an event
+  // outside the sensor.
   void process(CameraId camera, const EventChunk& chunk, std::size_t begin, std::size_t end);
 
   // Builds the frame at estimate time t_us (all events with t < t_us have been processed): selects

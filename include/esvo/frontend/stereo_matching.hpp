@@ -35,8 +35,7 @@ struct DenseRowScratch {
 [[nodiscard]] std::optional<StereoFeature> match_dense_row(const FeaturePoint& left, std::uint32_t left_index,
                                                            const RectifiedTimeSurface& right_surface,
                                                            const ArcStarDetector& right_maps, std::int64_t t_us,
-                                                           const DisparityRange& range,
-                                                           const StereoMatchConfig& config,
+                                                           const DisparityRange& range, const StereoMatchConfig& config,
                                                            DenseRowScratch* scratch);
 
 // Corner-to-corner: the best right feature with |dv| <= max_row_diff and disparity in `range`.

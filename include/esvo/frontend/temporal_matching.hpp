@@ -28,8 +28,7 @@ struct PredictedFeature {
 // Predicted positions: X triangulated from the previous stereo pair, moved by T_cur_prev, projected;
 // expressed as the previous positions plus the predicted image motion (identity -> unchanged).
 [[nodiscard]] std::vector<PredictedFeature> predict_features(const std::vector<StereoFeature>& prev,
-                                                             const RectifiedStereoCamera& cam,
-                                                             const SE3* T_cur_prev);
+                                                             const RectifiedStereoCamera& cam, const SE3* T_cur_prev);
 
 // How match_dense_window searches.
 struct DenseWindowOptions {

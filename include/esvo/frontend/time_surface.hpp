@@ -64,9 +64,9 @@ void raw_tau_row(const std::int64_t* t_last, std::size_t n, std::int64_t t_us, d
 void raw_tau_row_scalar(const std::int64_t* t_last, std::size_t n, std::int64_t t_us, double inv_decay,
                         const float* table, float* out) noexcept;
 
-inline constexpr int kBilerpBlock = 16;     // rect pixels per block of bilerp_row()'s AVX-512 path
-inline constexpr int kBilerpMaxRows = 4;    // raw rows of top-left corners a block may span
-inline constexpr int kBilerpRun = 32;       // raw values per row a block reads (cells' x within 30)
+inline constexpr int kBilerpBlock = 16;   // rect pixels per block of bilerp_row()'s AVX-512 path
+inline constexpr int kBilerpMaxRows = 4;  // raw rows of top-left corners a block may span
+inline constexpr int kBilerpRun = 32;     // raw values per row a block reads (cells' x within 30)
 // How a block of kBilerpBlock rect pixels reads its cells' corners. rows = 0: by gathers. Else every
 // cell is valid, its top-left corner lies in raw rows y0 .. y0 + rows - 1 and columns x0 .. x0 + 30
 // (base = y0 * rw + x0), and `below[k]` has bit i set if pixel i's corner lies in a row > y0 + k:
@@ -97,9 +97,9 @@ void nearest_row_scalar(const std::int32_t* index, int n, const float* tau, floa
 // One frame's memoised surface of one camera, in absolute rectified pixels (index v * stride + u).
 // Valid until the next call on the surface with other maps, maps generation or time.
 struct SurfaceView {
-  const float* value = nullptr;    // the (smoothed) time-surface value: what block() returns there
-  const double* mean = nullptr;    // mean of the 5x5 window of `value` centred at (u, v)
-  const double* ss = nullptr;      // that window's sum of squared deviations (flat if <= kFlatWindowSs)
+  const float* value = nullptr;  // the (smoothed) time-surface value: what block() returns there
+  const double* mean = nullptr;  // mean of the 5x5 window of `value` centred at (u, v)
+  const double* ss = nullptr;    // that window's sum of squared deviations (flat if <= kFlatWindowSs)
   std::ptrdiff_t stride = 0;
   [[nodiscard]] const float* at(int u, int v) const noexcept { return value + v * stride + u; }
   [[nodiscard]] std::ptrdiff_t index(int u, int v) const noexcept { return v * stride + u; }
@@ -157,10 +157,10 @@ class RectifiedTimeSurface {
                                                   // indices (nearest): detail::plan_bilerp_blocks
   int blocks_per_row_ = 0;
   int raw_width_ = 0;
-  std::vector<std::pair<int, int>> cell_rows_;  // per row of tiles: raw rows [lo, hi] its cells read
-  mutable std::vector<float> raw_tau_;          // raw tau per raw pixel (rows valid per stamp)
+  std::vector<std::pair<int, int>> cell_rows_;        // per row of tiles: raw rows [lo, hi] its cells read
+  mutable std::vector<float> raw_tau_;                // raw tau per raw pixel (rows valid per stamp)
   mutable std::vector<std::uint32_t> raw_row_stamp_;  // per raw row: the frame_ its raw_tau_ is for
-  std::vector<float> exp_table_;          // exp(-k / kExpSteps)
+  std::vector<float> exp_table_;                      // exp(-k / kExpSteps)
   // Memo of tau per rectified pixel for one (maps, maps generation, t) — overlapping searches of one
   // frame sample each pixel once. stamp_[pixel] == stamp_now_ marks a valid entry.
   mutable std::vector<float> cache_;
@@ -187,11 +187,11 @@ class RectifiedTimeSurface {
     return {value_.data(), mean_.data(), ss_.data(), rect_size_.width_px};
   }
   int tiles_x_ = 0, tiles_y_ = 0;
-  mutable std::vector<float> tau_;      // unsmoothed tau per pixel (box3 only)
-  mutable std::vector<float> value_;    // per pixel
-  mutable std::vector<double> mean_;    // per window centre
-  mutable std::vector<double> ss_;      // per window centre
-  mutable std::vector<double> hsum_, hsq_;  // row sums of one tile (scratch)
+  mutable std::vector<float> tau_;                                             // unsmoothed tau per pixel (box3 only)
+  mutable std::vector<float> value_;                                           // per pixel
+  mutable std::vector<double> mean_;                                           // per window centre
+  mutable std::vector<double> ss_;                                             // per window centre
+  mutable std::vector<double> hsum_, hsq_;                                     // row sums of one tile (scratch)
   mutable std::vector<std::uint32_t> tau_stamp_, value_stamp_, window_stamp_;  // per tile
   mutable std::uint32_t frame_ = 0;
   mutable const ArcStarDetector* frame_maps_ = nullptr;

@@ -21,9 +21,14 @@ namespace {
 void solve_pose3_lanes(std::span<const std::array<const StereoPoint*, 3>> samples, const RectifiedStereoCamera& camera,
                        const SE3& T_init, int max_iterations, double convergence_step, SolverResult* out) noexcept {
   switch (active_isa()) {
-    case Isa::Avx512: v4::solve_impl(samples, camera, T_init, max_iterations, convergence_step, out); return;
-    case Isa::Avx2: v3::solve_impl(samples, camera, T_init, max_iterations, convergence_step, out); return;
-    case Isa::Scalar: break;
+    case Isa::Avx512:
+      v4::solve_impl(samples, camera, T_init, max_iterations, convergence_step, out);
+      return;
+    case Isa::Avx2:
+      v3::solve_impl(samples, camera, T_init, max_iterations, convergence_step, out);
+      return;
+    case Isa::Scalar:
+      break;
   }
   solve_pose3_scalar(samples, camera, T_init, max_iterations, convergence_step, out);
 }

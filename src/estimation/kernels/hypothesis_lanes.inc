@@ -44,8 +44,8 @@ struct Pose {
 
 // The twin's accumulate(): the cost and the upper triangle of H (row-major r <= c, 21
 // entries) and b; cost +inf in a lane where a point is not in front of the camera or it is not finite.
-[[gnu::always_inline]] inline D8 accumulate(const Samples& s, const RectifiedStereoCamera& cam, const Pose& T,
-                                            D8 H[21], D8 b[6]) noexcept {
+[[gnu::always_inline]] inline D8 accumulate(const Samples& s, const RectifiedStereoCamera& cam, const Pose& T, D8 H[21],
+                                            D8 b[6]) noexcept {
   for (int k = 0; k < 21; ++k) H[k] = D8{};
   for (int k = 0; k < 6; ++k) b[k] = D8{};
   D8 cost = D8{};
@@ -214,7 +214,8 @@ constexpr int up(int r, int c) noexcept { return r * 6 - r * (r - 1) / 2 + (c - 
 }
 
 // Loads sample `sample` into lane k.
-[[gnu::always_inline]] inline void load_lane(const std::array<const StereoPoint*, 3>& sample, int k, Samples* s) noexcept {
+[[gnu::always_inline]] inline void load_lane(const std::array<const StereoPoint*, 3>& sample, int k,
+                                             Samples* s) noexcept {
   for (int i = 0; i < 3; ++i) {
     for (int c = 0; c < 3; ++c) s->X[i][c][k] = sample[static_cast<std::size_t>(i)]->X_prev(c);
     for (int c = 0; c < 4; ++c) s->obs[i][c][k] = sample[static_cast<std::size_t>(i)]->obs_cur(c);

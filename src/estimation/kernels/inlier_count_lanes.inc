@@ -18,9 +18,23 @@ struct BlockTest {
 
   BlockTest(const StereoPointsSoA& pts, const RectifiedStereoCamera& cam, const Mat3& R, const Vec3& t,
             double thr_sq) noexcept
-      : r00(R(0, 0)), r01(R(0, 1)), r02(R(0, 2)), r10(R(1, 0)), r11(R(1, 1)), r12(R(1, 2)), r20(R(2, 0)),
-        r21(R(2, 1)), r22(R(2, 2)), t0(t.x()), t1(t.y()), t2(t.z()), f(cam.f), cx(cam.cx), cy(cam.cy),
-        b(cam.baseline_m), threshold_sq(thr_sq) {
+      : r00(R(0, 0)),
+        r01(R(0, 1)),
+        r02(R(0, 2)),
+        r10(R(1, 0)),
+        r11(R(1, 1)),
+        r12(R(1, 2)),
+        r20(R(2, 0)),
+        r21(R(2, 1)),
+        r22(R(2, 2)),
+        t0(t.x()),
+        t1(t.y()),
+        t2(t.z()),
+        f(cam.f),
+        cx(cam.cx),
+        cy(cam.cy),
+        b(cam.baseline_m),
+        threshold_sq(thr_sq) {
     for (std::size_t k = 0; k < StereoPointsSoA::kArrays; ++k) a[k] = pts.array(k);
   }
 
@@ -74,7 +88,7 @@ std::uint32_t count_impl(const StereoPointsSoA& pts, const RectifiedStereoCamera
     const auto block_inliers = static_cast<std::uint32_t>(__builtin_popcount(lane_bits(test(i))));
     inliers += block_inliers;
     failures += std::min(kLanes, n - i) - block_inliers;  // the padding lanes are never inliers
-    if (failures > allowed_failures) return inliers;  // inliers <= must_beat here
+    if (failures > allowed_failures) return inliers;      // inliers <= must_beat here
   }
   return inliers;
 }

@@ -142,9 +142,8 @@ struct Projection {
   out->J[3][2] = -fz * yn;
 }
 
-bool reduced_impl(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
-                                                const RectifiedStereoCamera& cam, const Mat3& R, const Vec3& t,
-                                                JointBlocks* blocks, Mat6* S_out, Vec6* g_out) noexcept {
+bool reduced_impl(std::span<const StereoPoint> points, const std::vector<Vec3>& X, const RectifiedStereoCamera& cam,
+                  const Mat3& R, const Vec3& t, JointBlocks* blocks, Mat6* S_out, Vec6* g_out) noexcept {
   const std::size_t n = points.size();
   const std::size_t groups = (n + kLanes - 1) / kLanes;
   blocks->points = n;
@@ -248,7 +247,9 @@ bool reduced_impl(std::span<const StereoPoint> points, const std::vector<Vec3>& 
       for (int e = 0; e < 6; ++e) g[e] = (g[e] + a[e][k]) - bb[e][k];
     }
     double* blk = blocks->data.data() + grp * kBlock * kLanes;
-    auto store = [&](std::size_t slot, const D8& value) { __builtin_memcpy(blk + slot * kLanes, &value, sizeof value); };
+    auto store = [&](std::size_t slot, const D8& value) {
+      __builtin_memcpy(blk + slot * kLanes, &value, sizeof value);
+    };
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 3; ++c) store(kHi + static_cast<std::size_t>(r * 3 + c), Hi[r][c]);
       store(kBX + static_cast<std::size_t>(r), bX[r]);
@@ -264,7 +265,6 @@ bool reduced_impl(std::span<const StereoPoint> points, const std::vector<Vec3>& 
   }
   return true;
 }
-
 
 void ldlt_lanes_impl(std::span<const Mat3> A, Mat3* inverse, bool* ok) noexcept {
   D8 m[3][3], inv[3][3];
@@ -282,7 +282,6 @@ void ldlt_lanes_impl(std::span<const Mat3> A, Mat3* inverse, bool* ok) noexcept 
     }
   }
 }
-
 
 // ΔX = H_XX⁻¹ (b_X - H_δXᵀ δ) per point, 8 points per step from the lane-major blocks (the twin's orders:
 // the inner dimension of 6 as (t0 + (t2 + t4)) + (t1 + (t3 + t5)), then Mat3 * Vec3).

@@ -24,9 +24,12 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 double accumulate_lanes(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
                         const Vec3& t, Mat6* H, Vec6* b) noexcept {
   switch (active_isa()) {
-    case Isa::Avx512: return v4::accumulate_impl(points, camera, R, t, H, b);
-    case Isa::Avx2: return v3::accumulate_impl(points, camera, R, t, H, b);
-    case Isa::Scalar: break;
+    case Isa::Avx512:
+      return v4::accumulate_impl(points, camera, R, t, H, b);
+    case Isa::Avx2:
+      return v3::accumulate_impl(points, camera, R, t, H, b);
+    case Isa::Scalar:
+      break;
   }
   return accumulate_scalar(points, camera, R, t, H, b);
 }
@@ -34,9 +37,12 @@ double accumulate_lanes(std::span<const StereoPoint> points, const RectifiedSter
 double cost_lanes(std::span<const StereoPoint> points, const RectifiedStereoCamera& camera, const Mat3& R,
                   const Vec3& t) noexcept {
   switch (active_isa()) {
-    case Isa::Avx512: return v4::cost_impl(points, camera, R, t);
-    case Isa::Avx2: return v3::cost_impl(points, camera, R, t);
-    case Isa::Scalar: break;
+    case Isa::Avx512:
+      return v4::cost_impl(points, camera, R, t);
+    case Isa::Avx2:
+      return v3::cost_impl(points, camera, R, t);
+    case Isa::Scalar:
+      break;
   }
   return cost_scalar(points, camera, R, t);
 }
@@ -44,9 +50,12 @@ double cost_lanes(std::span<const StereoPoint> points, const RectifiedStereoCame
 double joint_cost_lanes(std::span<const StereoPoint> points, const std::vector<Vec3>& X,
                         const RectifiedStereoCamera& camera, const Mat3& R, const Vec3& t) noexcept {
   switch (active_isa()) {
-    case Isa::Avx512: return v4::joint_cost_impl(points, X, camera, R, t);
-    case Isa::Avx2: return v3::joint_cost_impl(points, X, camera, R, t);
-    case Isa::Scalar: break;
+    case Isa::Avx512:
+      return v4::joint_cost_impl(points, X, camera, R, t);
+    case Isa::Avx2:
+      return v3::joint_cost_impl(points, X, camera, R, t);
+    case Isa::Scalar:
+      break;
   }
   return joint_cost_scalar(points, X, camera, R, t);
 }

@@ -96,11 +96,13 @@ constexpr std::int64_t kAgeLimit = (std::int64_t{1} << 31) - 1;
   const __m512i tv = _mm512_set1_epi64(t);
   const __m512i lim = _mm512_set1_epi64(kAgeLimit);
   const __m512i d0 = _mm512_sub_epi64(tv, v0), d1 = _mm512_sub_epi64(tv, v1);
-  if (!ages_exact(v0, d0, 0xFF) || !ages_exact(v1, d1, 0xFF)) [[unlikely]] return -1;
+  if (!ages_exact(v0, d0, 0xFF) || !ages_exact(v1, d1, 0xFF)) [[unlikely]]
+    return -1;
   const __m512i a0 = _mm512_min_epi64(d0, lim), a1 = _mm512_min_epi64(d1, lim);
   // k = the first lane of the smallest age; rotate it to lane 0.
   const __m512i mn = all_min(_mm512_min_epi64(a0, a1));
-  const int k = __builtin_ctz(lanes_of(_mm512_cmpeq_epi64_mask(a0, mn), 0) | lanes_of(_mm512_cmpeq_epi64_mask(a1, mn), 8));
+  const int k =
+      __builtin_ctz(lanes_of(_mm512_cmpeq_epi64_mask(a0, mn), 0) | lanes_of(_mm512_cmpeq_epi64_mask(a1, mn), 8));
   const __m512i i0 = _mm512_add_epi64(_mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0), _mm512_set1_epi64(k));
   const __m512i i1 = _mm512_add_epi64(i0, _mm512_set1_epi64(8));
   const __m512i r0 = _mm512_permutex2var_epi64(a0, i0, a1), r1 = _mm512_permutex2var_epi64(a0, i1, a1);
@@ -111,20 +113,27 @@ constexpr std::int64_t kAgeLimit = (std::int64_t{1} << 31) - 1;
   const __m512i q0 = _mm512_max_epi64(suffix_max8(r0), _mm512_permutexvar_epi64(_mm512_setzero_si512(), q1));
   // g = the first lane >= 1 of the largest age (= p1 lane 7).
   const __m512i g = _mm512_permutexvar_epi64(_mm512_set1_epi64(7), p1);
-  const int g1 = __builtin_ctz((lanes_of(_mm512_cmpeq_epi64_mask(r0, g), 0) | lanes_of(_mm512_cmpeq_epi64_mask(r1, g), 8)) & ~1u);
+  const int g1 =
+      __builtin_ctz((lanes_of(_mm512_cmpeq_epi64_mask(r0, g), 0) | lanes_of(_mm512_cmpeq_epi64_mask(r1, g), 8)) & ~1u);
   const unsigned right = (1u << g1) - 1u;  // lanes taken by the right frontier (and lane 0)
   const auto m0 = static_cast<__mmask8>(right), m1 = static_cast<__mmask8>(right >> 8);
   // Tie rank: left lanes l -> 16 - l (1..15), right lanes l -> 16 + l (17..31), lane 0 -> 0.
 #define ESVO_R(l) ((l) == 0 ? 0 : ((16 + (l)) << 4) | (l))
 #define ESVO_L(l) (((16 - (l)) << 4) | (l))
-  const __m512i rr0 = _mm512_set_epi64(ESVO_R(7), ESVO_R(6), ESVO_R(5), ESVO_R(4), ESVO_R(3), ESVO_R(2), ESVO_R(1), ESVO_R(0));
-  const __m512i rr1 = _mm512_set_epi64(ESVO_R(15), ESVO_R(14), ESVO_R(13), ESVO_R(12), ESVO_R(11), ESVO_R(10), ESVO_R(9), ESVO_R(8));
-  const __m512i ll0 = _mm512_set_epi64(ESVO_L(7), ESVO_L(6), ESVO_L(5), ESVO_L(4), ESVO_L(3), ESVO_L(2), ESVO_L(1), ESVO_L(0));
-  const __m512i ll1 = _mm512_set_epi64(ESVO_L(15), ESVO_L(14), ESVO_L(13), ESVO_L(12), ESVO_L(11), ESVO_L(10), ESVO_L(9), ESVO_L(8));
+  const __m512i rr0 =
+      _mm512_set_epi64(ESVO_R(7), ESVO_R(6), ESVO_R(5), ESVO_R(4), ESVO_R(3), ESVO_R(2), ESVO_R(1), ESVO_R(0));
+  const __m512i rr1 =
+      _mm512_set_epi64(ESVO_R(15), ESVO_R(14), ESVO_R(13), ESVO_R(12), ESVO_R(11), ESVO_R(10), ESVO_R(9), ESVO_R(8));
+  const __m512i ll0 =
+      _mm512_set_epi64(ESVO_L(7), ESVO_L(6), ESVO_L(5), ESVO_L(4), ESVO_L(3), ESVO_L(2), ESVO_L(1), ESVO_L(0));
+  const __m512i ll1 =
+      _mm512_set_epi64(ESVO_L(15), ESVO_L(14), ESVO_L(13), ESVO_L(12), ESVO_L(11), ESVO_L(10), ESVO_L(9), ESVO_L(8));
 #undef ESVO_R
 #undef ESVO_L
-  const __m512i c0 = _mm512_or_si512(_mm512_slli_epi64(_mm512_mask_blend_epi64(m0, q0, p0), 32), _mm512_mask_blend_epi64(m0, ll0, rr0));
-  const __m512i c1 = _mm512_or_si512(_mm512_slli_epi64(_mm512_mask_blend_epi64(m1, q1, p1), 32), _mm512_mask_blend_epi64(m1, ll1, rr1));
+  const __m512i c0 = _mm512_or_si512(_mm512_slli_epi64(_mm512_mask_blend_epi64(m0, q0, p0), 32),
+                                     _mm512_mask_blend_epi64(m0, ll0, rr0));
+  const __m512i c1 = _mm512_or_si512(_mm512_slli_epi64(_mm512_mask_blend_epi64(m1, q1, p1), 32),
+                                     _mm512_mask_blend_epi64(m1, ll1, rr1));
   const __m512i s0 = bitonic_clean8(_mm512_min_epi64(c0, c1));
   const __m512i s1 = bitonic_clean8(_mm512_max_epi64(c0, c1));
   const __m512i lane_mask = _mm512_set1_epi64(15);
@@ -168,16 +177,19 @@ constexpr std::int64_t kAgeLimit = (std::int64_t{1} << 31) - 1;
 
 // 20 lanes in three registers (lanes 20..23 unused) and a 32-lane bitonic merge (lanes 20..31 padded
 // with INT64_MIN, which keeps the sequence bitonic and sorts them first: steps = sorted lanes 12..31).
-[[ESVO_TARGET_AVX512, gnu::always_inline]] inline int arc_large_avx512(__m512i v0, __m512i v1, __m512i v2, std::int64_t t) {
+[[ESVO_TARGET_AVX512, gnu::always_inline]] inline int arc_large_avx512(__m512i v0, __m512i v1, __m512i v2,
+                                                                       std::int64_t t) {
   const __m512i tv = _mm512_set1_epi64(t);
   const __m512i lim = _mm512_set1_epi64(kAgeLimit);
   const __m512i d0 = _mm512_sub_epi64(tv, v0), d1 = _mm512_sub_epi64(tv, v1), d2 = _mm512_sub_epi64(tv, v2);
-  if (!ages_exact(v0, d0, 0xFF) || !ages_exact(v1, d1, 0xFF) || !ages_exact(v2, d2, 0x0F)) [[unlikely]] return -1;
+  if (!ages_exact(v0, d0, 0xFF) || !ages_exact(v1, d1, 0xFF) || !ages_exact(v2, d2, 0x0F)) [[unlikely]]
+    return -1;
   const __m512i a0 = _mm512_min_epi64(d0, lim), a1 = _mm512_min_epi64(d1, lim);
   const __m512i a2 = _mm512_mask_min_epi64(lim, 0x0F, d2, lim);  // lanes 20..23: neutral
   const __m512i mn = all_min(_mm512_min_epi64(_mm512_min_epi64(a0, a1), a2));
-  const int k = __builtin_ctz(lanes_of(_mm512_cmpeq_epi64_mask(a0, mn), 0) | lanes_of(_mm512_cmpeq_epi64_mask(a1, mn), 8) |
-                              lanes_of(_mm512_mask_cmpeq_epi64_mask(0x0F, a2, mn), 16));
+  const int k =
+      __builtin_ctz(lanes_of(_mm512_cmpeq_epi64_mask(a0, mn), 0) | lanes_of(_mm512_cmpeq_epi64_mask(a1, mn), 8) |
+                    lanes_of(_mm512_mask_cmpeq_epi64_mask(0x0F, a2, mn), 16));
   // Rotation: lane l <- (k + l) mod 20, from a0/a1 (indices < 16) or a2 (16..19).
   const __m512i nil = _mm512_set1_epi64(std::numeric_limits<std::int64_t>::min());
   const __m512i r0 = rotate20(a0, a1, a2, k);
@@ -191,25 +203,34 @@ constexpr std::int64_t kAgeLimit = (std::int64_t{1} << 31) - 1;
   const __m512i q1 = _mm512_max_epi64(suffix_max8(r1), _mm512_permutexvar_epi64(zero, q2));
   const __m512i q0 = _mm512_max_epi64(suffix_max8(r0), _mm512_permutexvar_epi64(zero, q1));
   const __m512i g = _mm512_permutexvar_epi64(_mm512_set1_epi64(3), p2);
-  const int g1 = __builtin_ctz((lanes_of(_mm512_cmpeq_epi64_mask(r0, g), 0) | lanes_of(_mm512_cmpeq_epi64_mask(r1, g), 8) |
-                                lanes_of(_mm512_mask_cmpeq_epi64_mask(0x0F, r2, g), 16)) & ~1u);
+  const int g1 =
+      __builtin_ctz((lanes_of(_mm512_cmpeq_epi64_mask(r0, g), 0) | lanes_of(_mm512_cmpeq_epi64_mask(r1, g), 8) |
+                     lanes_of(_mm512_mask_cmpeq_epi64_mask(0x0F, r2, g), 16)) &
+                    ~1u);
   const unsigned right = (1u << g1) - 1u;
   const auto m0 = static_cast<__mmask8>(right), m1 = static_cast<__mmask8>(right >> 8),
              m2 = static_cast<__mmask8>(right >> 16);
 #define ESVO_R(l) ((l) == 0 ? 0 : ((20 + (l)) << 5) | (l))
 #define ESVO_L(l) (((20 - (l)) << 5) | (l))
-  const __m512i rr0 = _mm512_set_epi64(ESVO_R(7), ESVO_R(6), ESVO_R(5), ESVO_R(4), ESVO_R(3), ESVO_R(2), ESVO_R(1), ESVO_R(0));
-  const __m512i rr1 = _mm512_set_epi64(ESVO_R(15), ESVO_R(14), ESVO_R(13), ESVO_R(12), ESVO_R(11), ESVO_R(10), ESVO_R(9), ESVO_R(8));
+  const __m512i rr0 =
+      _mm512_set_epi64(ESVO_R(7), ESVO_R(6), ESVO_R(5), ESVO_R(4), ESVO_R(3), ESVO_R(2), ESVO_R(1), ESVO_R(0));
+  const __m512i rr1 =
+      _mm512_set_epi64(ESVO_R(15), ESVO_R(14), ESVO_R(13), ESVO_R(12), ESVO_R(11), ESVO_R(10), ESVO_R(9), ESVO_R(8));
   const __m512i rr2 = _mm512_set_epi64(0, 0, 0, 0, ESVO_R(19), ESVO_R(18), ESVO_R(17), ESVO_R(16));
-  const __m512i ll0 = _mm512_set_epi64(ESVO_L(7), ESVO_L(6), ESVO_L(5), ESVO_L(4), ESVO_L(3), ESVO_L(2), ESVO_L(1), ESVO_L(0));
-  const __m512i ll1 = _mm512_set_epi64(ESVO_L(15), ESVO_L(14), ESVO_L(13), ESVO_L(12), ESVO_L(11), ESVO_L(10), ESVO_L(9), ESVO_L(8));
+  const __m512i ll0 =
+      _mm512_set_epi64(ESVO_L(7), ESVO_L(6), ESVO_L(5), ESVO_L(4), ESVO_L(3), ESVO_L(2), ESVO_L(1), ESVO_L(0));
+  const __m512i ll1 =
+      _mm512_set_epi64(ESVO_L(15), ESVO_L(14), ESVO_L(13), ESVO_L(12), ESVO_L(11), ESVO_L(10), ESVO_L(9), ESVO_L(8));
   const __m512i ll2 = _mm512_set_epi64(0, 0, 0, 0, ESVO_L(19), ESVO_L(18), ESVO_L(17), ESVO_L(16));
 #undef ESVO_R
 #undef ESVO_L
-  __m512i c0 = _mm512_or_si512(_mm512_slli_epi64(_mm512_mask_blend_epi64(m0, q0, p0), 32), _mm512_mask_blend_epi64(m0, ll0, rr0));
-  __m512i c1 = _mm512_or_si512(_mm512_slli_epi64(_mm512_mask_blend_epi64(m1, q1, p1), 32), _mm512_mask_blend_epi64(m1, ll1, rr1));
-  __m512i c2 = _mm512_mask_mov_epi64(
-      nil, 0x0F, _mm512_or_si512(_mm512_slli_epi64(_mm512_mask_blend_epi64(m2, q2, p2), 32), _mm512_mask_blend_epi64(m2, ll2, rr2)));
+  __m512i c0 = _mm512_or_si512(_mm512_slli_epi64(_mm512_mask_blend_epi64(m0, q0, p0), 32),
+                               _mm512_mask_blend_epi64(m0, ll0, rr0));
+  __m512i c1 = _mm512_or_si512(_mm512_slli_epi64(_mm512_mask_blend_epi64(m1, q1, p1), 32),
+                               _mm512_mask_blend_epi64(m1, ll1, rr1));
+  __m512i c2 = _mm512_mask_mov_epi64(nil, 0x0F,
+                                     _mm512_or_si512(_mm512_slli_epi64(_mm512_mask_blend_epi64(m2, q2, p2), 32),
+                                                     _mm512_mask_blend_epi64(m2, ll2, rr2)));
   // Distance 16 (c3 = all padding: c1 vs c3 leaves c1 and moves nothing), then distance 8.
   __m512i c3 = _mm512_max_epi64(c1, nil);
   c1 = nil;
@@ -226,8 +247,10 @@ constexpr std::int64_t kAgeLimit = (std::int64_t{1} << 31) - 1;
   // Sorted lanes 12..31 = steps 0..19: c1 lanes 4..7 = steps 0..3, c2 = steps 4..11, c3 = steps 12..19.
   const __m512i lane_mask = _mm512_set1_epi64(31), sixteen = _mm512_set1_epi64(16);
   const __m512i l2 = _mm512_and_si512(c2, lane_mask), l3 = _mm512_and_si512(c3, lane_mask);
-  const __m512i e2 = _mm512_mask_permutexvar_epi64(_mm512_permutex2var_epi64(r0, l2, r1), _mm512_cmpge_epi64_mask(l2, sixteen), l2, r2);
-  const __m512i e3 = _mm512_mask_permutexvar_epi64(_mm512_permutex2var_epi64(r0, l3, r1), _mm512_cmpge_epi64_mask(l3, sixteen), l3, r2);
+  const __m512i e2 = _mm512_mask_permutexvar_epi64(_mm512_permutex2var_epi64(r0, l2, r1),
+                                                   _mm512_cmpge_epi64_mask(l2, sixteen), l2, r2);
+  const __m512i e3 = _mm512_mask_permutexvar_epi64(_mm512_permutex2var_epi64(r0, l3, r1),
+                                                   _mm512_cmpge_epi64_mask(l3, sixteen), l3, r2);
   alignas(64) std::int64_t keys[24];  // index = step + 4
   alignas(64) std::int64_t ages[24];
   _mm512_store_si512(keys, _mm512_srai_epi64(c1, 32));
@@ -237,7 +260,6 @@ constexpr std::int64_t kAgeLimit = (std::int64_t{1} << 31) - 1;
   _mm512_store_si512(ages + 16, e3);
   return accept_chain(keys + 4, ages + 4, 4, kLargeCircleSize);
 }
-
 
 // ---------------------------------------------------------------------------------------------------
 // The same kernels on 16 x int32 lanes. The ages (clamped to kSmall32Limit / kLarge32Limit, exact
@@ -249,7 +271,8 @@ constexpr std::int64_t kSmall32Limit = (std::int64_t{1} << 26) - 1;  // key << 5
 constexpr std::int64_t kLarge32Limit = (std::int64_t{1} << 25) - 1;  // key << 6 fits an int32
 
 // Whether every lane of `care` is kLongAgo or has an age d in [-limit, limit - 1].
-[[ESVO_TARGET_AVX512, gnu::always_inline]] inline __mmask8 ages_out(__m512i v, __m512i d, __mmask8 care, std::int64_t limit) {
+[[ESVO_TARGET_AVX512, gnu::always_inline]] inline __mmask8 ages_out(__m512i v, __m512i d, __mmask8 care,
+                                                                    std::int64_t limit) {
   const __mmask8 out = _mm512_mask_cmpgt_epu64_mask(care, _mm512_add_epi64(d, _mm512_set1_epi64(limit)),
                                                     _mm512_set1_epi64(2 * limit - 1));
   return out & ~_mm512_cmpeq_epi64_mask(v, _mm512_set1_epi64(kLongAgo));
@@ -289,8 +312,8 @@ constexpr std::int64_t kLarge32Limit = (std::int64_t{1} << 25) - 1;  // key << 6
   return _mm512_min_epi32(m, _mm512_shuffle_epi32(m, _MM_PERM_CDAB));
 }
 // accept_chain() on int32: s = the key of step first - 1, steps first .. first + count - 1 at K[0..].
-[[gnu::always_inline]] inline int accept_chain32(std::int32_t s, const std::int32_t* K, const std::int32_t* E, int first,
-                                                 int count) {
+[[gnu::always_inline]] inline int accept_chain32(std::int32_t s, const std::int32_t* K, const std::int32_t* E,
+                                                 int first, int count) {
   int size = first;
 #pragma GCC unroll 16
   for (int i = 0; i < count; ++i) {
@@ -307,7 +330,8 @@ constexpr std::int64_t kLarge32Limit = (std::int64_t{1} << 25) - 1;  // key << 6
   const __m512i tv = _mm512_set1_epi64(t);
   const __m512i lim = _mm512_set1_epi64(kSmall32Limit);
   const __m512i d0 = _mm512_sub_epi64(tv, v0), d1 = _mm512_sub_epi64(tv, v1);
-  if ((ages_out(v0, d0, 0xFF, kSmall32Limit) | ages_out(v1, d1, 0xFF, kSmall32Limit)) != 0) [[unlikely]] return -1;
+  if ((ages_out(v0, d0, 0xFF, kSmall32Limit) | ages_out(v1, d1, 0xFF, kSmall32Limit)) != 0) [[unlikely]]
+    return -1;
   const __m512i a = narrow16(_mm512_min_epi64(d0, lim), _mm512_min_epi64(d1, lim));
   // The minimum of (age << 4) | lane in every lane: k = its low 4 bits, and as the permutation index
   // iota + it selects lane (l + k) mod 16 (vpermd reads the low 4 bits only).
@@ -321,17 +345,18 @@ constexpr std::int64_t kLarge32Limit = (std::int64_t{1} << 25) - 1;  // key << 6
   const __mmask16 right = _mm512_cmplt_epi32_mask(p, g) | 1;
 #define ESVO_R(l) ((l) == 0 ? 0 : 16 + (l))
 #define ESVO_L(l) (16 - (l))
-  const __m512i rr = _mm512_set_epi32(ESVO_R(15), ESVO_R(14), ESVO_R(13), ESVO_R(12), ESVO_R(11), ESVO_R(10), ESVO_R(9),
-                                      ESVO_R(8), ESVO_R(7), ESVO_R(6), ESVO_R(5), ESVO_R(4), ESVO_R(3), ESVO_R(2), ESVO_R(1),
-                                      ESVO_R(0));
-  const __m512i ll = _mm512_set_epi32(ESVO_L(15), ESVO_L(14), ESVO_L(13), ESVO_L(12), ESVO_L(11), ESVO_L(10), ESVO_L(9),
-                                      ESVO_L(8), ESVO_L(7), ESVO_L(6), ESVO_L(5), ESVO_L(4), ESVO_L(3), ESVO_L(2), ESVO_L(1),
-                                      ESVO_L(0));
+  const __m512i rr =
+      _mm512_set_epi32(ESVO_R(15), ESVO_R(14), ESVO_R(13), ESVO_R(12), ESVO_R(11), ESVO_R(10), ESVO_R(9), ESVO_R(8),
+                       ESVO_R(7), ESVO_R(6), ESVO_R(5), ESVO_R(4), ESVO_R(3), ESVO_R(2), ESVO_R(1), ESVO_R(0));
+  const __m512i ll =
+      _mm512_set_epi32(ESVO_L(15), ESVO_L(14), ESVO_L(13), ESVO_L(12), ESVO_L(11), ESVO_L(10), ESVO_L(9), ESVO_L(8),
+                       ESVO_L(7), ESVO_L(6), ESVO_L(5), ESVO_L(4), ESVO_L(3), ESVO_L(2), ESVO_L(1), ESVO_L(0));
 #undef ESVO_R
 #undef ESVO_L
-  const __m512i c = bitonic_clean16(
-      _mm512_or_si512(_mm512_slli_epi32(_mm512_mask_blend_epi32(right, q, p), 5), _mm512_mask_blend_epi32(right, ll, rr)));
-  const __m512i lanes = _mm512_abs_epi32(_mm512_sub_epi32(_mm512_and_si512(c, _mm512_set1_epi32(31)), _mm512_set1_epi32(16)));
+  const __m512i c = bitonic_clean16(_mm512_or_si512(_mm512_slli_epi32(_mm512_mask_blend_epi32(right, q, p), 5),
+                                                    _mm512_mask_blend_epi32(right, ll, rr)));
+  const __m512i lanes =
+      _mm512_abs_epi32(_mm512_sub_epi32(_mm512_and_si512(c, _mm512_set1_epi32(31)), _mm512_set1_epi32(16)));
   alignas(64) std::int32_t keys[16];
   alignas(64) std::int32_t ages[16];
   _mm512_store_si512(keys, _mm512_srai_epi32(c, 5));
@@ -343,26 +368,30 @@ constexpr std::int64_t kLarge32Limit = (std::int64_t{1} << 25) - 1;  // key << 6
 // merge with lanes 20..31 padded with INT32_MIN: after its first stage the low register holds the 12
 // padding lanes and steps 0..3 (only the key of step 3 is needed: its maximum), the high one steps 4..19.
 [[ESVO_TARGET_AVX512, gnu::always_inline]] inline __mmask8 ages_out4(__m256i v, __m256i d, std::int64_t limit) {
-  const __mmask8 out = _mm256_cmpgt_epu64_mask(_mm256_add_epi64(d, _mm256_set1_epi64x(limit)), _mm256_set1_epi64x(2 * limit - 1));
+  const __mmask8 out =
+      _mm256_cmpgt_epu64_mask(_mm256_add_epi64(d, _mm256_set1_epi64x(limit)), _mm256_set1_epi64x(2 * limit - 1));
   return out & ~_mm256_cmpeq_epi64_mask(v, _mm256_set1_epi64x(kLongAgo));
 }
 
 // Circle lanes 16..19 are in 128-bit registers (one 512-bit operation costs two on some CPUs).
-[[ESVO_TARGET_AVX512, gnu::always_inline]] inline int arc_large32_avx512(__m512i v0, __m512i v1, __m256i v2, std::int64_t t) {
+[[ESVO_TARGET_AVX512, gnu::always_inline]] inline int arc_large32_avx512(__m512i v0, __m512i v1, __m256i v2,
+                                                                         std::int64_t t) {
   const __m512i tv = _mm512_set1_epi64(t);
   const __m512i lim = _mm512_set1_epi64(kLarge32Limit);
   const __m512i d0 = _mm512_sub_epi64(tv, v0), d1 = _mm512_sub_epi64(tv, v1);
   const __m256i d2 = _mm256_sub_epi64(_mm256_set1_epi64x(t), v2);
-  if ((ages_out(v0, d0, 0xFF, kLarge32Limit) | ages_out(v1, d1, 0xFF, kLarge32Limit) | ages_out4(v2, d2, kLarge32Limit)) != 0)
-      [[unlikely]]
+  if ((ages_out(v0, d0, 0xFF, kLarge32Limit) | ages_out(v1, d1, 0xFF, kLarge32Limit) |
+       ages_out4(v2, d2, kLarge32Limit)) != 0) [[unlikely]]
     return -1;
   const __m512i a = narrow16(_mm512_min_epi64(d0, lim), _mm512_min_epi64(d1, lim));
-  const __m128i b = _mm256_cvtepi64_epi32(_mm256_min_epi64(d2, _mm256_set1_epi64x(kLarge32Limit)));  // circle lanes 16..19
+  const __m128i b =
+      _mm256_cvtepi64_epi32(_mm256_min_epi64(d2, _mm256_set1_epi64x(kLarge32Limit)));  // circle lanes 16..19
   // k = the low 5 bits of the minimum of (age << 5) | lane (b repeated in all four 128-bit parts).
   const __m512i iota = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
   const __m512i sixteen = _mm512_set1_epi32(16), twenty = _mm512_set1_epi32(20);
   const __m128i bp = _mm_or_si128(_mm_slli_epi32(b, 5), _mm_set_epi32(19, 18, 17, 16));
-  const __m512i mk = all_min16(_mm512_min_epi32(_mm512_or_si512(_mm512_slli_epi32(a, 5), iota), _mm512_broadcast_i32x4(bp)));
+  const __m512i mk =
+      all_min16(_mm512_min_epi32(_mm512_or_si512(_mm512_slli_epi32(a, 5), iota), _mm512_broadcast_i32x4(bp)));
   const __m512i k = _mm512_and_si512(mk, _mm512_set1_epi32(31));
   // Index c < 16 selects a lane c of a, 16..19 lane c - 16 of b. hx lane 4 = lane 20 = lane 0.
   __m512i i_lo = _mm512_add_epi32(iota, k), i_hi = _mm512_add_epi32(i_lo, sixteen);
@@ -386,18 +415,18 @@ constexpr std::int64_t kLarge32Limit = (std::int64_t{1} << 25) - 1;  // key << 6
   const __mmask8 m_hi = _mm_cmplt_epi32_mask(p_hi, g_x);
 #define ESVO_R(l) ((l) == 0 ? 0 : 20 + (l))
 #define ESVO_L(l) (20 - (l))
-  const __m512i rr_lo = _mm512_set_epi32(ESVO_R(15), ESVO_R(14), ESVO_R(13), ESVO_R(12), ESVO_R(11), ESVO_R(10), ESVO_R(9),
-                                         ESVO_R(8), ESVO_R(7), ESVO_R(6), ESVO_R(5), ESVO_R(4), ESVO_R(3), ESVO_R(2),
-                                         ESVO_R(1), ESVO_R(0));
-  const __m512i ll_lo = _mm512_set_epi32(ESVO_L(15), ESVO_L(14), ESVO_L(13), ESVO_L(12), ESVO_L(11), ESVO_L(10), ESVO_L(9),
-                                         ESVO_L(8), ESVO_L(7), ESVO_L(6), ESVO_L(5), ESVO_L(4), ESVO_L(3), ESVO_L(2),
-                                         ESVO_L(1), ESVO_L(0));
+  const __m512i rr_lo =
+      _mm512_set_epi32(ESVO_R(15), ESVO_R(14), ESVO_R(13), ESVO_R(12), ESVO_R(11), ESVO_R(10), ESVO_R(9), ESVO_R(8),
+                       ESVO_R(7), ESVO_R(6), ESVO_R(5), ESVO_R(4), ESVO_R(3), ESVO_R(2), ESVO_R(1), ESVO_R(0));
+  const __m512i ll_lo =
+      _mm512_set_epi32(ESVO_L(15), ESVO_L(14), ESVO_L(13), ESVO_L(12), ESVO_L(11), ESVO_L(10), ESVO_L(9), ESVO_L(8),
+                       ESVO_L(7), ESVO_L(6), ESVO_L(5), ESVO_L(4), ESVO_L(3), ESVO_L(2), ESVO_L(1), ESVO_L(0));
   const __m128i rr_hi = _mm_set_epi32(ESVO_R(19), ESVO_R(18), ESVO_R(17), ESVO_R(16));
   const __m128i ll_hi = _mm_set_epi32(ESVO_L(19), ESVO_L(18), ESVO_L(17), ESVO_L(16));
 #undef ESVO_R
 #undef ESVO_L
-  const __m512i c_lo =
-      _mm512_or_si512(_mm512_slli_epi32(_mm512_mask_blend_epi32(m_lo, q_lo, p_lo), 6), _mm512_mask_blend_epi32(m_lo, ll_lo, rr_lo));
+  const __m512i c_lo = _mm512_or_si512(_mm512_slli_epi32(_mm512_mask_blend_epi32(m_lo, q_lo, p_lo), 6),
+                                       _mm512_mask_blend_epi32(m_lo, ll_lo, rr_lo));
   const __m128i c_hi =
       _mm_or_si128(_mm_slli_epi32(_mm_mask_blend_epi32(m_hi, q_hi, p_hi), 6), _mm_mask_blend_epi32(m_hi, ll_hi, rr_hi));
   // The first merge stage against lanes 16..31 (lanes 20..31 padding below everything): the low half
@@ -408,7 +437,8 @@ constexpr std::int64_t kLarge32Limit = (std::int64_t{1} << 25) - 1;  // key << 6
   m3 = _mm_max_epi32(m3, _mm_shuffle_epi32(m3, _MM_SHUFFLE(2, 3, 0, 1)));
   const std::int32_t key3 = _mm_cvtsi128_si32(m3) >> 6;
   const __m512i s = bitonic_clean16(_mm512_mask_max_epi32(c_lo, 0x000F, c_lo, _mm512_castsi128_si512(c_hi)));
-  const __m512i lanes = _mm512_abs_epi32(_mm512_sub_epi32(_mm512_and_si512(s, _mm512_set1_epi32(63)), _mm512_set1_epi32(20)));
+  const __m512i lanes =
+      _mm512_abs_epi32(_mm512_sub_epi32(_mm512_and_si512(s, _mm512_set1_epi32(63)), _mm512_set1_epi32(20)));
   alignas(64) std::int32_t keys[16];  // index = step - 4
   alignas(64) std::int32_t ages[16];
   _mm512_store_si512(keys, _mm512_srai_epi32(s, 6));
@@ -430,7 +460,8 @@ namespace detail {
   return arc_small32_avx512(_mm512_loadu_si512(v), _mm512_loadu_si512(v + 8), t);
 }
 [[ESVO_TARGET_AVX512]] int arc_length_large32_avx512(const std::int64_t* w, std::int64_t t) noexcept {
-  return arc_large32_avx512(_mm512_loadu_si512(w), _mm512_loadu_si512(w + 8), _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w + 16)), t);
+  return arc_large32_avx512(_mm512_loadu_si512(w), _mm512_loadu_si512(w + 8),
+                            _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w + 16)), t);
 }
 
 }  // namespace detail
@@ -465,7 +496,8 @@ namespace detail {
     const std::int64_t* ref = t_ref_[positive ? 1 : 0].data() + flat(x, y);
     const __m512i s0 = load8(ref, small_delta_.data()), s1 = load8(ref, small_delta_.data() + 8);
     int size = narrow ? arc_small32_avx512(s0, s1, t) : -1;
-    if (size < 0) [[unlikely]] size = arc_small_avx512(s0, s1, t);
+    if (size < 0) [[unlikely]]
+      size = arc_small_avx512(s0, s1, t);
     if (size < 0) [[unlikely]] {
       for (std::size_t k = 0; k < kSmallCircleSize; ++k) w[k] = w[k + kSmallCircleSize] = ref[small_delta_[k]];
       size = arc_length_doubled<kSmallCircleSize, 3>(w.data());
@@ -474,7 +506,8 @@ namespace detail {
     const __m512i l0 = load8(ref, large_delta_.data()), l1 = load8(ref, large_delta_.data() + 8);
     const __m256i l2 = load4(ref, large_delta_.data() + 16);
     size = narrow ? arc_large32_avx512(l0, l1, l2, t) : -1;
-    if (size < 0) [[unlikely]] size = arc_large_avx512(l0, l1, _mm512_zextsi256_si512(l2), t);
+    if (size < 0) [[unlikely]]
+      size = arc_large_avx512(l0, l1, _mm512_zextsi256_si512(l2), t);
     if (size < 0) [[unlikely]] {
       for (std::size_t k = 0; k < kLargeCircleSize; ++k) w[k] = w[k + kLargeCircleSize] = ref[large_delta_[k]];
       size = arc_length_doubled<kLargeCircleSize, 4>(w.data());

@@ -2,8 +2,9 @@
 // window_stats_scalar compiled for each level (AVX-512: 16 floats or 8 doubles per vector), each
 // operation and its order kept (no fast-math, -ffp-contract=off), so each must equal its twin bit for
 // bit (tests/unit/frontend_kernels_test.cpp).
-#include "esvo/common/isa.hpp"
 #include "../surface_rows.hpp"
+
+#include "esvo/common/isa.hpp"
 
 namespace esvo::frontend::detail {
 namespace {
@@ -23,8 +24,7 @@ namespace {
   window_stats_scalar(value, w, u_beg, u_end, v_beg, v_end, hstride, hsum, hsq, mean, ss);
 }
 [[ESVO_TARGET_AVX2]] void window_stats_avx2(const float* value, int w, int u_beg, int u_end, int v_beg, int v_end,
-                                            int hstride, double* hsum, double* hsq, double* mean,
-                                            double* ss) noexcept {
+                                            int hstride, double* hsum, double* hsq, double* mean, double* ss) noexcept {
   window_stats_scalar(value, w, u_beg, u_end, v_beg, v_end, hstride, hsum, hsq, mean, ss);
 }
 
@@ -32,9 +32,12 @@ namespace {
 
 void box3_rows(const float* tau, int w, int u_beg, int u_end, int v_beg, int v_end, float* value) noexcept {
   switch (active_isa()) {
-    case Isa::Avx512: return box3_rows_avx512(tau, w, u_beg, u_end, v_beg, v_end, value);
-    case Isa::Avx2: return box3_rows_avx2(tau, w, u_beg, u_end, v_beg, v_end, value);
-    case Isa::Scalar: break;
+    case Isa::Avx512:
+      return box3_rows_avx512(tau, w, u_beg, u_end, v_beg, v_end, value);
+    case Isa::Avx2:
+      return box3_rows_avx2(tau, w, u_beg, u_end, v_beg, v_end, value);
+    case Isa::Scalar:
+      break;
   }
   box3_rows_scalar(tau, w, u_beg, u_end, v_beg, v_end, value);
 }
@@ -42,9 +45,12 @@ void box3_rows(const float* tau, int w, int u_beg, int u_end, int v_beg, int v_e
 void window_stats(const float* value, int w, int u_beg, int u_end, int v_beg, int v_end, int hstride, double* hsum,
                   double* hsq, double* mean, double* ss) noexcept {
   switch (active_isa()) {
-    case Isa::Avx512: return window_stats_avx512(value, w, u_beg, u_end, v_beg, v_end, hstride, hsum, hsq, mean, ss);
-    case Isa::Avx2: return window_stats_avx2(value, w, u_beg, u_end, v_beg, v_end, hstride, hsum, hsq, mean, ss);
-    case Isa::Scalar: break;
+    case Isa::Avx512:
+      return window_stats_avx512(value, w, u_beg, u_end, v_beg, v_end, hstride, hsum, hsq, mean, ss);
+    case Isa::Avx2:
+      return window_stats_avx2(value, w, u_beg, u_end, v_beg, v_end, hstride, hsum, hsq, mean, ss);
+    case Isa::Scalar:
+      break;
   }
   window_stats_scalar(value, w, u_beg, u_end, v_beg, v_end, hstride, hsum, hsq, mean, ss);
 }

@@ -18,7 +18,6 @@ namespace {
 // The loops of ensure_tau() in vector lanes. Every lane does exactly the IEEE operations of the twin
 // (tau_of_age(), bilerp(); no FMA: -ffp-contract=off) on the same values: the same bits.
 
-
 // The constants of tau_of_age() in vector registers.
 struct TauConsts {
   __m512d inv_decay, steps, limit;
@@ -57,7 +56,8 @@ struct TauConsts {
   for (; k + 8 <= n; k += 8) {
     const std::int64_t* p = t_last + 2 * k;
     const __m512i a = _mm512_loadu_si512(p), b = _mm512_loadu_si512(p + 8);
-    const __m512i latest = _mm512_max_epi64(_mm512_permutex2var_epi64(a, even, b), _mm512_permutex2var_epi64(a, odd, b));
+    const __m512i latest =
+        _mm512_max_epi64(_mm512_permutex2var_epi64(a, even, b), _mm512_permutex2var_epi64(a, odd, b));
     const __m512i dt = _mm512_max_epi64(_mm512_sub_epi64(vt, latest), zero);
     _mm256_storeu_ps(out + k, tau_of_age8(dt, c, table));
   }
@@ -67,7 +67,7 @@ struct TauConsts {
 // dst[q] = bilerp of the cell of rect pixel q (cell[q] < 0: 0) for q in [0, n); `tau` is the raw tau
 // of the raw image (row stride rw). Returns how many pixels it did (a multiple of 8).
 [[ESVO_TARGET_AVX2]] int bilerp_avx2(const std::int32_t* cell, const float* fx, const float* fy, int n,
-                                        const float* tau, std::int32_t rw, float* dst) noexcept {
+                                     const float* tau, std::int32_t rw, float* dst) noexcept {
   const __m256i minus_one = _mm256_set1_epi32(-1);
   const __m256 zero = _mm256_setzero_ps();
   int q = 0;
@@ -146,8 +146,8 @@ struct TauConsts {
 
 // dst[q] = tau[index[q]] (0 where index[q] < 0) in blocks of 16 pixels, planned blocks by permutations
 // of runs of tau as in bilerp_avx512(). Returns how many pixels it did.
-[[ESVO_TARGET_AVX512]] int nearest_avx512(const std::int32_t* index, const BilerpBlock* blocks, int n,
-                                          const float* tau, std::int32_t rw, float* dst) noexcept {
+[[ESVO_TARGET_AVX512]] int nearest_avx512(const std::int32_t* index, const BilerpBlock* blocks, int n, const float* tau,
+                                          std::int32_t rw, float* dst) noexcept {
   const __m512i minus_one = _mm512_set1_epi32(-1), vrw = _mm512_set1_epi32(rw);
   const __m512 zero = _mm512_setzero_ps();
   int q = 0;

@@ -1,12 +1,13 @@
 // The kernels of window_dots (zncc.hpp): each must equal window_dots_scalar (zncc.cpp) bit for bit
 // (tests/unit/frontend_kernels_test.cpp).
+#include <immintrin.h>
+
 #include <algorithm>
 #include <cstring>
-#include <immintrin.h>
 #include <type_traits>
 
-#include "esvo/common/isa.hpp"
 #include "../zncc.hpp"
+#include "esvo/common/isa.hpp"
 
 namespace esvo::frontend {
 namespace {
@@ -45,7 +46,7 @@ using FloatX8 = float __attribute__((vector_size(32)));
 
 // 8 lanes (the AVX2 level).
 [[ESVO_TARGET_AVX2]] void window_dots_avx2(const float* d, const float* tl, std::ptrdiff_t stride, int n,
-                                            float* out) noexcept {
+                                           float* out) noexcept {
   window_dots_x8(d, tl, stride, n, out);
 }
 
@@ -54,8 +55,8 @@ using FloatX8 = float __attribute__((vector_size(32)));
 // operations of window_dots_scalar in its order.
 template <int kVectors>
 [[ESVO_TARGET_AVX512, gnu::always_inline]] inline void window_dots_avx512_run(const float* d, const float* tl,
-                                                                                 std::ptrdiff_t stride, int n,
-                                                                                 float* out) noexcept {
+                                                                              std::ptrdiff_t stride, int n,
+                                                                              float* out) noexcept {
   __m512 acc[kVectors];
   __mmask16 mask[kVectors];
   for (int a = 0; a < kVectors; ++a) {
@@ -76,7 +77,7 @@ template <int kVectors>
 }
 
 [[ESVO_TARGET_AVX512]] void window_dots_avx512(const float* d, const float* tl, std::ptrdiff_t stride, int n,
-                                                   float* out) noexcept {
+                                               float* out) noexcept {
   int k = 0;
   for (; n - k > 48; k += 64) window_dots_avx512_run<4>(d, tl + k, stride, n - k, out + k);
   const int rest = n - k;
@@ -93,9 +94,12 @@ template <int kVectors>
 
 void window_dots(const float* d, const float* tl, std::ptrdiff_t stride, int n, float* out) noexcept {
   switch (active_isa()) {
-    case Isa::Avx512: return window_dots_avx512(d, tl, stride, n, out);
-    case Isa::Avx2: return window_dots_avx2(d, tl, stride, n, out);
-    case Isa::Scalar: break;
+    case Isa::Avx512:
+      return window_dots_avx512(d, tl, stride, n, out);
+    case Isa::Avx2:
+      return window_dots_avx2(d, tl, stride, n, out);
+    case Isa::Scalar:
+      break;
   }
   window_dots_scalar(d, tl, stride, n, out);
 }
