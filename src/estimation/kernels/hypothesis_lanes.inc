@@ -222,6 +222,29 @@ constexpr int up(int r, int c) noexcept { return r * 6 - r * (r - 1) / 2 + (c - 
   }
 }
 
+// The result of lane k's ended solve: its start cost, and unless it failed (or its pose is not
+// finite) its status, pose, cost and iterations.
+[[gnu::always_inline]] inline void finish_lane(int k, const Pose& T, D8 cost, D8 cost_init, M8 iterations, M8 failed,
+                                               M8 converged, M8 stalled, SolverResult* res) noexcept {
+  res->cost = cost_init[k];
+  if (failed[k] == 0) {
+    Mat3 R;
+    Vec3 t;
+    for (int r = 0; r < 3; ++r) {
+      for (int q = 0; q < 3; ++q) R(r, q) = T.R[r][q][k];
+      t(r) = T.t[r][k];
+    }
+    if (R.allFinite() && t.allFinite()) {
+      res->status = converged[k] != 0 ? SolverStatus::Converged
+                    : stalled[k] != 0 ? SolverStatus::Stalled
+                                      : SolverStatus::MaxIterations;
+      res->T_cur_prev = SE3(nearest_so3(R), t);
+      res->cost = cost[k];
+      res->iterations = static_cast<std::uint32_t>(iterations[k]);
+    }
+  }
+}
+
 // All samples through 8 lanes, each lane taking the next sample as soon as its solve has ended (a
 // lane's state machine is the scalar solve_pose's control flow; the lanes never interact). A new
 // lane's first step evaluates the cost and normal equations at T_init (the scalar solver's start),
@@ -310,24 +333,7 @@ void solve_impl(std::span<const std::array<const StereoPoint*, 3>> samples, cons
     if (!any(done)) continue;
     for (int k = 0; k < kLanes; ++k) {
       if (done[k] == 0) continue;
-      SolverResult& res = out[lane_sample[k]];
-      res.cost = cost_init[k];
-      if (done_failed[k] == 0) {
-        Mat3 R;
-        Vec3 t;
-        for (int r = 0; r < 3; ++r) {
-          for (int q = 0; q < 3; ++q) R(r, q) = T.R[r][q][k];
-          t(r) = T.t[r][k];
-        }
-        if (R.allFinite() && t.allFinite()) {
-          res.status = done_converged[k] != 0 ? SolverStatus::Converged
-                       : done_stalled[k] != 0 ? SolverStatus::Stalled
-                                              : SolverStatus::MaxIterations;
-          res.T_cur_prev = SE3(nearest_so3(R), t);
-          res.cost = cost[k];
-          res.iterations = static_cast<std::uint32_t>(iterations[k]);
-        }
-      }
+      finish_lane(k, T, cost, cost_init, iterations, done_failed, done_converged, done_stalled, &out[lane_sample[k]]);
       if (next < count) {  // the lane takes the next sample
         load_lane(samples[next], k, &s);
         lane_sample[k] = next++;

@@ -142,6 +142,69 @@ struct Projection {
   out->J[3][2] = -fz * yn;
 }
 
+// One group's per-point terms: J_δᵀJ_δ (A, upper triangle) and J_δᵀ r (a), H_XX (lower triangle), H_δX
+// and b_X. False if a live lane cannot be projected in either frame.
+struct GroupTerms {
+  D8 A[21], a[6], HXX[3][3], HpX[6][3], bX[3];
+};
+[[gnu::always_inline]] inline bool group_terms(const D8 Xl[3], const D8 obs_prev[4], const D8 obs_cur[4], int live,
+                                               const RectifiedStereoCamera& cam, const double Rm[3][3], const Vec3& t,
+                                               GroupTerms* o) noexcept {
+  Projection prev, cur;
+  project(cam, Xl, &prev);
+  // p = R X + t (Mat3 * Vec3 + Vec3: rows 0 and 1 left to right, row 2 as a0 + (a1 + a2)).
+  D8 p[3];
+  p[0] = seq3(Rm[0][0] * Xl[0], Rm[0][1] * Xl[1], Rm[0][2] * Xl[2]) + t(0);
+  p[1] = seq3(Rm[1][0] * Xl[0], Rm[1][1] * Xl[1], Rm[1][2] * Xl[2]) + t(1);
+  p[2] = half3(Rm[2][0] * Xl[0], Rm[2][1] * Xl[1], Rm[2][2] * Xl[2]) + t(2);
+  project(cam, p, &cur);
+  const M8 valid = prev.valid & cur.valid;
+  for (int k = 0; k < live; ++k) {
+    if (valid[k] == 0) return false;
+  }
+  D8 r_prev[4], r_cur[4];
+  for (int c = 0; c < 4; ++c) {
+    r_prev[c] = obs_prev[c] - prev.pred[c];
+    r_cur[c] = obs_cur[c] - cur.pred[c];
+  }
+  // J_δ = [J_cur | -J_cur p^], J_X = J_cur R.
+  const D8 zero = D8{};
+  const D8 P[3][3] = {{zero, -p[2], p[1]}, {p[2], zero, -p[0]}, {-p[1], p[0], zero}};
+  D8 Jm[4][6], Jp[4][3];
+  for (int r = 0; r < 4; ++r) {
+    const D8 n0 = -cur.J[r][0], n1 = -cur.J[r][1], n2 = -cur.J[r][2];
+    for (int c = 0; c < 3; ++c) {
+      Jm[r][c] = cur.J[r][c];
+      Jm[r][3 + c] = seq3(n0 * P[0][c], n1 * P[1][c], n2 * P[2][c]);
+      Jp[r][c] = seq3(cur.J[r][0] * Rm[0][c], cur.J[r][1] * Rm[1][c], cur.J[r][2] * Rm[2][c]);
+    }
+  }
+  for (int r = 0; r < 6; ++r) {
+    for (int c = r; c < 6; ++c) {
+      o->A[up(r, c)] = pair4(Jm[0][r] * Jm[0][c], Jm[1][r] * Jm[1][c], Jm[2][r] * Jm[2][c], Jm[3][r] * Jm[3][c]);
+    }
+    o->a[r] = pair4(Jm[0][r] * r_cur[0], Jm[1][r] * r_cur[1], Jm[2][r] * r_cur[2], Jm[3][r] * r_cur[3]);
+  }
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c <= r; ++c) {  // the lower triangle: all the LDLᵀ reads
+      o->HXX[r][c] = pair4(prev.J[0][r] * prev.J[0][c], prev.J[1][r] * prev.J[1][c], prev.J[2][r] * prev.J[2][c],
+                           prev.J[3][r] * prev.J[3][c]) +
+                     pair4(Jp[0][r] * Jp[0][c], Jp[1][r] * Jp[1][c], Jp[2][r] * Jp[2][c], Jp[3][r] * Jp[3][c]);
+    }
+  }
+  for (int r = 0; r < 6; ++r) {
+    for (int c = 0; c < 3; ++c) {
+      o->HpX[r][c] = pair4(Jm[0][r] * Jp[0][c], Jm[1][r] * Jp[1][c], Jm[2][r] * Jp[2][c], Jm[3][r] * Jp[3][c]);
+    }
+  }
+  for (int r = 0; r < 3; ++r) {
+    o->bX[r] =
+        pair4(prev.J[0][r] * r_prev[0], prev.J[1][r] * r_prev[1], prev.J[2][r] * r_prev[2], prev.J[3][r] * r_prev[3]) +
+        pair4(Jp[0][r] * r_cur[0], Jp[1][r] * r_cur[1], Jp[2][r] * r_cur[2], Jp[3][r] * r_cur[3]);
+  }
+  return true;
+}
+
 bool reduced_impl(std::span<const StereoPoint> points, const std::vector<Vec3>& X, const RectifiedStereoCamera& cam,
                   const Mat3& R, const Vec3& t, JointBlocks* blocks, Mat6* S_out, Vec6* g_out) noexcept {
   const std::size_t n = points.size();
@@ -166,63 +229,14 @@ bool reduced_impl(std::span<const StereoPoint> points, const std::vector<Vec3>& 
         obs_cur[c][k] = points[i].obs_cur(c);
       }
     }
-    Projection prev, cur;
-    project(cam, Xl, &prev);
-    // p = R X + t (Mat3 * Vec3 + Vec3: rows 0 and 1 left to right, row 2 as a0 + (a1 + a2)).
-    D8 p[3];
-    p[0] = seq3(Rm[0][0] * Xl[0], Rm[0][1] * Xl[1], Rm[0][2] * Xl[2]) + t(0);
-    p[1] = seq3(Rm[1][0] * Xl[0], Rm[1][1] * Xl[1], Rm[1][2] * Xl[2]) + t(1);
-    p[2] = half3(Rm[2][0] * Xl[0], Rm[2][1] * Xl[1], Rm[2][2] * Xl[2]) + t(2);
-    project(cam, p, &cur);
-    const M8 valid = prev.valid & cur.valid;
-    for (int k = 0; k < live; ++k) {
-      if (valid[k] == 0) return false;
-    }
-    D8 r_prev[4], r_cur[4];
-    for (int c = 0; c < 4; ++c) {
-      r_prev[c] = obs_prev[c] - prev.pred[c];
-      r_cur[c] = obs_cur[c] - cur.pred[c];
-    }
-    // J_δ = [J_cur | -J_cur p^], J_X = J_cur R.
-    const D8 zero = D8{};
-    const D8 P[3][3] = {{zero, -p[2], p[1]}, {p[2], zero, -p[0]}, {-p[1], p[0], zero}};
-    D8 Jm[4][6], Jp[4][3];
-    for (int r = 0; r < 4; ++r) {
-      const D8 n0 = -cur.J[r][0], n1 = -cur.J[r][1], n2 = -cur.J[r][2];
-      for (int c = 0; c < 3; ++c) {
-        Jm[r][c] = cur.J[r][c];
-        Jm[r][3 + c] = seq3(n0 * P[0][c], n1 * P[1][c], n2 * P[2][c]);
-        Jp[r][c] = seq3(cur.J[r][0] * Rm[0][c], cur.J[r][1] * Rm[1][c], cur.J[r][2] * Rm[2][c]);
-      }
-    }
-    D8 A[21], a[6];
-    for (int r = 0; r < 6; ++r) {
-      for (int c = r; c < 6; ++c) {
-        A[up(r, c)] = pair4(Jm[0][r] * Jm[0][c], Jm[1][r] * Jm[1][c], Jm[2][r] * Jm[2][c], Jm[3][r] * Jm[3][c]);
-      }
-      a[r] = pair4(Jm[0][r] * r_cur[0], Jm[1][r] * r_cur[1], Jm[2][r] * r_cur[2], Jm[3][r] * r_cur[3]);
-    }
-    D8 HXX[3][3];
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c <= r; ++c) {  // the lower triangle: all the LDLᵀ reads
-        HXX[r][c] = pair4(prev.J[0][r] * prev.J[0][c], prev.J[1][r] * prev.J[1][c], prev.J[2][r] * prev.J[2][c],
-                          prev.J[3][r] * prev.J[3][c]) +
-                    pair4(Jp[0][r] * Jp[0][c], Jp[1][r] * Jp[1][c], Jp[2][r] * Jp[2][c], Jp[3][r] * Jp[3][c]);
-      }
-    }
-    D8 HpX[6][3], bX[3];
-    for (int r = 0; r < 6; ++r) {
-      for (int c = 0; c < 3; ++c) {
-        HpX[r][c] = pair4(Jm[0][r] * Jp[0][c], Jm[1][r] * Jp[1][c], Jm[2][r] * Jp[2][c], Jm[3][r] * Jp[3][c]);
-      }
-    }
-    for (int r = 0; r < 3; ++r) {
-      bX[r] = pair4(prev.J[0][r] * r_prev[0], prev.J[1][r] * r_prev[1], prev.J[2][r] * r_prev[2],
-                    prev.J[3][r] * r_prev[3]) +
-              pair4(Jp[0][r] * r_cur[0], Jp[1][r] * r_cur[1], Jp[2][r] * r_cur[2], Jp[3][r] * r_cur[3]);
-    }
+    GroupTerms q;
+    if (!group_terms(Xl, obs_prev, obs_cur, live, cam, Rm, t, &q)) return false;
+    const D8(&A)[21] = q.A;
+    const D8(&a)[6] = q.a;
+    const D8(&HpX)[6][3] = q.HpX;
+    const D8(&bX)[3] = q.bX;
     D8 Hi[3][3];
-    const M8 inverted = ldlt_inverse3_lanes(HXX, Hi);
+    const M8 inverted = ldlt_inverse3_lanes(q.HXX, Hi);
     for (int k = 0; k < live; ++k) {
       if (inverted[k] == 0) return false;
     }
