@@ -5,7 +5,7 @@
 #include <array>
 #include <cmath>
 
-#include "lk_sums.hpp"
+#include "lk.hpp"
 #include "subpixel_strided.hpp"
 
 namespace esvo::frontend {
@@ -15,48 +15,9 @@ double parabola_offset(double sm, double s0, double sp) noexcept {
   return denom < 0.0 ? std::clamp(0.5 * (sm - sp) / denom, -0.5, 0.5) : 0.0;
 }
 
-namespace {
-
-// x with H x = b for the symmetric positive semi-definite 4x4 H given by its upper triangle (row
-// major: 00 01 02 03 11 12 13 22 23 33): an LDL^T factorisation without pivoting, unrolled. A pivot
-// that is not above 1e-12 times its diagonal entry (a direction the data do not constrain) gets a
-// zero step, as a pseudo-inverse would.
-inline void solve_normal4(const std::array<double, 10>& h, const std::array<double, 4>& b,
-                          std::array<double, 4>* x) noexcept {
-  const double a[4][4] = {
-      {h[0], h[1], h[2], h[3]}, {h[1], h[4], h[5], h[6]}, {h[2], h[5], h[7], h[8]}, {h[3], h[6], h[8], h[9]}};
-  double l[4][4] = {};
-  double d[4] = {};
-  double inv_d[4] = {};
-  for (int j = 0; j < 4; ++j) {
-    double dj = a[j][j];
-    for (int k = 0; k < j; ++k) dj -= l[j][k] * l[j][k] * d[k];
-    d[j] = dj;
-    const bool valid = dj > 1e-12 * std::abs(a[j][j]) && dj > 0.0;
-    inv_d[j] = valid ? 1.0 / dj : 0.0;
-    for (int i = j + 1; i < 4; ++i) {
-      double v = a[i][j];
-      for (int k = 0; k < j; ++k) v -= l[i][k] * l[j][k] * d[k];
-      l[i][j] = v * inv_d[j];
-    }
-  }
-  double y[4];
-  for (int i = 0; i < 4; ++i) {
-    double v = b[static_cast<std::size_t>(i)];
-    for (int k = 0; k < i; ++k) v -= l[i][k] * y[k];
-    y[i] = v;
-  }
-  for (int i = 3; i >= 0; --i) {
-    double v = y[i] * inv_d[i];
-    for (int k = i + 1; k < 4; ++k) v -= l[k][i] * (*x)[static_cast<std::size_t>(k)];
-    (*x)[static_cast<std::size_t>(i)] = v;
-  }
-}
-
-}  // namespace
-
-bool refine_lk_strided(const Descriptor& desc, const float* block, std::ptrdiff_t stride, int cols, int rows, int q0,
-                       int r0, bool two_d, Vec2* shift, int max_iterations, double min_step_px) noexcept {
+bool refine_lk_strided_scalar(const Descriptor& desc, const float* block, std::ptrdiff_t stride, int cols, int rows,
+                              int q0, int r0, bool two_d, Vec2* shift, int max_iterations,
+                              double min_step_px) noexcept {
   if (q0 - 2 < 0 || q0 + kPatchSide + 2 > cols) return false;
   if (two_d && (r0 - 2 < 0 || r0 + kPatchSide + 2 > rows)) return false;
   if (!two_d && (r0 < 0 || r0 + kPatchSide > rows)) return false;
@@ -78,7 +39,7 @@ bool refine_lk_strided(const Descriptor& desc, const float* block, std::ptrdiff_
     //   H = [a^2 Sxx, a^2 Sxy, a Sxc, a Sx; ., a^2 Syy, a Syc, a Sy; ., ., Scc, Sc; ., ., ., 25],
     //   g = J res with res = a c - d: (a (a Sxc - Sxd), a (a Syc - Syd), a Scc - Scd, a Sc - Sd).
     LkSums s;
-    lk_sums(block + (r0 + iy) * stride + q0 + ix, stride, fx, fy, lower, d, mask, &s);
+    lk_sample_sums(block + (r0 + iy) * stride + q0 + ix, stride, fx, fy, lower, d, mask, &s);
     const double sii = s.cc, sid = s.cd;
     if (sii <= 1e-12 || sid <= 0.0) return false;
     const double a = sid / sii, aa = a * a;

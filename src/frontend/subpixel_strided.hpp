@@ -6,12 +6,9 @@
 
 #include "esvo/frontend/frontend_config.hpp"
 #include "esvo/frontend/time_surface.hpp"
+#include "lk.hpp"
 
 namespace esvo::frontend {
-
-bool refine_lk_strided(const Descriptor& desc, const float* block, std::ptrdiff_t stride, int cols, int rows, int q0,
-                       int r0, bool two_d, Vec2* shift, int max_iterations = kLkMaxIterations,
-                       double min_step_px = kLkMinStepPx) noexcept;
 
 bool refine_lk_raw_strided(const RawPatch& raw, const float* block, std::ptrdiff_t stride, int cols, int rows, int q0,
                            int r0, Vec2* shift, int max_iterations = kLkMaxIterations,

@@ -10,6 +10,9 @@
 
 namespace esvo::frontend::detail {
 
+// The row stride of window_stats' row sums (RectifiedTimeSurface's tile width).
+inline constexpr int kRowSumStride = 1024;
+
 // value[v w + q] = the 3x3 sum of tau around (q, v) (row by row, left to right) times 1/9, for v in
 // [v_beg, v_end), q in [u_beg, u_end) (the 3x3 within the image; w = the row stride of both).
 [[gnu::always_inline]] inline void box3_rows_scalar(const float* tau, int w, int u_beg, int u_end, int v_beg, int v_end,
@@ -29,15 +32,15 @@ namespace esvo::frontend::detail {
 // For the centres (u, v), u in [u_beg, u_end), v in [v_beg, v_end) (their 5x5 windows within the image):
 // mean[v w + u] and ss[v w + u], the mean and the sum of squared deviations sum(x^2) - sum(x) * mean of
 // the window of `value`, through the row sums over 5 values of the rows v_beg - 2 .. v_end + 1, kept in
-// hsum / hsq (row stride hstride >= u_end - u_beg, (v_end - v_beg + 4) rows).
+// hsum / hsq (row stride kRowSumStride >= u_end - u_beg, (v_end - v_beg + 4) rows).
 [[gnu::always_inline]] inline void window_stats_scalar(const float* value, int w, int u_beg, int u_end, int v_beg,
-                                                       int v_end, int hstride, double* hsum, double* hsq, double* mean,
+                                                       int v_end, double* hsum, double* hsq, double* mean,
                                                        double* ss) noexcept {
   const int n = u_end - u_beg;
   for (int y = v_beg - kPatchRadius; y < v_end + kPatchRadius; ++y) {
     const float* row = value + static_cast<std::ptrdiff_t>(y) * w + (u_beg - kPatchRadius);
-    double* hs = hsum + static_cast<std::ptrdiff_t>(y - (v_beg - kPatchRadius)) * hstride;
-    double* hq = hsq + static_cast<std::ptrdiff_t>(y - (v_beg - kPatchRadius)) * hstride;
+    double* hs = hsum + static_cast<std::ptrdiff_t>(y - (v_beg - kPatchRadius)) * kRowSumStride;
+    double* hq = hsq + static_cast<std::ptrdiff_t>(y - (v_beg - kPatchRadius)) * kRowSumStride;
     for (int q = 0; q < n; ++q) {
       double a = 0.0, b = 0.0;
       for (int k = 0; k < kPatchSide; ++k) {
@@ -55,8 +58,8 @@ namespace esvo::frontend::detail {
     for (int q = 0; q < n; ++q) {
       double a = 0.0, b = 0.0;
       for (int k = 0; k < kPatchSide; ++k) {
-        a += hsum[static_cast<std::size_t>((r + k) * hstride + q)];
-        b += hsq[static_cast<std::size_t>((r + k) * hstride + q)];
+        a += hsum[static_cast<std::size_t>((r + k) * kRowSumStride + q)];
+        b += hsq[static_cast<std::size_t>((r + k) * kRowSumStride + q)];
       }
       const double m = a / kPatchSize;
       m_row[q] = m;
@@ -66,7 +69,7 @@ namespace esvo::frontend::detail {
 }
 
 void box3_rows(const float* tau, int w, int u_beg, int u_end, int v_beg, int v_end, float* value) noexcept;
-void window_stats(const float* value, int w, int u_beg, int u_end, int v_beg, int v_end, int hstride, double* hsum,
-                  double* hsq, double* mean, double* ss) noexcept;
+void window_stats(const float* value, int w, int u_beg, int u_end, int v_beg, int v_end, double* hsum, double* hsq,
+                  double* mean, double* ss) noexcept;
 
 }  // namespace esvo::frontend::detail

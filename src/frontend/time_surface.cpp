@@ -352,7 +352,8 @@ void RectifiedTimeSurface::ensure_windows(int tx, int ty) const {
   const int u_beg = std::max(kPatchRadius, tx * kTileW), u_end = std::min(w - kPatchRadius, (tx + 1) * kTileW);
   const int v_beg = std::max(kPatchRadius, ty * kTileH), v_end = std::min(h - kPatchRadius, (ty + 1) * kTileH);
   if (u_beg >= u_end || v_beg >= v_end) return;
-  detail::window_stats(value_.data(), w, u_beg, u_end, v_beg, v_end, kTileW, hsum_.data(), hsq_.data(), mean_.data(),
+  static_assert(kTileW == detail::kRowSumStride);
+  detail::window_stats(value_.data(), w, u_beg, u_end, v_beg, v_end, hsum_.data(), hsq_.data(), mean_.data(),
                        ss_.data());
 }
 

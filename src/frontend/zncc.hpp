@@ -17,7 +17,17 @@ namespace esvo::frontend {
 // out[k] = the dot product of the descriptor `d` with the window whose top-left value is tl + k, k in
 // [0, n) (one row of candidates), each summed in float in the order r, q. The plain C++ twin of the
 // kernels of kernels/window_dots.cpp; window_dots() runs the one of active_isa() (same bits).
-void window_dots_scalar(const float* d, const float* tl, std::ptrdiff_t stride, int n, float* out) noexcept;
+inline void window_dots_scalar(const float* d, const float* tl, std::ptrdiff_t stride, int n, float* out) noexcept {
+  for (int k = 0; k < n; ++k) {
+    float dot = 0.0F;
+    for (int r = 0; r < kPatchSide; ++r) {
+      const float* row = tl + r * stride + k;
+      for (int q = 0; q < kPatchSide; ++q) dot += d[r * kPatchSide + q] * row[q];
+    }
+    out[k] = dot;
+  }
+}
+
 void window_dots(const float* d, const float* tl, std::ptrdiff_t stride, int n, float* out) noexcept;
 
 // The candidate test of WindowScorer::candidate_mask for windows [0, n) of a row: with
@@ -25,8 +35,17 @@ void window_dots(const float* d, const float* tl, std::ptrdiff_t stride, int n, 
 // (num^2 > bb * ss[k]); bit k % 4 of group[k / 4] is then set (`group` zeroed by the caller). Returns
 // whether any is. The plain C++ twin of kernels/row_candidates.cpp; row_candidates() runs the kernel
 // of active_isa() (same bits).
-bool row_candidates_scalar(const float* dots, const double* mean, const double* ss, double bb, double dsum, int n,
-                           std::uint8_t* group) noexcept;
+inline bool row_candidates_scalar(const float* dots, const double* mean, const double* ss, double bb, double dsum,
+                                  int n, std::uint8_t* group) noexcept {
+  bool any = false;
+  for (int k = 0; k < n; ++k) {
+    const double num = static_cast<double>(dots[k]) - mean[k] * dsum;
+    const bool c = (ss[k] > kFlatWindowSs) & (num > 0.0) & (num * num > bb * ss[k]);
+    group[static_cast<std::size_t>(k / 4)] |= static_cast<std::uint8_t>(c ? 1 << (k % 4) : 0);
+    any = any || c;
+  }
+  return any;
+}
 bool row_candidates(const float* dots, const double* mean, const double* ss, double bb, double dsum, int n,
                     std::uint8_t* group) noexcept;
 

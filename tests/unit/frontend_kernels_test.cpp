@@ -1,14 +1,15 @@
 // The matching and memo kernels of src/frontend/kernels/ at each instruction-set level (test::IsaTest)
-// against their plain C++ twins, bit for bit: window_dots, row_candidates, lk_sums, box3_rows and
+// against their plain C++ twins, bit for bit: window_dots, row_candidates, refine_lk_strided, box3_rows and
 // window_stats, on random data with every row length up to a few vectors and odd strides.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <vector>
 
 #include "esvo/common/rng.hpp"
-#include "frontend/lk_sums.hpp"
+#include "frontend/lk.hpp"
 #include "frontend/surface_rows.hpp"
 #include "frontend/zncc.hpp"
 #include "support/lanes_isa.hpp"
@@ -67,23 +68,43 @@ TEST_P(FrontendKernels, RowCandidatesEqualsItsTwin) {
   EXPECT_GT(candidates, 100);
 }
 
-TEST_P(FrontendKernels, LkSumsEqualsItsTwin) {
+// LK from every start in a block of random values and of smooth bumps shifted by a fraction (converging,
+// leaving the +-1 px box, degenerate), 1D and 2D, with the iteration limits of the configurations.
+TEST_P(FrontendKernels, RefineLkEqualsItsTwin) {
   Rng rng(33);
-  const std::ptrdiff_t stride = 11;
-  for (int trial = 0; trial < 500; ++trial) {
-    const std::vector<float> block = random_values(static_cast<std::size_t>(stride * 8), rng);
-    double d[kLkLanes] = {}, mask[kLkLanes] = {};
-    for (int k = 0; k < kPatchSize; ++k) {
-      d[k] = rng.uniform(-0.4, 0.4);
-      mask[k] = 1.0;
+  const int cols = 15, rows = 13;
+  int refined = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    std::vector<float> block(static_cast<std::size_t>(cols * rows));
+    const double sx = rng.uniform(-1.2, 1.2), sy = rng.uniform(-1.2, 1.2);
+    for (int r = 0; r < rows; ++r) {
+      for (int q = 0; q < cols; ++q) {
+        const double dx = q - 7.0 - sx, dy = r - 6.0 - sy;
+        block[static_cast<std::size_t>(r * cols + q)] =
+            trial % 3 == 0 ? static_cast<float>(rng.uniform01())
+                           : static_cast<float>(std::exp(-(dx * dx + dy * dy) / (2.0 + trial % 5)));
+      }
     }
-    const double fx = trial % 5 == 0 ? 0.0 : rng.uniform01(), fy = trial % 3 == 0 ? 0.0 : rng.uniform01();
-    const bool lower = trial % 2 == 0;
-    LkSums got, want;
-    lk_sums(block.data() + 1, stride, fx, fy, lower, d, mask, &got);
-    lk_sums_scalar(block.data() + 1, stride, fx, fy, lower, d, mask, &want);
-    ASSERT_EQ(std::memcmp(&got, &want, sizeof got), 0) << "trial " << trial;
+    Descriptor d{};
+    for (int k = 0; k < kPatchSize; ++k) {
+      const int r = k / kPatchSide, q = k % kPatchSide;
+      d[static_cast<std::size_t>(k)] = block[static_cast<std::size_t>((r + 4) * cols + q + 5)];
+    }
+    if (!normalize_patch(d.data(), kPatchSize, d.data())) continue;
+    for (const bool two_d : {true, false}) {
+      for (const int iterations : {1, 2, kLkMaxIterations}) {
+        const int q0 = 3 + trial % 4, r0 = 2 + trial % 5;
+        Vec2 got(-9.0, -9.0), want(-9.0, -9.0);
+        const bool ok = refine_lk_strided(d, block.data(), cols, cols, rows, q0, r0, two_d, &got, iterations);
+        const bool ok_twin =
+            refine_lk_strided_scalar(d, block.data(), cols, cols, rows, q0, r0, two_d, &want, iterations);
+        ASSERT_EQ(ok, ok_twin) << "trial " << trial;
+        ASSERT_EQ(std::memcmp(got.data(), want.data(), sizeof(double) * 2), 0) << "trial " << trial;
+        refined += ok ? 1 : 0;
+      }
+    }
   }
+  EXPECT_GT(refined, 150);
 }
 
 TEST_P(FrontendKernels, SurfaceRowsEqualTheirTwins) {
@@ -98,13 +119,13 @@ TEST_P(FrontendKernels, SurfaceRowsEqualTheirTwins) {
     ASSERT_TRUE(same_bits(got, want)) << "box3, w " << w;
     const int s_beg = kPatchRadius + trial % 2, s_end = w - kPatchRadius - trial % 3;
     const int v_beg = kPatchRadius, v_end = h - kPatchRadius;
-    const int hstride = s_end - s_beg + trial % 4;
-    const std::size_t hsize = static_cast<std::size_t>(hstride) * static_cast<std::size_t>(v_end - v_beg + 4);
+    const std::size_t hsize =
+        static_cast<std::size_t>(detail::kRowSumStride) * static_cast<std::size_t>(v_end - v_beg + 4);
     std::vector<double> hs_got(hsize, -1.0), hq_got(hsize, -1.0), hs_want(hs_got), hq_want(hq_got);
     std::vector<double> m_got(tau.size(), -1.0), s_got(tau.size(), -1.0), m_want(m_got), s_want(s_got);
-    detail::window_stats(tau.data(), w, s_beg, s_end, v_beg, v_end, hstride, hs_got.data(), hq_got.data(), m_got.data(),
+    detail::window_stats(tau.data(), w, s_beg, s_end, v_beg, v_end, hs_got.data(), hq_got.data(), m_got.data(),
                          s_got.data());
-    detail::window_stats_scalar(tau.data(), w, s_beg, s_end, v_beg, v_end, hstride, hs_want.data(), hq_want.data(),
+    detail::window_stats_scalar(tau.data(), w, s_beg, s_end, v_beg, v_end, hs_want.data(), hq_want.data(),
                                 m_want.data(), s_want.data());
     ASSERT_TRUE(same_bits(m_got, m_want) && same_bits(s_got, s_want)) << "window stats, w " << w;
   }

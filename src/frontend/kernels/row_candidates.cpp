@@ -1,4 +1,4 @@
-// The kernel of row_candidates (zncc.hpp): it must equal row_candidates_scalar (zncc.cpp) bit for bit
+// The kernel of row_candidates (zncc.hpp): it must equal row_candidates_scalar (zncc.hpp) bit for bit
 // (tests/unit/frontend_kernels_test.cpp).
 #include <immintrin.h>
 

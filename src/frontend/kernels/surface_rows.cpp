@@ -19,13 +19,12 @@ namespace {
 }
 
 [[ESVO_TARGET_AVX512]] void window_stats_avx512(const float* value, int w, int u_beg, int u_end, int v_beg, int v_end,
-                                                int hstride, double* hsum, double* hsq, double* mean,
-                                                double* ss) noexcept {
-  window_stats_scalar(value, w, u_beg, u_end, v_beg, v_end, hstride, hsum, hsq, mean, ss);
+                                                double* hsum, double* hsq, double* mean, double* ss) noexcept {
+  window_stats_scalar(value, w, u_beg, u_end, v_beg, v_end, hsum, hsq, mean, ss);
 }
 [[ESVO_TARGET_AVX2]] void window_stats_avx2(const float* value, int w, int u_beg, int u_end, int v_beg, int v_end,
-                                            int hstride, double* hsum, double* hsq, double* mean, double* ss) noexcept {
-  window_stats_scalar(value, w, u_beg, u_end, v_beg, v_end, hstride, hsum, hsq, mean, ss);
+                                            double* hsum, double* hsq, double* mean, double* ss) noexcept {
+  window_stats_scalar(value, w, u_beg, u_end, v_beg, v_end, hsum, hsq, mean, ss);
 }
 
 }  // namespace
@@ -42,17 +41,17 @@ void box3_rows(const float* tau, int w, int u_beg, int u_end, int v_beg, int v_e
   box3_rows_scalar(tau, w, u_beg, u_end, v_beg, v_end, value);
 }
 
-void window_stats(const float* value, int w, int u_beg, int u_end, int v_beg, int v_end, int hstride, double* hsum,
-                  double* hsq, double* mean, double* ss) noexcept {
+void window_stats(const float* value, int w, int u_beg, int u_end, int v_beg, int v_end, double* hsum, double* hsq,
+                  double* mean, double* ss) noexcept {
   switch (active_isa()) {
     case Isa::Avx512:
-      return window_stats_avx512(value, w, u_beg, u_end, v_beg, v_end, hstride, hsum, hsq, mean, ss);
+      return window_stats_avx512(value, w, u_beg, u_end, v_beg, v_end, hsum, hsq, mean, ss);
     case Isa::Avx2:
-      return window_stats_avx2(value, w, u_beg, u_end, v_beg, v_end, hstride, hsum, hsq, mean, ss);
+      return window_stats_avx2(value, w, u_beg, u_end, v_beg, v_end, hsum, hsq, mean, ss);
     case Isa::Scalar:
       break;
   }
-  window_stats_scalar(value, w, u_beg, u_end, v_beg, v_end, hstride, hsum, hsq, mean, ss);
+  window_stats_scalar(value, w, u_beg, u_end, v_beg, v_end, hsum, hsq, mean, ss);
 }
 
 }  // namespace esvo::frontend::detail

@@ -1,4 +1,4 @@
-// The kernels of window_dots (zncc.hpp): each must equal window_dots_scalar (zncc.cpp) bit for bit
+// The kernels of window_dots (zncc.hpp): each must equal window_dots_scalar (zncc.hpp) bit for bit
 // (tests/unit/frontend_kernels_test.cpp).
 #include <immintrin.h>
 

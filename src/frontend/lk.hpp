@@ -1,13 +1,16 @@
 #pragma once
-// The per-iteration sums of the Lucas-Kanade refinement (refine_lk_strided, subpixel.cpp): the 5x5
-// samples and gradients of the bilinear interpolant at a shift, and their sums over the samples.
-// Each sum is accumulated in 4 interleaved partial sums (sample k into partial k % 4, the 25 samples
-// padded with zeros to kLkLanes) and then added as (p0 + p1) + (p2 + p3): a fixed order that vector
-// units of any width can follow. lk_sums_scalar is the plain C++ definition; lk_sums()
-// (kernels/lk_sums.cpp) runs it compiled for active_isa() (the same bits).
+// The Lucas-Kanade refinement of refine_lk (subpixel.hpp) on a strided block: refine_lk_strided runs
+// the kernel of active_isa() (kernels/lk.cpp, lk.inc), refine_lk_strided_scalar (subpixel.cpp) is its
+// plain C++ twin. Each sum over the 25 samples is accumulated in 4 interleaved partial sums (sample k
+// into partial k % 4, the samples padded with zeros to kLkLanes) and then added as (p0 + p1) + (p2 +
+// p3): a fixed order that vectors of 4 doubles follow lane by lane.
 
+#include <array>
+#include <cmath>
 #include <cstddef>
 
+#include "esvo/common/types.hpp"
+#include "esvo/frontend/frontend_config.hpp"
 #include "esvo/frontend/time_surface.hpp"
 
 namespace esvo::frontend {
@@ -31,10 +34,11 @@ struct LkSums {
   return (p[0] + p[1]) + (p[2] + p[3]);
 }
 
-// `tl`: the top-left sample of the 5x5 grid at the integer part of the shift, rows `stride` apart;
+// One step's samples, gradients and sums (of refine_lk_strided_scalar). `tl`: the top-left sample of the
+// 5x5 grid at the integer part of the shift, rows `stride` apart;
 // (fx, fy) its fractional part; `lower`: whether the row below each sample row is read (else it is
 // taken equal to it, fy = 0 in 1D). d, mask: the descriptor and 1 for the 25 real samples, padded with 0.
-[[gnu::always_inline]] inline void lk_sums_scalar(const float* tl, std::ptrdiff_t stride, double fx, double fy,
+[[gnu::always_inline]] inline void lk_sample_sums(const float* tl, std::ptrdiff_t stride, double fx, double fy,
                                                   bool lower, const double* d, const double* mask,
                                                   LkSums* out) noexcept {
   const double ofx = 1 - fx, ofy = 1 - fy;
@@ -92,7 +96,47 @@ struct LkSums {
   out->yd = sum(yd);
 }
 
-void lk_sums(const float* tl, std::ptrdiff_t stride, double fx, double fy, bool lower, const double* d,
-             const double* mask, LkSums* out) noexcept;
+// x with H x = b for the symmetric positive semi-definite 4x4 H given by its upper triangle (row
+// major: 00 01 02 03 11 12 13 22 23 33): an LDL^T factorisation without pivoting, unrolled. A pivot
+// that is not above 1e-12 times its diagonal entry (a direction the data do not constrain) gets a
+// zero step, as a pseudo-inverse would.
+inline void solve_normal4(const std::array<double, 10>& h, const std::array<double, 4>& b,
+                          std::array<double, 4>* x) noexcept {
+  const double a[4][4] = {
+      {h[0], h[1], h[2], h[3]}, {h[1], h[4], h[5], h[6]}, {h[2], h[5], h[7], h[8]}, {h[3], h[6], h[8], h[9]}};
+  double l[4][4] = {};
+  double d[4] = {};
+  double inv_d[4] = {};
+  for (int j = 0; j < 4; ++j) {
+    double dj = a[j][j];
+    for (int k = 0; k < j; ++k) dj -= l[j][k] * l[j][k] * d[k];
+    d[j] = dj;
+    const bool valid = dj > 1e-12 * std::abs(a[j][j]) && dj > 0.0;
+    inv_d[j] = valid ? 1.0 / dj : 0.0;
+    for (int i = j + 1; i < 4; ++i) {
+      double v = a[i][j];
+      for (int k = 0; k < j; ++k) v -= l[i][k] * l[j][k] * d[k];
+      l[i][j] = v * inv_d[j];
+    }
+  }
+  double y[4];
+  for (int i = 0; i < 4; ++i) {
+    double v = b[static_cast<std::size_t>(i)];
+    for (int k = 0; k < i; ++k) v -= l[i][k] * y[k];
+    y[i] = v;
+  }
+  for (int i = 3; i >= 0; --i) {
+    double v = y[i] * inv_d[i];
+    for (int k = i + 1; k < 4; ++k) v -= l[k][i] * (*x)[static_cast<std::size_t>(k)];
+    (*x)[static_cast<std::size_t>(i)] = v;
+  }
+}
+
+bool refine_lk_strided(const Descriptor& desc, const float* block, std::ptrdiff_t stride, int cols, int rows, int q0,
+                       int r0, bool two_d, Vec2* shift, int max_iterations = kLkMaxIterations,
+                       double min_step_px = kLkMinStepPx) noexcept;
+bool refine_lk_strided_scalar(const Descriptor& desc, const float* block, std::ptrdiff_t stride, int cols, int rows,
+                              int q0, int r0, bool two_d, Vec2* shift, int max_iterations = kLkMaxIterations,
+                              double min_step_px = kLkMinStepPx) noexcept;
 
 }  // namespace esvo::frontend
