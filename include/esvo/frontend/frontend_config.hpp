@@ -1,6 +1,6 @@
 #pragma once
 // Configuration of the frontend: event maps + Arc*, time-surface descriptors, matching.
-// Defaults follow ../shared/method.md (paper values where it gives them, our choices otherwise).
+// Defaults: the paper's values where it gives them, our choices otherwise (README "Method choices").
 
 #include <cstdint>
 #include <string>

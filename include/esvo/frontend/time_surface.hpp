@@ -6,8 +6,8 @@
 // A rectified pixel (u, v) samples the raw maps at the NEAREST raw pixel of rect_to_raw(u, v), or
 // (sampling = bilinear) interpolates tau — never timestamps, which would mix two fronts across an
 // edge — between the four raw pixels around it; a rectified pixel without raw pixels reads 0.
-// Smoothing box3 = the 3x3 mean on the rectified grid under each descriptor sample (method.md found a
-// light mean essential): a 5x5 descriptor reads a 7x7 rectified window.
+// Smoothing box3 = the 3x3 mean on the rectified grid under each descriptor sample (without it a
+// literal prototype found almost no matches, README "Method"): a 5x5 descriptor reads a 7x7 window.
 
 #include <array>
 #include <cstddef>
