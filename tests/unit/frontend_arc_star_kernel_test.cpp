@@ -40,7 +40,8 @@ bool any_far(const std::int64_t* v, int n, std::int64_t t) {
 }
 
 TEST(ArcStarKernel, SmallCircleEqualsTheWalk) {
-  if (!test::isa_runnable(Isa::Avx512)) GTEST_SKIP() << "avx512 kernels cannot run on this machine";
+  if (!test::isa_runnable(Isa::Avx512))
+    GTEST_SKIP() << "avx512: not run here (the CPU lacks it or ESVO_ISA caps below it)";
   Rng rng(21);
   int exact = 0;
   for (int trial = 0; trial < 300'000; ++trial) {
@@ -61,7 +62,8 @@ TEST(ArcStarKernel, SmallCircleEqualsTheWalk) {
 }
 
 TEST(ArcStarKernel, LargeCircleEqualsTheWalk) {
-  if (!test::isa_runnable(Isa::Avx512)) GTEST_SKIP() << "avx512 kernels cannot run on this machine";
+  if (!test::isa_runnable(Isa::Avx512))
+    GTEST_SKIP() << "avx512: not run here (the CPU lacks it or ESVO_ISA caps below it)";
   Rng rng(22);
   int exact = 0;
   for (int trial = 0; trial < 300'000; ++trial) {
@@ -131,17 +133,20 @@ void expect_int32_kernel_equals_walk(std::uint64_t seed, std::int64_t max_exact,
 }
 
 TEST(ArcStarKernel, SmallCircleInt32EqualsTheWalk) {
-  if (!test::isa_runnable(Isa::Avx512)) GTEST_SKIP() << "avx512 kernels cannot run on this machine";
+  if (!test::isa_runnable(Isa::Avx512))
+    GTEST_SKIP() << "avx512: not run here (the CPU lacks it or ESVO_ISA caps below it)";
   expect_int32_kernel_equals_walk<kSmallCircleSize, 3>(23, kMaxExactAge32Small, detail::arc_length_small32_avx512);
 }
 
 TEST(ArcStarKernel, LargeCircleInt32EqualsTheWalk) {
-  if (!test::isa_runnable(Isa::Avx512)) GTEST_SKIP() << "avx512 kernels cannot run on this machine";
+  if (!test::isa_runnable(Isa::Avx512))
+    GTEST_SKIP() << "avx512: not run here (the CPU lacks it or ESVO_ISA caps below it)";
   expect_int32_kernel_equals_walk<kLargeCircleSize, 4>(24, kMaxExactAge32Large, detail::arc_length_large32_avx512);
 }
 
 TEST(ArcStarKernel, EdgesOfTheInt32AgeRange) {
-  if (!test::isa_runnable(Isa::Avx512)) GTEST_SKIP() << "avx512 kernels cannot run on this machine";
+  if (!test::isa_runnable(Isa::Avx512))
+    GTEST_SKIP() << "avx512: not run here (the CPU lacks it or ESVO_ISA caps below it)";
   const std::int64_t t = 5'000'000'000;
   std::array<std::int64_t, 48> w{};
   // All values at the oldest exact age (or one older, or kLongAgo), two / three newer ones. Also with
@@ -179,7 +184,8 @@ TEST(ArcStarKernel, EdgesOfTheInt32AgeRange) {
 }
 
 TEST(ArcStarKernel, EdgesOfTheExactAgeRange) {
-  if (!test::isa_runnable(Isa::Avx512)) GTEST_SKIP() << "avx512 kernels cannot run on this machine";
+  if (!test::isa_runnable(Isa::Avx512))
+    GTEST_SKIP() << "avx512: not run here (the CPU lacks it or ESVO_ISA caps below it)";
   const std::int64_t t = 5'000'000'000;
   std::array<std::int64_t, 48> w{};
   // All values at the oldest exact age, one newer: exact. One step older: not exact. kLongAgo: exact.
