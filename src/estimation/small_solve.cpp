@@ -1,16 +1,14 @@
 #include "esvo/estimation/small_solve.hpp"
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
 #include <utility>
 
-#include <Eigen/Geometry>
-
 namespace esvo::estimation {
 
-// Eigen 3.4's ldlt_inplace<Lower>::unblocked and LDLT::solve on a 3×3, step by step (a unit lower L
-// and D in m's lower triangle and diagonal; triangular_solve_matrix with one panel for the two
-// substitutions). Products are commutative in IEEE arithmetic, sums are kept in Eigen's order.
+// The pivoted LDLᵀ on a 3×3, step by step (a unit lower L and D in m's lower triangle and diagonal),
+// then the two substitutions per column of the identity.
 bool ldlt_inverse3(const Mat3& A, Mat3* inverse) noexcept {
   double m[3][3];
   for (int r = 0; r < 3; ++r) {
@@ -18,7 +16,7 @@ bool ldlt_inverse3(const Mat3& A, Mat3* inverse) noexcept {
   }
   int perm[3];
   for (int k = 0; k < 3; ++k) {
-    // Largest remaining diagonal entry (Eigen's maxCoeff: the first one on ties).
+    // Largest remaining diagonal entry (the first one on ties).
     int p = k;
     double biggest = std::abs(m[k][k]);
     for (int j = k + 1; j < 3; ++j) {
@@ -88,26 +86,6 @@ bool ldlt_inverse3(const Mat3& A, Mat3* inverse) noexcept {
     for (int c = 0; c < 3; ++c) (*inverse)(r, c) = x[r][c];
   }
   return true;
-}
-
-namespace {
-int isa_cap = 4;
-}  // namespace
-
-int lanes_isa_level() noexcept {
-  static const int detected = [] {
-    __builtin_cpu_init();
-    if (__builtin_cpu_supports("x86-64-v4") != 0) return 4;
-    if (__builtin_cpu_supports("x86-64-v3") != 0) return 3;
-    return 0;
-  }();
-  return detected < isa_cap ? detected : isa_cap;
-}
-
-int cap_lanes_isa_level(int cap) noexcept {
-  const int previous = isa_cap;
-  isa_cap = cap;
-  return previous;
 }
 
 SO3 nearest_so3(const Mat3& R) noexcept {

@@ -90,9 +90,9 @@ std::uint32_t StereoFrontend::finish_reference() {
     select_features(left_, pending_lo_, reference_t_us_, /*bucketing=*/true, &left_features_);
     prev_.clear();
     for (std::size_t i = 0; i < left_features_.size(); ++i) {
-      std::optional<StereoFeature> m = match_dense_row(left_features_[i], static_cast<std::uint32_t>(i), right_.surface,
-                                                       right_.maps, reference_t_us_, disparity_, config_.stereo,
-                                                       &scratch_);
+      std::optional<StereoFeature> m =
+          match_dense_row(left_features_[i], static_cast<std::uint32_t>(i), right_.surface, right_.maps,
+                          reference_t_us_, disparity_, config_.stereo, &scratch_);
       if (m) prev_.push_back(*m);
     }
     forget_corners_before(pending_keep_from_);
@@ -217,14 +217,13 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
   window.stride = config_.temporal.search_stride;
   window.lk_max_iterations = config_.stereo.lk_max_iterations;
   window.lk_min_step_px = config_.stereo.lk_min_step_px;
-  const double max_err2 = config_.circular.max_loop_error_px * config_.circular.max_loop_error_px;
   selector_.clear();  // dedup of the tracked positions (1 px): the first (lowest j) wins
   for (std::size_t j = 0; j < prev_.size(); ++j) {
     if (!predicted[j].valid) continue;
     FeaturePoint f;
     const bool ssd = config_.temporal.score == TemporalScore::Ssd;
-    const auto left = match_dense_window(prev_[j].desc_left, predicted[j].left, left_.surface, left_.maps, t_us,
-                                         window, &scratch_, &f.desc, ssd ? &prev_[j].raw_left : nullptr, &f.raw);
+    const auto left = match_dense_window(prev_[j].desc_left, predicted[j].left, left_.surface, left_.maps, t_us, window,
+                                         &scratch_, &f.desc, ssd ? &prev_[j].raw_left : nullptr, &f.raw);
     if (!left) continue;
     ++result->stats.temporal_matches;
     f.pos = *left;
@@ -264,14 +263,9 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
       right = track_right();
       if (!right) continue;
     }
-    if (!stereo || (stereo->right - *right).squaredNorm() > max_err2) continue;
+    if (!stereo || !loop_closes(loop_error_sq(stereo->right, *right), config_.circular)) continue;
     selector_.accept(f.pos);
-    QuadMatch q;
-    q.prev_left = prev_[j].left;
-    q.prev_right = prev_[j].right;
-    q.cur_left = f.pos;
-    q.cur_right = stereo->right;
-    q.id = static_cast<std::uint32_t>(j);
+    const QuadMatch q = quad_of(prev_[j], f.pos, stereo->right, static_cast<std::uint32_t>(j));
     result->quads.push_back(q);
   }
 }

@@ -1,5 +1,5 @@
-// The vector kernels of the time-surface memo (detail:: in time_surface.hpp) against the scalar code
-// and against the formulas written out here: bit for bit, on random data, on rectification-like cell
+// The vector kernels of the time-surface memo (detail:: in time_surface.hpp) at each level (their
+// twins at Isa::Scalar) against the formulas written out here: bit for bit, on random data, on rectification-like cell
 // tables (runs of +1, repeats, skips and row changes as a distorted camera gives them), with invalid
 // cells and row ends that are no multiple of the vector width.
 #include <gtest/gtest.h>
@@ -11,23 +11,17 @@
 
 #include "esvo/common/rng.hpp"
 #include "esvo/frontend/time_surface.hpp"
+#include "support/lanes_isa.hpp"
 
 namespace esvo::frontend {
 namespace {
 
-using detail::SurfaceIsa;
+class TimeSurfaceKernels : public test::IsaTest {};
 
 bool same_bits(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
-std::vector<SurfaceIsa> vector_isas() {
-  std::vector<SurfaceIsa> out;
-  for (const SurfaceIsa isa : {SurfaceIsa::Avx2, SurfaceIsa::Avx512}) {
-    if (detail::surface_isa_available(isa)) out.push_back(isa);
-  }
-  return out;
-}
-
-std::string name(SurfaceIsa isa) { return isa == SurfaceIsa::Avx512 ? "avx512" : isa == SurfaceIsa::Avx2 ? "avx2" : "scalar"; }
+// The level the kernels run at (the test's, see test::IsaTest).
+std::string name() { return std::string(isa_name(active_isa())); }
 
 // -------------------------------------------------------------------------------------------------
 // bilerp_row
@@ -87,15 +81,13 @@ int bilerp_mismatches(const CellRow& r, const std::vector<float>& tau, int rw, s
   for (const auto& b : blocks) ++(*planned)[b.rows];
   const std::vector<float> want = bilerp_reference(r, tau, rw);
   int mismatches = 0;
-  std::vector<SurfaceIsa> isas = vector_isas();
-  isas.push_back(SurfaceIsa::Scalar);
-  for (const SurfaceIsa isa : isas) {
+  {
     std::vector<float> got(static_cast<std::size_t>(n), -1.0F);
-    detail::bilerp_row(isa, r.cell.data(), blocks.data(), r.fx.data(), r.fy.data(), n, tau.data(), rw, got.data());
+    detail::bilerp_row(r.cell.data(), blocks.data(), r.fx.data(), r.fy.data(), n, tau.data(), rw, got.data());
     for (int q = 0; q < n; ++q) {
       if (!same_bits(got[static_cast<std::size_t>(q)], want[static_cast<std::size_t>(q)])) {
-        ADD_FAILURE() << name(isa) << " pixel " << q << " of " << n << ": " << got[static_cast<std::size_t>(q)]
-                      << " vs " << want[static_cast<std::size_t>(q)];
+        ADD_FAILURE() << name() << " pixel " << q << " of " << n << ": " << got[static_cast<std::size_t>(q)] << " vs "
+                      << want[static_cast<std::size_t>(q)];
         ++mismatches;
       }
     }
@@ -103,7 +95,7 @@ int bilerp_mismatches(const CellRow& r, const std::vector<float>& tau, int rw, s
   return mismatches;
 }
 
-TEST(TimeSurfaceKernels, BilerpOfDistortedRowsIsBitIdentical) {
+TEST_P(TimeSurfaceKernels, BilerpOfDistortedRowsIsBitIdentical) {
   const int rw = 346, rh = 260;
   Rng rng(5);
   std::vector<float> tau = random_tau(static_cast<std::size_t>(rw) * rh + detail::kBilerpRun, rng);
@@ -111,7 +103,7 @@ TEST(TimeSurfaceKernels, BilerpOfDistortedRowsIsBitIdentical) {
   int mismatches = 0;
   for (int k = 0; k < 200; ++k) {
     const int n = 300 + static_cast<int>(rng.uniform_index(60));  // row ends at every phase
-    const double slope = 0.6 + 0.8 * rng.uniform01();            // repeats (< 1) and skips (> 1)
+    const double slope = 0.6 + 0.8 * rng.uniform01();             // repeats (< 1) and skips (> 1)
     const double tilt = 0.1 * (rng.uniform01() - 0.5);
     const double bend = (k % 2 == 0 ? 1.0 : -1.0) * 1e-4 * static_cast<double>(rng.uniform_index(8));
     const double x0 = -20.0 + 40.0 * rng.uniform01();  // some rows start outside the raw image
@@ -120,10 +112,11 @@ TEST(TimeSurfaceKernels, BilerpOfDistortedRowsIsBitIdentical) {
   }
   EXPECT_EQ(mismatches, 0);
   // Both paths ran: gathered blocks and planned ones spanning 1 .. kBilerpMaxRows raw rows.
-  for (int rows = 0; rows <= detail::kBilerpMaxRows; ++rows) EXPECT_GT(planned[static_cast<std::size_t>(rows)], 0) << rows;
+  for (int rows = 0; rows <= detail::kBilerpMaxRows; ++rows)
+    EXPECT_GT(planned[static_cast<std::size_t>(rows)], 0) << rows;
 }
 
-TEST(TimeSurfaceKernels, BilerpOfRandomAndInvalidCellsIsBitIdentical) {
+TEST_P(TimeSurfaceKernels, BilerpOfRandomAndInvalidCellsIsBitIdentical) {
   const int rw = 40, rh = 30;
   Rng rng(6);
   const std::vector<float> tau = random_tau(static_cast<std::size_t>(rw) * rh + detail::kBilerpRun, rng);
@@ -136,7 +129,8 @@ TEST(TimeSurfaceKernels, BilerpOfRandomAndInvalidCellsIsBitIdentical) {
     const auto start = static_cast<std::int32_t>(rng.uniform_index(static_cast<std::uint32_t>((rh - 1) * rw - n)));
     CellRow r;
     for (int q = 0; q < n; ++q) {
-      std::int32_t c = run ? start + q : static_cast<std::int32_t>(rng.uniform_index(static_cast<std::uint32_t>((rh - 1) * rw)));
+      std::int32_t c =
+          run ? start + q : static_cast<std::int32_t>(rng.uniform_index(static_cast<std::uint32_t>((rh - 1) * rw)));
       if (c % rw == rw - 1) c -= 1;  // a cell's right column must exist
       if (rng.uniform_index(run ? 40 : 6) == 0) c = -1;
       r.cell.push_back(c);
@@ -149,7 +143,7 @@ TEST(TimeSurfaceKernels, BilerpOfRandomAndInvalidCellsIsBitIdentical) {
   EXPECT_GT(planned[0], 0);
 }
 
-TEST(TimeSurfaceKernels, BilerpBlocksAtTheEndOfTheRawImage) {
+TEST_P(TimeSurfaceKernels, BilerpBlocksAtTheEndOfTheRawImage) {
   // Cells on the last raw rows: planned only if their runs of kBilerpRun values fit into tau; the
   // kernels never read past it (tau exactly as long as the cells need without padding, then padded).
   const int rw = 64, rh = 8;
@@ -172,7 +166,7 @@ TEST(TimeSurfaceKernels, BilerpBlocksAtTheEndOfTheRawImage) {
   }
 }
 
-TEST(TimeSurfaceKernels, BilerpPlanDescribesTheCells) {
+TEST_P(TimeSurfaceKernels, BilerpPlanDescribesTheCells) {
   const int rw = 346, rh = 260;
   const CellRow r = distorted_row(346, rw, rh, 10.0, 0.9, 12.0, 0.01, 3e-4);
   const int n = static_cast<int>(r.cell.size());
@@ -218,16 +212,14 @@ int nearest_mismatches(const std::vector<std::int32_t>& index, const std::vector
   detail::plan_bilerp_blocks(index.data(), n, rw, tau.size(), blocks.data());
   for (const auto& b : blocks) ++(*planned)[b.rows];
   int mismatches = 0;
-  std::vector<SurfaceIsa> isas = vector_isas();
-  isas.push_back(SurfaceIsa::Scalar);
-  for (const SurfaceIsa isa : isas) {
+  {
     std::vector<float> got(static_cast<std::size_t>(n), -1.0F);
-    detail::nearest_row(isa, index.data(), blocks.data(), n, tau.data(), rw, got.data());
+    detail::nearest_row(index.data(), blocks.data(), n, tau.data(), rw, got.data());
     for (int q = 0; q < n; ++q) {
       const std::int32_t i = index[static_cast<std::size_t>(q)];
       const float want = i >= 0 ? tau[static_cast<std::size_t>(i)] : 0.0F;
       if (!same_bits(got[static_cast<std::size_t>(q)], want)) {
-        ADD_FAILURE() << name(isa) << " pixel " << q << " of " << n;
+        ADD_FAILURE() << name() << " pixel " << q << " of " << n;
         ++mismatches;
       }
     }
@@ -235,7 +227,7 @@ int nearest_mismatches(const std::vector<std::int32_t>& index, const std::vector
   return mismatches;
 }
 
-TEST(TimeSurfaceKernels, NearestOfDistortedRowsIsBitIdentical) {
+TEST_P(TimeSurfaceKernels, NearestOfDistortedRowsIsBitIdentical) {
   const int rw = 640, rh = 480;
   Rng rng(10);
   const std::vector<float> tau = random_tau(static_cast<std::size_t>(rw) * rh + detail::kBilerpRun, rng);
@@ -250,10 +242,11 @@ TEST(TimeSurfaceKernels, NearestOfDistortedRowsIsBitIdentical) {
     mismatches += nearest_mismatches(nearest_indices(n, rw, rh, x0, slope, y0, bend), tau, rw, &planned);
   }
   EXPECT_EQ(mismatches, 0);
-  for (int rows = 0; rows <= detail::kBilerpMaxRows; ++rows) EXPECT_GT(planned[static_cast<std::size_t>(rows)], 0) << rows;
+  for (int rows = 0; rows <= detail::kBilerpMaxRows; ++rows)
+    EXPECT_GT(planned[static_cast<std::size_t>(rows)], 0) << rows;
 }
 
-TEST(TimeSurfaceKernels, NearestAtTheEndOfTheRawImage) {
+TEST_P(TimeSurfaceKernels, NearestAtTheEndOfTheRawImage) {
   // The last raw pixels (last row, last column): no read past tau with or without padding.
   const int rw = 64, rh = 8;
   Rng rng(11);
@@ -289,16 +282,17 @@ float tau_reference(std::int64_t dt, double inv_decay, const std::vector<float>&
 // Ages with the edge cases: 0, the exact table steps, just below / at / beyond the table's end, huge.
 std::vector<std::int64_t> ages_for(std::int64_t decay_us, Rng& rng, int n) {
   const std::int64_t end_us = detail::kExpRange * decay_us;
-  std::vector<std::int64_t> ages = {0, 1, decay_us / detail::kExpSteps, decay_us, end_us - 1, end_us, end_us + 1,
-                                    std::int64_t{1} << 62};
+  std::vector<std::int64_t> ages = {0,      1,          decay_us / detail::kExpSteps, decay_us, end_us - 1,
+                                    end_us, end_us + 1, std::int64_t{1} << 62};
   while (static_cast<int>(ages.size()) < n) {
-    ages.push_back(rng.uniform_index(4) == 0 ? static_cast<std::int64_t>(rng.uniform_index(1U << 31))
-                                             : static_cast<std::int64_t>(rng.uniform_index(static_cast<std::uint32_t>(end_us + 10))));
+    ages.push_back(rng.uniform_index(4) == 0
+                       ? static_cast<std::int64_t>(rng.uniform_index(1U << 31))
+                       : static_cast<std::int64_t>(rng.uniform_index(static_cast<std::uint32_t>(end_us + 10))));
   }
   return ages;
 }
 
-TEST(TimeSurfaceKernels, RawTauAtTheTableEdgesIsBitIdentical) {
+TEST_P(TimeSurfaceKernels, RawTauAtTheTableEdgesIsBitIdentical) {
   Rng rng(8);
   const std::vector<float> table = random_table(rng);
   const std::int64_t t_us = 1'000'000'000;
@@ -312,21 +306,20 @@ TEST(TimeSurfaceKernels, RawTauAtTheTableEdgesIsBitIdentical) {
       t_last.push_back(t_us - age);
     }
     for (const std::size_t n : {ages.size(), std::size_t{5}, std::size_t{0}}) {
-      std::vector<SurfaceIsa> isas = vector_isas();
-      isas.push_back(SurfaceIsa::Scalar);
-      for (const SurfaceIsa isa : isas) {
+      {
         std::vector<float> got(n + 1, -1.0F);
-        detail::raw_tau_row(isa, t_last.data(), n, t_us, inv_decay, table.data(), got.data());
+        detail::raw_tau_row(t_last.data(), n, t_us, inv_decay, table.data(), got.data());
         int mismatches = 0;
-        for (std::size_t k = 0; k < n; ++k) mismatches += same_bits(got[k], tau_reference(ages[k], inv_decay, table)) ? 0 : 1;
-        EXPECT_EQ(mismatches, 0) << name(isa) << " decay " << decay_us << " n " << n;
+        for (std::size_t k = 0; k < n; ++k)
+          mismatches += same_bits(got[k], tau_reference(ages[k], inv_decay, table)) ? 0 : 1;
+        EXPECT_EQ(mismatches, 0) << name() << " decay " << decay_us << " n " << n;
         EXPECT_EQ(got[n], -1.0F) << "wrote past n";
       }
     }
   }
 }
 
-TEST(TimeSurfaceKernels, RawTauIsBitIdentical) {
+TEST_P(TimeSurfaceKernels, RawTauIsBitIdentical) {
   Rng rng(9);
   const std::vector<float> table = random_table(rng);
   const std::int64_t decay_us = 60'000, t_us = 5'000'000'000;
@@ -338,7 +331,8 @@ TEST(TimeSurfaceKernels, RawTauIsBitIdentical) {
   for (const std::int64_t a : ages) {
     const std::int64_t age = std::min(a, std::int64_t{1} << 60);  // times stay within +-2^61
     const std::int64_t latest = t_us - age;
-    const std::int64_t other = rng.uniform_index(3) == 0 ? latest + 5 : latest - static_cast<std::int64_t>(rng.uniform_index(1000));
+    const std::int64_t other =
+        rng.uniform_index(3) == 0 ? latest + 5 : latest - static_cast<std::int64_t>(rng.uniform_index(1000));
     const bool first_is_latest = rng.uniform_index(2) == 0;
     t_last.push_back(first_is_latest ? latest : other);
     t_last.push_back(first_is_latest ? other : latest);
@@ -348,16 +342,17 @@ TEST(TimeSurfaceKernels, RawTauIsBitIdentical) {
   t_last.push_back(-(std::int64_t{1} << 60));
   want_age.push_back(t_us + (std::int64_t{1} << 60));
   const std::size_t n = want_age.size();
-  std::vector<SurfaceIsa> isas = vector_isas();
-  isas.push_back(SurfaceIsa::Scalar);
-  for (const SurfaceIsa isa : isas) {
+  {
     std::vector<float> got(n, -1.0F);
-    detail::raw_tau_row(isa, t_last.data(), n, t_us, inv_decay, table.data(), got.data());
+    detail::raw_tau_row(t_last.data(), n, t_us, inv_decay, table.data(), got.data());
     int mismatches = 0;
-    for (std::size_t k = 0; k < n; ++k) mismatches += same_bits(got[k], tau_reference(want_age[k], inv_decay, table)) ? 0 : 1;
-    EXPECT_EQ(mismatches, 0) << name(isa);
+    for (std::size_t k = 0; k < n; ++k)
+      mismatches += same_bits(got[k], tau_reference(want_age[k], inv_decay, table)) ? 0 : 1;
+    EXPECT_EQ(mismatches, 0) << name();
   }
 }
+
+ESVO_INSTANTIATE_ISA_TESTS(TimeSurfaceKernels);
 
 }  // namespace
 }  // namespace esvo::frontend

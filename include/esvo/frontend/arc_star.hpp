@@ -22,106 +22,12 @@
 #include <vector>
 
 #include "esvo/common/types.hpp"
+#include "esvo/frontend/arc_length.hpp"
 
 namespace esvo::frontend {
 
 inline constexpr std::int64_t kLongAgo = std::numeric_limits<std::int64_t>::min() / 4;
 inline constexpr int kArcStarBorderPx = 4;
-
-// Circle offsets (dx, dy) in the fixed order of the reference.
-inline constexpr int kSmallCircleSize = 16;
-inline constexpr int kLargeCircleSize = 20;
-inline constexpr std::array<std::array<int, 2>, kSmallCircleSize> kSmallCircle{{
-    {0, 3}, {1, 3}, {2, 2}, {3, 1}, {3, 0}, {3, -1}, {2, -2}, {1, -3},
-    {0, -3}, {-1, -3}, {-2, -2}, {-3, -1}, {-3, 0}, {-3, 1}, {-2, 2}, {-1, 3}}};
-inline constexpr std::array<std::array<int, 2>, kLargeCircleSize> kLargeCircle{{
-    {0, 4}, {1, 4}, {2, 3}, {3, 2}, {4, 1}, {4, 0}, {4, -1}, {3, -2}, {2, -3}, {1, -4},
-    {0, -4}, {-1, -4}, {-2, -3}, {-3, -2}, {-4, -1}, {-4, 0}, {-4, 1}, {-3, 2}, {-2, 3}, {-1, 4}}};
-
-// The length of the newest arc on one circle of N values (README "Arc* corner detector", rule 4).
-// `w` holds the circle values in circle order TWICE (w[i] == w[i + N], 2N values), so that both
-// frontiers move without a modulo: right runs k+1, k+2, ... and left k+N-1, k+N-2, ... .
-// `on_step(it, index)` is called for every frontier step it = 1 .. N-1 with the circle index taken
-// (tests observe the traversal order with it; the default does nothing and compiles away).
-struct NoArcTrace {
-  void operator()(int /*it*/, int /*index*/) const noexcept {}
-};
-template <int N, int MinArc, class OnStep = NoArcTrace>
-[[nodiscard]] inline int arc_length_doubled(const std::int64_t* w, OnStep&& on_step = {}) noexcept {
-  static_assert(N > 2 && MinArc >= 1 && MinArc < N);
-  int k = 0;
-  std::int64_t seg_min = w[0];
-  for (int i = 1; i < N; ++i) {  // the first maximum in circle order
-    if (w[i] > seg_min) {
-      seg_min = w[i];
-      k = i;
-    }
-  }
-  int right = k + 1;
-  int left = k + N - 1;
-  std::int64_t right_val = w[right];
-  std::int64_t left_val = w[left];
-  std::int64_t right_min = right_val;
-  std::int64_t left_min = left_val;
-  // Plain branches: measured faster than a select-only (cmov) loop, because with branches the loads
-  // leave the dependency chain (the branch predictor runs ahead).
-  for (int it = 1; it < MinArc; ++it) {  // it < m: unconditional
-    if (right_val > left_val) {          // ties go left
-      on_step(it, right % N);
-      if (right_min < seg_min) seg_min = right_min;
-      right_val = w[++right];
-      if (right_val < right_min) right_min = right_val;
-    } else {
-      on_step(it, left % N);
-      if (left_min < seg_min) seg_min = left_min;
-      left_val = w[--left];
-      if (left_val < left_min) left_min = left_val;
-    }
-  }
-  int size = MinArc;
-  for (int it = MinArc; it < N; ++it) {  // it >= m: only if the side is not older than the segment
-    if (right_val > left_val) {
-      on_step(it, right % N);
-      if (right_val >= seg_min) {
-        size = it + 1;
-        if (right_min < seg_min) seg_min = right_min;
-      }
-      right_val = w[++right];
-      if (right_val < right_min) right_min = right_val;
-    } else {
-      on_step(it, left % N);
-      if (left_val >= seg_min) {
-        size = it + 1;
-        if (left_min < seg_min) seg_min = left_min;
-      }
-      left_val = w[--left];
-      if (left_val < left_min) left_min = left_val;
-    }
-  }
-  return size;
-}
-
-// Same on N values given once (copies them into a doubled buffer).
-template <int N, int MinArc, class OnStep = NoArcTrace>
-[[nodiscard]] inline int arc_length(const std::int64_t* v, OnStep&& on_step = {}) noexcept {
-  std::array<std::int64_t, 2 * N> w;
-  for (int i = 0; i < N; ++i) {
-    w[static_cast<std::size_t>(i)] = v[i];
-    w[static_cast<std::size_t>(i + N)] = v[i];
-  }
-  return arc_length_doubled<N, MinArc>(w.data(), std::forward<OnStep>(on_step));
-}
-
-[[nodiscard]] constexpr bool arc_length_passes(int size, int n, int min_arc, int max_arc) noexcept {
-  return size <= max_arc || (size >= n - max_arc && size <= n - min_arc);
-}
-
-// The arc rule: the circle passes if the newest arc length is <= M or in [N - M, N - m].
-template <int N, int MinArc, int MaxArc>
-[[nodiscard]] inline bool arc_passes(const std::int64_t* v) noexcept {
-  static_assert(MinArc <= MaxArc && MaxArc < N);
-  return arc_length_passes(arc_length<N, MinArc>(v), N, MinArc, MaxArc);
-}
 
 class ArcStarDetector {
  public:
@@ -160,8 +66,8 @@ class ArcStarDetector {
 
   // Processes events [begin, end) of `chunk` in order and calls on_corner(i) for every corner, in
   // order. Same result as process() on each event; faster: the map lines of the event
-  // `kPrefetchDistance` ahead are prefetched (the maps are much larger than the caches), and on a CPU
-  // with AVX-512 the arc lengths come from a branch-free vector kernel (arc_star.cpp; exactly the
+  // `kPrefetchDistance` ahead are prefetched (the maps are much larger than the caches), and at
+  // Isa::Avx512 the arc lengths come from a branch-free vector kernel (kernels/; exactly the
   // same sizes as arc_length_doubled(), tested). Events are processed in blocks of kCornerBlock;
   // on_corner is called after each block, before the next one is processed.
   template <class OnCorner>
@@ -177,10 +83,6 @@ class ArcStarDetector {
     }
   }
   static constexpr std::size_t kCornerBlock = 512;
-  // Whether process_range() uses the vector kernels (default: if the CPU has AVX-512F/DQ/VL/BW).
-  // Setting true on a CPU without them is ignored. The result never depends on it (tests compare).
-  void use_vector_kernels(bool on) noexcept;
-  [[nodiscard]] bool vector_kernels() const noexcept { return vector_; }
   static constexpr std::size_t kPrefetchDistance = 8;
   static constexpr std::size_t kUpdatePrefetchDistance = 32;
 
@@ -302,22 +204,20 @@ class ArcStarDetector {
   int height_ = 0;
   std::int64_t filter_ticks_ = 0;
   std::uint64_t generation_ = 0;
-  std::vector<std::int64_t> t_last_;                 // [2 * pixel + polarity]
-  std::array<std::vector<std::int64_t>, 2> t_ref_;   // [polarity][pixel]
+  std::vector<std::int64_t> t_last_;                // [2 * pixel + polarity]
+  std::array<std::vector<std::int64_t>, 2> t_ref_;  // [polarity][pixel]
   std::array<std::ptrdiff_t, kSmallCircleSize> small_delta_{};
   std::array<std::ptrdiff_t, kLargeCircleSize> large_delta_{};
-  bool vector_ = false;
 };
 
 namespace detail {
-// The vector kernels behind process_range() (tests compare them with arc_length_doubled()).
-// Whether this CPU runs them (AVX-512F/DQ/VL/BW).
-[[nodiscard]] bool arc_star_avx512_available() noexcept;
+// The vector kernels behind process_range() at Isa::Avx512 (kernels/arc_star_avx512.cpp; tests compare
+// them with arc_length_doubled()).
 // The arc length on the small circle (16 values in circle order, m = 3) / the large circle (20 values
 // in circle order, m = 4) of an event at time t. Returns -1 instead when the kernel cannot be exact:
 // a value that is not kLongAgo and lies more than 2^31 - 2 ticks before t (or after it); the caller
 // then uses arc_length_doubled().
-// Only callable if arc_star_avx512_available().
+// Only callable if isa_supported(Isa::Avx512).
 [[nodiscard]] int arc_length_small_avx512(const std::int64_t* v, std::int64_t t) noexcept;
 [[nodiscard]] int arc_length_large_avx512(const std::int64_t* w, std::int64_t t) noexcept;
 // The same on 16 x int32 lanes (tried first): -1 also for a value that is not kLongAgo and lies more

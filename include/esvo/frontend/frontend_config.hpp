@@ -3,10 +3,20 @@
 // Defaults: the paper's values where it gives them, our choices otherwise (README "Method choices").
 
 #include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "esvo/common/visit.hpp"
 
 namespace esvo::frontend {
+
+// A cross-field rule a configuration breaks: the field (a JSON pointer below the struct) and the rule.
+struct ConfigRuleViolation {
+  std::string field;
+  std::string rule;
+  bool operator==(const ConfigRuleViolation&) const = default;
+};
 
 struct ArcStarConfig {
   std::int64_t filter_us = 50'000;  // kappa of the Arc* filter (reference: 50 ms)
@@ -14,12 +24,12 @@ struct ArcStarConfig {
 };
 
 enum class DescriptorSmoothing { None, Box3 };
-inline constexpr config::EnumNames<DescriptorSmoothing, 2> kDescriptorSmoothingNames{{
-    {"none", DescriptorSmoothing::None}, {"box3", DescriptorSmoothing::Box3}}};
+inline constexpr config::EnumNames<DescriptorSmoothing, 2> kDescriptorSmoothingNames{
+    {{"none", DescriptorSmoothing::None}, {"box3", DescriptorSmoothing::Box3}}};
 
 enum class TimeSurfaceSampling { Nearest, Bilinear };
-inline constexpr config::EnumNames<TimeSurfaceSampling, 2> kTimeSurfaceSamplingNames{{
-    {"nearest", TimeSurfaceSampling::Nearest}, {"bilinear", TimeSurfaceSampling::Bilinear}}};
+inline constexpr config::EnumNames<TimeSurfaceSampling, 2> kTimeSurfaceSamplingNames{
+    {{"nearest", TimeSurfaceSampling::Nearest}, {"bilinear", TimeSurfaceSampling::Bilinear}}};
 
 struct TimeSurfaceConfig {
   std::int64_t decay_us = 30'000;  // tau = exp(-(t - t_last) / decay)
@@ -42,12 +52,12 @@ struct FeatureConfig {
 };
 
 enum class SubpixelMethod { Parabola, Lk };
-inline constexpr config::EnumNames<SubpixelMethod, 2> kSubpixelMethodNames{{
-    {"parabola", SubpixelMethod::Parabola}, {"lk", SubpixelMethod::Lk}}};
+inline constexpr config::EnumNames<SubpixelMethod, 2> kSubpixelMethodNames{
+    {{"parabola", SubpixelMethod::Parabola}, {"lk", SubpixelMethod::Lk}}};
 
 enum class StereoMode { DenseRow, Corners };
-inline constexpr config::EnumNames<StereoMode, 2> kStereoModeNames{{
-    {"dense_row", StereoMode::DenseRow}, {"corners", StereoMode::Corners}}};
+inline constexpr config::EnumNames<StereoMode, 2> kStereoModeNames{
+    {{"dense_row", StereoMode::DenseRow}, {"corners", StereoMode::Corners}}};
 
 // Gauss-Newton steps of the LK sub-pixel refinement at most, and the step (|dx| + |dy|) under which
 // it stops.
@@ -80,20 +90,26 @@ struct StereoMatchConfig {
   // computed for the whole row anyway), more than 2 px from the winner.
   int search_stride = 1;
   bool operator==(const StereoMatchConfig&) const = default;
+  // The depth range is not empty.
+  [[nodiscard]] std::vector<ConfigRuleViolation> check() const {
+    std::vector<ConfigRuleViolation> out;
+    if (!(max_depth_m > min_depth_m)) out.push_back({"/max_depth_m", "max_depth_m > min_depth_m"});
+    return out;
+  }
 };
 
 enum class TemporalMode { Dense, Corners };
-inline constexpr config::EnumNames<TemporalMode, 2> kTemporalModeNames{{
-    {"dense", TemporalMode::Dense}, {"corners", TemporalMode::Corners}}};
+inline constexpr config::EnumNames<TemporalMode, 2> kTemporalModeNames{
+    {{"dense", TemporalMode::Dense}, {"corners", TemporalMode::Corners}}};
 
 enum class TemporalScore { Zncc, Ssd };
-inline constexpr config::EnumNames<TemporalScore, 2> kTemporalScoreNames{{
-    {"zncc", TemporalScore::Zncc}, {"ssd", TemporalScore::Ssd}}};
+inline constexpr config::EnumNames<TemporalScore, 2> kTemporalScoreNames{
+    {{"zncc", TemporalScore::Zncc}, {"ssd", TemporalScore::Ssd}}};
 
 struct TemporalMatchConfig {
   TemporalMode mode = TemporalMode::Dense;
   TemporalScore score = TemporalScore::Zncc;  // dense mode: what picks the best position
-  double search_radius_px = 6.0;  // around the constant-velocity prediction
+  double search_radius_px = 6.0;              // around the constant-velocity prediction
   double min_zncc = 0.8;
   // dense mode, approximate speed option (1 = exact search): the window is first scored on the grid
   // of step s through the (rounded) prediction, then the full-resolution neighbourhood +-(s - 1) in u
@@ -104,6 +120,14 @@ struct TemporalMatchConfig {
   // or nothing in it reaches min_zncc (a good prediction then costs (2 r_near + 1)^2 windows).
   double near_radius_px = 0.0;
   bool operator==(const TemporalMatchConfig&) const = default;
+  // The near square, when on, lies inside the search square (else it would be the whole search).
+  [[nodiscard]] std::vector<ConfigRuleViolation> check() const {
+    std::vector<ConfigRuleViolation> out;
+    if (near_radius_px > 0.0 && !(near_radius_px < search_radius_px)) {
+      out.push_back({"/near_radius_px", "near_radius_px = 0 (off) or near_radius_px < search_radius_px"});
+    }
+    return out;
+  }
 };
 
 struct CircularMatchConfig {
@@ -122,6 +146,13 @@ struct FrontendConfig {
   TemporalMatchConfig temporal;
   CircularMatchConfig circular;
   bool operator==(const FrontendConfig&) const = default;
+  // The rules of every part, their fields prefixed with the part's key.
+  [[nodiscard]] std::vector<ConfigRuleViolation> check() const {
+    std::vector<ConfigRuleViolation> out;
+    for (ConfigRuleViolation& v : stereo.check()) out.push_back({"/stereo" + v.field, std::move(v.rule)});
+    for (ConfigRuleViolation& v : temporal.check()) out.push_back({"/temporal" + v.field, std::move(v.rule)});
+    return out;
+  }
 };
 
 template <class V>
@@ -149,9 +180,12 @@ void visit_fields(V& v, FeatureConfig& c) {
 }
 template <class V>
 void visit_fields(V& v, StereoMatchConfig& c) {
-  v.enumeration("mode", c.mode, kStereoModeNames, "dense_row: search the right time surface along the row; corners: right corners only");
-  v.field("min_depth_m", c.min_depth_m, "nearest depth searched [m] (sets the max disparity)", config::greater_than(0.0));
-  v.field("max_depth_m", c.max_depth_m, "farthest depth searched [m] (sets the min disparity)", config::greater_than(0.0));
+  v.enumeration("mode", c.mode, kStereoModeNames,
+                "dense_row: search the right time surface along the row; corners: right corners only");
+  v.field("min_depth_m", c.min_depth_m, "nearest depth searched [m] (sets the max disparity)",
+          config::greater_than(0.0));
+  v.field("max_depth_m", c.max_depth_m, "farthest depth searched [m] (sets the min disparity)",
+          config::greater_than(0.0));
   v.field("max_row_diff_px", c.max_row_diff_px, "rectified row tolerance [px]", config::in_range(0.0, 5.0));
   v.field("min_zncc", c.min_zncc, "minimum normalised ZNCC", config::in_range(-1.0, 1.0));
   v.field("subpixel", c.subpixel, "dense searches: sub-pixel refinement of the best integer position");
@@ -176,7 +210,8 @@ void visit_fields(V& v, TemporalMatchConfig& c) {
                 "dense: search the current time surfaces around the prediction; corners: current corners only");
   v.enumeration("score", c.score, kTemporalScoreNames,
                 "dense mode: best position by zncc, or by ssd of the raw patches (zncc must still pass min_zncc)");
-  v.field("search_radius_px", c.search_radius_px, "radius around the predicted position [px]", config::greater_than(0.0));
+  v.field("search_radius_px", c.search_radius_px, "radius around the predicted position [px]",
+          config::greater_than(0.0));
   v.field("min_zncc", c.min_zncc, "minimum normalised ZNCC", config::in_range(-1.0, 1.0));
   v.field("search_stride", c.search_stride,
           "dense mode, approximate when > 1: score the window on a grid of step s, then the +-(s-1) neighbourhood "
@@ -190,7 +225,8 @@ void visit_fields(V& v, TemporalMatchConfig& c) {
 }
 template <class V>
 void visit_fields(V& v, CircularMatchConfig& c) {
-  v.field("max_loop_error_px", c.max_loop_error_px, "the loop must close within this distance [px]", config::at_least(0.0));
+  v.field("max_loop_error_px", c.max_loop_error_px, "the loop must close within this distance [px]",
+          config::at_least(0.0));
   v.field("local_disparity_px", c.local_disparity_px,
           "dense tracking: current stereo search within this of the tracks' disparity [px]; 0 = whole range",
           config::at_least(0.0));

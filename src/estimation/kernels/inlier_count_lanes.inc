@@ -1,18 +1,16 @@
-// The lane kernel(s) of inlier_count.cpp, included there three times: under `#pragma GCC target`
-// "arch=x86-64-v4" (namespace v4) and "arch=x86-64-v3" (namespace v3), and for the baseline ISA
-// (namespace baseline). A target attribute on a wrapper would not do: GCC lowers generic vector
-// comparisons to scalar code before inlining (and target_clones clones after that).
+// The lane kernel(s) of inlier_count.cpp, included there twice: under `#pragma GCC target`
+// "arch=x86-64-v4" (namespace v4) and "arch=x86-64-v3" (namespace v3) (isa_builds.inc). A target
+// attribute on a wrapper would not do: GCC lowers generic vector comparisons to scalar code before
+// inlining.
 // Expects: <cstring>, <algorithm>, inlier_count.hpp, inside namespace esvo::estimation::<anonymous>.
 
 using DoubleX8 = double __attribute__((vector_size(64)));
 using MaskX8 = long long __attribute__((vector_size(64)));  // comparison results: -1 (true) or 0 per lane
 static_assert(sizeof(DoubleX8) == StereoPointsSoA::kLanes * sizeof(double));
 
-// The lanes of one 8-point block of stereo_residual + is_inlier. The operations and their order are
-// those of the scalar code, including Eigen's evaluation of R * X + t in the baseline build (rows 0
-// and 1 summed left to right, row 2 as a0 + (a1 + a2); the unit test pins this down bit for bit).
-// A lane is an inlier iff z >= kMinProjectionDepthM and both squared errors are below threshold_sq;
-// non-finite values fail the comparisons exactly as in the scalar code.
+// The lanes of one 8-point block of count_inliers_scalar's test (inlier_count.cpp): its operations in
+// its order. A lane is an inlier iff z >= kMinProjectionDepthM and both squared errors are below
+// threshold_sq; non-finite values fail the comparisons exactly as in the twin.
 struct BlockTest {
   double r00, r01, r02, r10, r11, r12, r20, r21, r22, t0, t1, t2;
   double f, cx, cy, b, threshold_sq;
@@ -20,9 +18,23 @@ struct BlockTest {
 
   BlockTest(const StereoPointsSoA& pts, const RectifiedStereoCamera& cam, const Mat3& R, const Vec3& t,
             double thr_sq) noexcept
-      : r00(R(0, 0)), r01(R(0, 1)), r02(R(0, 2)), r10(R(1, 0)), r11(R(1, 1)), r12(R(1, 2)), r20(R(2, 0)),
-        r21(R(2, 1)), r22(R(2, 2)), t0(t.x()), t1(t.y()), t2(t.z()), f(cam.f), cx(cam.cx), cy(cam.cy),
-        b(cam.baseline_m), threshold_sq(thr_sq) {
+      : r00(R(0, 0)),
+        r01(R(0, 1)),
+        r02(R(0, 2)),
+        r10(R(1, 0)),
+        r11(R(1, 1)),
+        r12(R(1, 2)),
+        r20(R(2, 0)),
+        r21(R(2, 1)),
+        r22(R(2, 2)),
+        t0(t.x()),
+        t1(t.y()),
+        t2(t.z()),
+        f(cam.f),
+        cx(cam.cx),
+        cy(cam.cy),
+        b(cam.baseline_m),
+        threshold_sq(thr_sq) {
     for (std::size_t k = 0; k < StereoPointsSoA::kArrays; ++k) a[k] = pts.array(k);
   }
 
@@ -76,7 +88,7 @@ std::uint32_t count_impl(const StereoPointsSoA& pts, const RectifiedStereoCamera
     const auto block_inliers = static_cast<std::uint32_t>(__builtin_popcount(lane_bits(test(i))));
     inliers += block_inliers;
     failures += std::min(kLanes, n - i) - block_inliers;  // the padding lanes are never inliers
-    if (failures > allowed_failures) return inliers;  // inliers <= must_beat here
+    if (failures > allowed_failures) return inliers;      // inliers <= must_beat here
   }
   return inliers;
 }
