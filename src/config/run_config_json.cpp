@@ -12,12 +12,7 @@ std::vector<ConfigIssue> validate(const RunConfig& c) {
     for (ConfigIssue& i : prefixed(at, std::move(found))) issues.push_back(std::move(i));
   };
   add("/input", c.input.check());
-  // The frontend's rule, until FrontendConfig has its own check().
-  if (c.frontend.stereo.max_depth_m <= c.frontend.stereo.min_depth_m) {
-    issues.push_back({"/frontend/stereo/max_depth_m",
-                      fmt::format("= {}: violated constraint: max_depth_m > min_depth_m ({})",
-                                  c.frontend.stereo.max_depth_m, c.frontend.stereo.min_depth_m)});
-  }
+  add("/frontend", c.frontend.check());
   add("/estimation", c.estimation.check());
   add("/pipeline", c.pipeline.check());
   add("/evaluation", c.evaluation.check());

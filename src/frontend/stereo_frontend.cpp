@@ -212,11 +212,11 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
   window.radius_px = static_cast<int>(std::ceil(config_.temporal.search_radius_px));
   window.near_radius_px = static_cast<int>(std::ceil(config_.temporal.near_radius_px));
   window.min_zncc = config_.temporal.min_zncc;
-  window.subpixel = config_.stereo.subpixel;
-  window.method = config_.stereo.subpixel_method;
+  window.subpixel = config_.temporal.subpixel;
+  window.method = config_.temporal.subpixel_method;
   window.stride = config_.temporal.search_stride;
-  window.lk_max_iterations = config_.stereo.lk_max_iterations;
-  window.lk_min_step_px = config_.stereo.lk_min_step_px;
+  window.lk_max_iterations = config_.temporal.lk_max_iterations;
+  window.lk_min_step_px = config_.temporal.lk_min_step_px;
   selector_.clear();  // dedup of the tracked positions (1 px): the first (lowest j) wins
   for (std::size_t j = 0; j < prev_.size(); ++j) {
     if (!predicted[j].valid) continue;

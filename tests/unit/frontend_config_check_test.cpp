@@ -17,9 +17,10 @@ TEST(FrontendConfigCheck, NearRadiusMustStayBelowTheSearchRadius) {
   }
   for (const double near : {6.0, 9.0}) {
     c.temporal.near_radius_px = near;
-    const std::vector<ConfigRuleViolation> v = c.check();
+    const std::vector<ConfigIssue> v = c.check();
     ASSERT_EQ(v.size(), 1U) << near;
-    EXPECT_EQ(v[0].field, "/temporal/near_radius_px");
+    EXPECT_EQ(v[0].pointer, "/temporal/near_radius_px");
+    EXPECT_NE(v[0].message.find("near_radius_px < search_radius_px (6)"), std::string::npos) << v[0].message;
   }
 }
 
@@ -27,9 +28,9 @@ TEST(FrontendConfigCheck, DepthRangeMustNotBeEmpty) {
   FrontendConfig c;
   c.stereo.min_depth_m = 5.0;
   c.stereo.max_depth_m = 5.0;
-  const std::vector<ConfigRuleViolation> v = c.check();
+  const std::vector<ConfigIssue> v = c.check();
   ASSERT_EQ(v.size(), 1U);
-  EXPECT_EQ(v[0].field, "/stereo/max_depth_m");
+  EXPECT_EQ(v[0].pointer, "/stereo/max_depth_m");
   c.stereo.max_depth_m = 5.5;
   EXPECT_TRUE(c.check().empty());
 }

@@ -7,16 +7,11 @@
 #include <utility>
 #include <vector>
 
+#include <fmt/format.h>
+
 #include "esvo/common/visit.hpp"
 
 namespace esvo::frontend {
-
-// A cross-field rule a configuration breaks: the field (a JSON pointer below the struct) and the rule.
-struct ConfigRuleViolation {
-  std::string field;
-  std::string rule;
-  bool operator==(const ConfigRuleViolation&) const = default;
-};
 
 struct ArcStarConfig {
   std::int64_t filter_us = 50'000;  // kappa of the Arc* filter (reference: 50 ms)
@@ -70,14 +65,13 @@ struct StereoMatchConfig {
   double max_depth_m = 10.0;
   double max_row_diff_px = 1.0;
   double min_zncc = 0.8;
-  bool subpixel = true;  // dense_row: parabola fit of the ZNCC over the neighbouring disparities
-  // How the dense searches (stereo rows and temporal windows) refine the best integer position:
-  // a parabola through the neighbouring scores, or Gauss-Newton (Lucas-Kanade with gain and offset)
-  // of the descriptor on the bilinearly interpolated time surface (less biased towards integers).
+  bool subpixel = true;  // dense_row: refine the best integer disparity
+  // How the dense row search refines the best integer position: a parabola through the neighbouring
+  // scores, or Gauss-Newton (Lucas-Kanade with gain and offset) of the descriptor on the bilinearly
+  // interpolated time surface (less biased towards integers).
   SubpixelMethod subpixel_method = SubpixelMethod::Lk;
-  // lk: Gauss-Newton steps at most, in the stereo and temporal searches, each also stopping on a
-  // step |dx| + |dy| under lk_min_step_px. Fewer / larger: faster, a slowly converging refinement
-  // ends earlier.
+  // lk: Gauss-Newton steps at most, each also stopping on a step |dx| + |dy| under lk_min_step_px.
+  // Fewer / larger: faster, a slowly converging refinement ends earlier.
   int lk_max_iterations = kLkMaxIterations;
   double lk_min_step_px = kLkMinStepPx;
   // dense_row uniqueness: the best score away from the winner (|d - d_best| > 2 px, any row) must stay
@@ -91,10 +85,9 @@ struct StereoMatchConfig {
   int search_stride = 1;
   bool operator==(const StereoMatchConfig&) const = default;
   // The depth range is not empty.
-  [[nodiscard]] std::vector<ConfigRuleViolation> check() const {
-    std::vector<ConfigRuleViolation> out;
-    if (!(max_depth_m > min_depth_m)) out.push_back({"/max_depth_m", "max_depth_m > min_depth_m"});
-    return out;
+  [[nodiscard]] std::vector<ConfigIssue> check() const {
+    if (max_depth_m > min_depth_m) return {};
+    return {config::violated("/max_depth_m", max_depth_m, fmt::format("max_depth_m > min_depth_m ({})", min_depth_m))};
   }
 };
 
@@ -119,14 +112,19 @@ struct TemporalMatchConfig {
   // around the prediction is searched first; the full radius only when its best lies on its border
   // or nothing in it reaches min_zncc (a good prediction then costs (2 r_near + 1)^2 windows).
   double near_radius_px = 0.0;
+  // dense mode: sub-pixel refinement of the tracked position (x and y), as StereoMatchConfig's fields
+  // do for the row search.
+  bool subpixel = true;
+  SubpixelMethod subpixel_method = SubpixelMethod::Lk;
+  int lk_max_iterations = kLkMaxIterations;
+  double lk_min_step_px = kLkMinStepPx;
   bool operator==(const TemporalMatchConfig&) const = default;
   // The near square, when on, lies inside the search square (else it would be the whole search).
-  [[nodiscard]] std::vector<ConfigRuleViolation> check() const {
-    std::vector<ConfigRuleViolation> out;
-    if (near_radius_px > 0.0 && !(near_radius_px < search_radius_px)) {
-      out.push_back({"/near_radius_px", "near_radius_px = 0 (off) or near_radius_px < search_radius_px"});
-    }
-    return out;
+  [[nodiscard]] std::vector<ConfigIssue> check() const {
+    if (near_radius_px <= 0.0 || near_radius_px < search_radius_px) return {};
+    return {config::violated("/near_radius_px", near_radius_px,
+                             fmt::format("near_radius_px = 0 (off) or near_radius_px < search_radius_px ({})",
+                                         search_radius_px))};
   }
 };
 
@@ -147,11 +145,10 @@ struct FrontendConfig {
   CircularMatchConfig circular;
   bool operator==(const FrontendConfig&) const = default;
   // The rules of every part, their fields prefixed with the part's key.
-  [[nodiscard]] std::vector<ConfigRuleViolation> check() const {
-    std::vector<ConfigRuleViolation> out;
-    for (ConfigRuleViolation& v : stereo.check()) out.push_back({"/stereo" + v.field, std::move(v.rule)});
-    for (ConfigRuleViolation& v : temporal.check()) out.push_back({"/temporal" + v.field, std::move(v.rule)});
-    return out;
+  [[nodiscard]] std::vector<ConfigIssue> check() const {
+    std::vector<ConfigIssue> issues = config::prefixed("/stereo", stereo.check());
+    for (ConfigIssue& i : config::prefixed("/temporal", temporal.check())) issues.push_back(std::move(i));
+    return issues;
   }
 };
 
@@ -178,6 +175,17 @@ void visit_fields(V& v, FeatureConfig& c) {
   v.field("snap_to_descriptor", c.snap_to_descriptor,
           "feature position = its descriptor's centre pixel (else the unrounded corner position)");
 }
+// The sub-pixel fields that the stereo row search and the temporal window search each have.
+template <class V, class C>
+void visit_subpixel_fields(V& v, C& c) {
+  v.field("subpixel", c.subpixel, "sub-pixel refinement of the best integer position");
+  v.enumeration("subpixel_method", c.subpixel_method, kSubpixelMethodNames,
+                "parabola: fit through the neighbouring scores; lk: Gauss-Newton on the interpolated time surface");
+  v.field("lk_max_iterations", c.lk_max_iterations, "lk: Gauss-Newton steps at most (also stops on a step < lk_min_step_px)",
+          config::in_range(1, 50));
+  v.field("lk_min_step_px", c.lk_min_step_px, "lk: stop on a step |dx| + |dy| below this [px]",
+          config::in_range(0.0, 0.5));
+}
 template <class V>
 void visit_fields(V& v, StereoMatchConfig& c) {
   v.enumeration("mode", c.mode, kStereoModeNames,
@@ -188,14 +196,7 @@ void visit_fields(V& v, StereoMatchConfig& c) {
           config::greater_than(0.0));
   v.field("max_row_diff_px", c.max_row_diff_px, "rectified row tolerance [px]", config::in_range(0.0, 5.0));
   v.field("min_zncc", c.min_zncc, "minimum normalised ZNCC", config::in_range(-1.0, 1.0));
-  v.field("subpixel", c.subpixel, "dense searches: sub-pixel refinement of the best integer position");
-  v.enumeration("subpixel_method", c.subpixel_method, kSubpixelMethodNames,
-                "parabola: fit through the neighbouring scores; lk: Gauss-Newton on the interpolated time surface");
-  v.field("lk_max_iterations", c.lk_max_iterations,
-          "lk: Gauss-Newton steps at most (stereo and temporal searches; also stops on a step < lk_min_step_px)",
-          config::in_range(1, 50));
-  v.field("lk_min_step_px", c.lk_min_step_px, "lk: stop on a step |dx| + |dy| below this [px]",
-          config::in_range(0.0, 0.5));
+  visit_subpixel_fields(v, c);
   v.field("max_second_ratio", c.max_second_ratio,
           "dense_row: reject if the best score more than 2 px away reaches this fraction of the best (1 = off)",
           config::in_range(0.0, 1.0));
@@ -222,6 +223,7 @@ void visit_fields(V& v, TemporalMatchConfig& c) {
           "only if its best lies on its border or nothing reaches min_zncc (0 = off; ceil, must stay below "
           "search_radius_px to matter)",
           config::in_range(0.0, 64.0));
+  visit_subpixel_fields(v, c);
 }
 template <class V>
 void visit_fields(V& v, CircularMatchConfig& c) {
