@@ -1,4 +1,4 @@
-// The MVSEC row conversion: the AVX-512 path equals the scalar path bit for bit (and std::llround),
+// The MVSEC row conversion at every ISA level equals its plain C++ twin bit for bit (and std::llround),
 // including halves, negative times and the first bad row of a block.
 #include <gtest/gtest.h>
 
@@ -9,6 +9,7 @@
 
 #include "esvo/common/rng.hpp"
 #include "esvo/io/mvsec_convert.hpp"
+#include "support/lanes_isa.hpp"
 
 namespace esvo::io {
 namespace {
@@ -23,14 +24,17 @@ struct Converted {
   bool operator==(const Converted&) const = default;
 };
 
-Converted convert(const std::vector<double>& rows, bool vector) {
+// twin = true: the plain C++ conversion; false: convert_mvsec_rows at the test's ISA level.
+Converted convert(const std::vector<double>& rows, bool twin) {
   const std::size_t n = rows.size() / 4;
   Converted c;
   c.t.assign(n, 0);
   c.x.assign(n, 0);
   c.y.assign(n, 0);
   c.p.assign(n, 0);
-  c.stop = detail::convert_mvsec_rows(rows.data(), n, kSensor, c.t.data(), c.x.data(), c.y.data(), c.p.data(), vector);
+  c.stop = twin ? detail::convert_mvsec_rows_scalar(rows.data(), 0, n, kSensor.width_px, kSensor.height_px,
+                                                    c.t.data(), c.x.data(), c.y.data(), c.p.data())
+                : detail::convert_mvsec_rows(rows.data(), n, kSensor, c.t.data(), c.x.data(), c.y.data(), c.p.data());
   return c;
 }
 
@@ -54,13 +58,16 @@ std::vector<double> random_rows(Rng& rng, std::size_t n) {
   return rows;
 }
 
-TEST(MvsecConvert, VectorEqualsScalarAndLlround) {
+class MvsecConvert : public test::IsaTest {};
+ESVO_INSTANTIATE_ISA_TESTS(MvsecConvert);
+
+TEST_P(MvsecConvert, EqualsItsTwinAndLlround) {
   Rng rng(31);
   for (int trial = 0; trial < 50; ++trial) {
     const std::size_t n = 1 + rng.uniform_index(3000);
     const std::vector<double> rows = random_rows(rng, n);
-    const Converted s = convert(rows, false);
-    const Converted v = convert(rows, true);
+    const Converted s = convert(rows, true);
+    const Converted v = convert(rows, false);
     ASSERT_EQ(s.stop, n);
     ASSERT_TRUE(s == v) << "trial " << trial;
     for (std::size_t i = 0; i < n; ++i) {
@@ -70,7 +77,7 @@ TEST(MvsecConvert, VectorEqualsScalarAndLlround) {
   }
 }
 
-TEST(MvsecConvert, StopsAtTheFirstBadRowOnBothPaths) {
+TEST_P(MvsecConvert, StopsAtTheFirstBadRowAsItsTwin) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
   Rng rng(32);
@@ -82,8 +89,8 @@ TEST(MvsecConvert, StopsAtTheFirstBadRowOnBothPaths) {
     for (const std::size_t at : {std::size_t{0}, std::size_t{5}, std::size_t{8}, std::size_t{37}, std::size_t{63}}) {
       std::vector<double> rows = random_rows(rng, 64);
       for (int j = 0; j < 4; ++j) rows[4 * at + static_cast<std::size_t>(j)] = bad[static_cast<std::size_t>(j)];
-      const Converted s = convert(rows, false);
-      const Converted v = convert(rows, true);
+      const Converted s = convert(rows, true);
+      const Converted v = convert(rows, false);
       EXPECT_EQ(s.stop, at);
       EXPECT_EQ(v.stop, at);
       for (std::size_t i = 0; i < at; ++i) {
