@@ -43,6 +43,113 @@ std::string_view status_name(EstimateStatus s) noexcept {
   return "?";
 }
 
+namespace {
+
+// Three distinct indices below n, drawn in this order (the sample's draw order is part of the
+// seeded sequence: no result may depend on how the hypotheses are batched).
+std::array<std::uint32_t, 3> draw_sample(Rng& rng, std::uint32_t n) {
+  std::array<std::uint32_t, 3> s{};
+  s[0] = rng.uniform_index(n);
+  do {
+    s[1] = rng.uniform_index(n);
+  } while (s[1] == s[0]);
+  do {
+    s[2] = rng.uniform_index(n);
+  } while (s[2] == s[0] || s[2] == s[1]);
+  return s;
+}
+
+// Hypotheses needed for an all-inlier sample with the configured probability (log_miss =
+// log(1 - confidence)), given the best inlier count so far; `needed` unchanged when none is inlier.
+double hypotheses_needed(std::uint32_t inliers, std::uint32_t n, double log_miss, double needed) {
+  const double w = static_cast<double>(inliers) / static_cast<double>(n);
+  const double p_good = w * w * w;
+  if (p_good >= 1.0) return 1.0;
+  if (p_good > 0.0) return std::ceil(log_miss / std::log1p(-p_good));
+  return needed;
+}
+
+struct RansacBest {
+  bool found = false;
+  std::uint32_t inliers = 0;
+  SE3 T;
+  std::array<std::uint32_t, 3> sample{};  // quad indices of the best hypothesis' sample
+};
+
+// 3-point hypotheses from the prior; the one with the most inliers (the first on ties).
+// The hypotheses are drawn and solved in chunks (solve_pose3_lanes: bit-identical to solve_pose on
+// each sample), then scored in draw order exactly as one at a time. With the adaptive stop a chunk
+// may draw samples the sequential loop would not have: the rng is then rewound to its state after
+// the last hypothesis used (smaller chunks then bound the solves wasted on unused draws).
+RansacBest run_ransac(const std::vector<StereoPoint>& points, const StereoPointsSoA& soa,
+                      const RectifiedStereoCamera& camera, const RansacConfig& config, const SE3& prior,
+                      double threshold_sq, Rng& rng, RansacReport* report) {
+  const auto n = static_cast<std::uint32_t>(points.size());
+  RansacBest best;
+  best.T = prior;
+  const double log_miss = config.confidence > 0.0 ? std::log(1.0 - config.confidence) : 0.0;
+  double needed = static_cast<double>(config.iterations);
+  const std::size_t chunk = config.confidence > 0.0 ? 2 * kHypothesisLanes : 8 * kHypothesisLanes;
+  std::vector<std::array<std::uint32_t, 3>> drawn(chunk);
+  std::vector<std::array<const StereoPoint*, 3>> batch(chunk);
+  std::vector<Rng> rng_after(chunk, rng);
+  std::vector<SolverResult> hyps(chunk);
+  int k = 0;
+  while (k < config.iterations && static_cast<double>(k) < needed) {
+    const std::size_t count = std::min(chunk, static_cast<std::size_t>(config.iterations - k));
+    for (std::size_t j = 0; j < count; ++j) {
+      const std::array<std::uint32_t, 3>& s = drawn[j] = draw_sample(rng, n);
+      batch[j] = {&points[s[0]], &points[s[1]], &points[s[2]]};
+      rng_after[j] = rng;
+    }
+    solve_pose3_lanes(std::span(batch.data(), count), camera, prior, config.hypothesis_max_iterations,
+                      config.hypothesis_convergence_step, hyps.data());
+    for (std::size_t j = 0; j < count; ++j, ++k) {
+      if (!(static_cast<double>(k) < needed)) {  // adaptive stop inside the chunk (j > 0 here)
+        rng = rng_after[j - 1];
+        break;
+      }
+      ++report->hypotheses;
+      const SolverResult& hyp = hyps[j];
+      if (!hyp.ok()) continue;
+      ++report->valid_hypotheses;
+      const std::uint32_t inl = count_inliers(soa, camera, hyp.T_cur_prev.rotation_matrix(),
+                                              hyp.T_cur_prev.translation(), threshold_sq, best.found ? best.inliers : 0);
+      if (best.found && inl <= best.inliers) continue;
+      const std::array<std::uint32_t, 3>& s = drawn[j];
+      best.found = true;
+      best.inliers = inl;
+      best.T = hyp.T_cur_prev;
+      best.sample = {points[s[0]].quad_index, points[s[1]].quad_index, points[s[2]].quad_index};
+      if (config.confidence > 0.0) needed = hypotheses_needed(best.inliers, n, log_miss, needed);
+    }
+  }
+  return best;
+}
+
+// Gauss-Newton on the inliers of `T`, the inliers recomputed, Gauss-Newton again: the refined motion
+// and its inliers in `inliers`, or the failure status.
+EstimateStatus refine_on_inliers(const std::vector<StereoPoint>& points, const StereoPointsSoA& soa,
+                                 const RectifiedStereoCamera& camera, const PoseSolverConfig& config,
+                                 double threshold_sq, std::uint32_t min_inliers, SE3* T,
+                                 std::vector<std::uint32_t>* inliers, MotionEstimate* est) {
+  std::vector<StereoPoint> inlier_points;
+  inlier_points.reserve(points.size());
+  collect_inliers(soa, camera, *T, threshold_sq, inliers);
+  for (int pass = 0; pass < 2; ++pass) {
+    if (inliers->size() < min_inliers) return EstimateStatus::TooFewInliers;
+    gather(points, *inliers, &inlier_points);
+    const SolverResult refined = solve_pose(inlier_points, camera, *T, config.max_iterations, config.convergence_step);
+    est->gn_iterations += refined.iterations;
+    if (!refined.ok() || !is_finite(refined.T_cur_prev)) return EstimateStatus::SolverFailed;
+    *T = refined.T_cur_prev;
+    collect_inliers(soa, camera, *T, threshold_sq, inliers);
+  }
+  return inliers->size() < min_inliers ? EstimateStatus::TooFewInliers : EstimateStatus::Ok;
+}
+
+}  // namespace
+
 MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const RectifiedStereoCamera& camera,
                                const EstimationConfig& config, Rng& rng, const SE3& prior_T_cur_prev) {
   MotionEstimate est;
@@ -59,111 +166,28 @@ MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const Rectif
     return est;
   }
 
-  // --- RANSAC: 3-point hypotheses from the prior.
   StereoPointsSoA soa;
   soa.assign(points);
   const double threshold_sq = config.ransac.inlier_threshold_px * config.ransac.inlier_threshold_px;
-  std::uint32_t best_inliers = 0;
-  SE3 best_T = prior;
-  std::array<std::uint32_t, 3> best_sample{};
-  bool have_best = false;
-  const double log_miss = config.ransac.confidence > 0.0 ? std::log(1.0 - config.ransac.confidence) : 0.0;
-  double needed = static_cast<double>(config.ransac.iterations);
-  // The hypotheses are drawn and solved in chunks (solve_pose3_lanes: bit-identical to solve_pose on
-  // each sample), then scored in draw order exactly as one at a time. With the adaptive stop a chunk
-  // may draw samples the sequential loop would not have: the rng is then rewound to its state after
-  // the last hypothesis used (smaller chunks then bound the solves wasted on unused draws).
-  const std::size_t chunk = config.ransac.confidence > 0.0 ? 2 * kHypothesisLanes : 8 * kHypothesisLanes;
-  std::vector<std::array<std::uint32_t, 3>> drawn(chunk);
-  std::vector<std::array<const StereoPoint*, 3>> batch(chunk);
-  std::vector<Rng> rng_after(chunk, rng);
-  std::vector<SolverResult> hyps(chunk);
-  int k = 0;
-  while (k < config.ransac.iterations && static_cast<double>(k) < needed) {
-    const std::size_t count = std::min(chunk, static_cast<std::size_t>(config.ransac.iterations - k));
-    for (std::size_t j = 0; j < count; ++j) {
-      std::array<std::uint32_t, 3>& s = drawn[j];
-      s[0] = rng.uniform_index(n);
-      do {
-        s[1] = rng.uniform_index(n);
-      } while (s[1] == s[0]);
-      do {
-        s[2] = rng.uniform_index(n);
-      } while (s[2] == s[0] || s[2] == s[1]);
-      batch[j] = {&points[s[0]], &points[s[1]], &points[s[2]]};
-      rng_after[j] = rng;
-    }
-    solve_pose3_lanes(std::span(batch.data(), count), camera, prior, config.ransac.hypothesis_max_iterations,
-                      config.ransac.hypothesis_convergence_step, hyps.data());
-    for (std::size_t j = 0; j < count; ++j, ++k) {
-      if (!(static_cast<double>(k) < needed)) {  // adaptive stop inside the chunk (j > 0 here)
-        rng = rng_after[j - 1];
-        break;
-      }
-      ++est.ransac.hypotheses;
-      const SolverResult& hyp = hyps[j];
-      if (!hyp.ok()) continue;
-      ++est.ransac.valid_hypotheses;
-      const std::uint32_t inl = count_inliers(soa, camera, hyp.T_cur_prev.rotation_matrix(),
-                                              hyp.T_cur_prev.translation(), threshold_sq, have_best ? best_inliers : 0);
-      if (!have_best || inl > best_inliers) {
-        const std::array<std::uint32_t, 3>& s = drawn[j];
-        have_best = true;
-        best_inliers = inl;
-        best_T = hyp.T_cur_prev;
-        best_sample = {points[s[0]].quad_index, points[s[1]].quad_index, points[s[2]].quad_index};
-        if (config.ransac.confidence > 0.0) {
-          // Hypotheses needed for an all-inlier sample with the configured probability.
-          const double w = static_cast<double>(best_inliers) / static_cast<double>(n);
-          const double p_good = w * w * w;
-          if (p_good >= 1.0) {
-            needed = 1.0;
-          } else if (p_good > 0.0) {
-            needed = std::ceil(log_miss / std::log1p(-p_good));
-          }
-        }
-      }
-    }
-  }
-  if (!have_best) {
+  const RansacBest best = run_ransac(points, soa, camera, config.ransac, prior, threshold_sq, rng, &est.ransac);
+  if (!best.found) {
     est.status = EstimateStatus::SolverFailed;
     return est;
   }
-  est.ransac.inliers = best_inliers;
-  est.ransac.chosen_samples.push_back(best_sample);
-  if (best_inliers < min_inliers) {
+  est.ransac.inliers = best.inliers;
+  est.ransac.chosen_samples.push_back(best.sample);
+  if (best.inliers < min_inliers) {
     est.status = EstimateStatus::TooFewInliers;
     return est;
   }
 
-  // --- Refinement: GN on the inliers, inliers recomputed, GN again, final inliers.
+  SE3 T = best.T;
   std::vector<std::uint32_t> inliers;
-  std::vector<StereoPoint> inlier_points;
   inliers.reserve(n);
-  inlier_points.reserve(n);
-  collect_inliers(soa, camera, best_T, threshold_sq, &inliers);
-  SE3 T = best_T;
-  for (int pass = 0; pass < 2; ++pass) {
-    if (inliers.size() < min_inliers) {
-      est.status = EstimateStatus::TooFewInliers;
-      return est;
-    }
-    gather(points, inliers, &inlier_points);
-    const SolverResult refined =
-        solve_pose(inlier_points, camera, T, config.pose_solver.max_iterations, config.pose_solver.convergence_step);
-    est.gn_iterations += refined.iterations;
-    if (!refined.ok() || !is_finite(refined.T_cur_prev)) {
-      est.status = EstimateStatus::SolverFailed;
-      return est;
-    }
-    T = refined.T_cur_prev;
-    collect_inliers(soa, camera, T, threshold_sq, &inliers);
-  }
-  if (inliers.size() < min_inliers) {
-    est.status = EstimateStatus::TooFewInliers;
-    return est;
-  }
+  est.status = refine_on_inliers(points, soa, camera, config.pose_solver, threshold_sq, min_inliers, &T, &inliers, &est);
+  if (est.status != EstimateStatus::Ok) return est;
 
+  std::vector<StereoPoint> inlier_points;
   gather(points, inliers, &inlier_points);
   if (config.pose_solver.refinement == Refinement::Joint) {
     // Motion and points together on the final inliers (the inlier set stays as selected).
