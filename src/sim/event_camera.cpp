@@ -129,16 +129,17 @@ EventCamera::EventCamera(const CameraModel& camera, const EventModelOptions& opt
   last_event_us_.assign(n, std::numeric_limits<std::int64_t>::min() / 2);
 }
 
-void EventCamera::render(const Scene& scene, const SE3& T_world_cam, const Vec6& twist_cam,
-                         const std::vector<char>& render_tile) {
-  const SE3 T_cam_world = T_world_cam.inverse();
-  const Mat3 R = T_cam_world.rotation_matrix();
-  const Vec3 t = T_cam_world.translation();
-  const double fov_angle = std::acos(std::clamp(fov_cos_, -1.0, 1.0));
-  // Quads in the camera frame, culled by side and by the field of view.
-  std::vector<QuadCam> qc;
+namespace {
+
+// The scene's quads in the camera frame (x_cam = R x_world + t) that face the camera and may fall in
+// its field of view (half-angle fov_angle), with their scene indices.
+void cull_quads(const Scene& scene, const Mat3& R, const Vec3& t, double fov_angle, std::vector<QuadCam>* out,
+                std::vector<int>* index) {
+  std::vector<QuadCam>& qc = *out;
+  std::vector<int>& qc_index = *index;
+  qc.clear();
+  qc_index.clear();
   qc.reserve(scene.quads().size());
-  std::vector<int> qc_index;
   for (std::size_t k = 0; k < scene.quads().size(); ++k) {
     const Quad& q = scene.quads()[k];
     QuadCam c;
@@ -176,6 +177,19 @@ void EventCamera::render(const Scene& scene, const SE3& T_world_cam, const Vec6&
     qc.push_back(c);
     qc_index.push_back(static_cast<int>(k));
   }
+}
+
+}  // namespace
+
+void EventCamera::render(const Scene& scene, const SE3& T_world_cam, const Vec6& twist_cam,
+                         const std::vector<char>& render_tile) {
+  const SE3 T_cam_world = T_world_cam.inverse();
+  const Mat3 R = T_cam_world.rotation_matrix();
+  const Vec3 t = T_cam_world.translation();
+  // Quads in the camera frame, culled by side and by the field of view.
+  std::vector<QuadCam> qc;
+  std::vector<int> qc_index;
+  cull_quads(scene, R, t, std::acos(std::clamp(fov_cos_, -1.0, 1.0)), &qc, &qc_index);
   const Vec3 v_lin = twist_cam.head<3>();
   const Vec3 omega = twist_cam.tail<3>();
   const double v2 = v_lin.squaredNorm();
