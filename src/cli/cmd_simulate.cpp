@@ -8,7 +8,7 @@
 #include "cli/commands.hpp"
 #include "cli/progress_bar.hpp"
 #include "esvo/common/error.hpp"
-#include "esvo/config/json_visitors.hpp"
+#include "esvo/io/json_visitors.hpp"
 #include "esvo/io/atomic_file.hpp"
 #include "esvo/sim/generate.hpp"
 #include "esvo/sim/presets.hpp"

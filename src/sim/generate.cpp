@@ -4,7 +4,7 @@
 
 #include "esvo/common/error.hpp"
 #include "esvo/common/version.hpp"
-#include "esvo/config/json_visitors.hpp"
+#include "esvo/io/json_visitors.hpp"
 #include "esvo/io/atomic_file.hpp"
 #include "esvo/io/trajectory_io.hpp"
 

@@ -62,7 +62,7 @@
 #include "cli/commands.hpp"
 #include "esvo/common/error.hpp"
 #include "esvo/common/rng.hpp"
-#include "esvo/config/json_visitors.hpp"
+#include "esvo/io/json_visitors.hpp"
 #include "esvo/config/run_config_json.hpp"
 #include "esvo/estimation/motion_estimator.hpp"
 #include "esvo/frontend/stereo_frontend.hpp"

@@ -27,8 +27,8 @@ const std::map<std::string, std::set<std::string>>& allowed_modules() {
       {"pipeline", {"common", "geometry", "frontend", "estimation"}},
       {"io", {"common", "geometry"}},
       {"eval", {"common", "geometry", "io"}},
-      // sim writes sim.json with config's generic JSON visitors (config/json_visitors.hpp).
-      {"sim", {"common", "geometry", "io", "config"}},
+      // sim writes sim.json with the generic JSON visitors of io/json_visitors.hpp.
+      {"sim", {"common", "geometry", "io"}},
       {"config", {"common", "frontend", "estimation", "pipeline", "io", "eval"}},
       {"app", {"common", "geometry", "frontend", "estimation", "pipeline", "io", "eval", "sim", "config"}},
       {"cli", {"common", "geometry", "frontend", "estimation", "pipeline", "io", "eval", "sim", "config", "app"}},

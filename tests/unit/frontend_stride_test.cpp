@@ -8,7 +8,7 @@
 
 #include "esvo/common/error.hpp"
 #include "esvo/common/rng.hpp"
-#include "esvo/config/json_visitors.hpp"
+#include "esvo/io/json_visitors.hpp"
 #include "esvo/frontend/matching.hpp"
 #include "esvo/frontend/time_surface.hpp"
 

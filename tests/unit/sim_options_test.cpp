@@ -1,7 +1,7 @@
 // Simulator options: every member is visited, presets round-trip through JSON, bad values are named.
 #include <gtest/gtest.h>
 
-#include "esvo/config/json_visitors.hpp"
+#include "esvo/io/json_visitors.hpp"
 #include "esvo/sim/presets.hpp"
 
 namespace esvo::sim {

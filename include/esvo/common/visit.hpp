@@ -11,7 +11,7 @@
 //
 // and every visitor (JSON parser, JSON writer, field counter, documentation printer) walks that one
 // list, so parser, serializer, golden defaults file and docs cannot disagree. A test compares the
-// number of visited fields with the number of members of each aggregate (config/field_count.hpp), so
+// number of visited fields with the number of members of each aggregate (io/field_count.hpp), so
 // a member added to a struct but not to its visit_fields fails the build's tests.
 // It lives in common/ (no JSON dependency) so that every module declares its own config struct without
 // including config/, which only assembles them; the names stay in namespace esvo::config.

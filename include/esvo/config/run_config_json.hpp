@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "esvo/config/json_visitors.hpp"
+#include "esvo/io/json_visitors.hpp"
 #include "esvo/config/run_config.hpp"
 
 namespace esvo::config {

@@ -16,7 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "esvo/common/error.hpp"
-#include "esvo/config/field_count.hpp"
+#include "esvo/io/field_count.hpp"
 #include "esvo/common/visit.hpp"
 
 namespace esvo::config {

@@ -1,4 +1,4 @@
-#include "esvo/config/json_visitors.hpp"
+#include "esvo/io/json_visitors.hpp"
 
 #include <algorithm>
 
