@@ -59,3 +59,7 @@ if(ESVO_BUILD_BENCH)
     endforeach()
   endif()
 endif()
+
+# The C++ sources follow .clang-format (tools/format.sh --check lists the files that differ).
+add_test(NAME format_check COMMAND ${PROJECT_SOURCE_DIR}/tools/format.sh --check)
+set_tests_properties(format_check PROPERTIES LABELS unit)

@@ -10,7 +10,7 @@ PACKAGES=(
   libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-numpy python3-matplotlib
-  parallel curl ca-certificates unzip time rsync zlib1g-dev
+  parallel curl ca-certificates unzip time rsync zlib1g-dev clang-format
 )
 
 missing=()

@@ -1,11 +1,10 @@
 #include "outputs.hpp"
 
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <ctime>
-
-#include <fmt/format.h>
 
 #include "esvo/common/rng.hpp"
 #include "esvo/common/version.hpp"

@@ -118,8 +118,8 @@ struct Evaluation {
 
 // The evaluation against the reference (CLI > config > discovery), read back from the written
 // trajectory so that `esvo-cli eval` on the outputs gives the same numbers; fills `summary`'s figures.
-Evaluation evaluate_run(const config::RunConfig& config, const io::OpenedSequence& seq,
-                        const fs::path& trajectory_path, const EstimateLog& log, RunSummary* summary) {
+Evaluation evaluate_run(const config::RunConfig& config, const io::OpenedSequence& seq, const fs::path& trajectory_path,
+                        const EstimateLog& log, RunSummary* summary) {
   Evaluation ev;
   if (!config.evaluation.enabled) {
     ev.json = {{"skipped", "disabled (--no-eval or /evaluation/enabled)"}};

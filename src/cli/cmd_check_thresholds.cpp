@@ -1,10 +1,10 @@
 // esvo-cli check-thresholds: the CI harness comparing metrics.json values with checked-in limits.
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
 #include <memory>
-
-#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"

@@ -8,9 +8,9 @@
 #include "cli/commands.hpp"
 #include "esvo/common/error.hpp"
 #include "esvo/common/logging.hpp"
+#include "esvo/common/time.hpp"
 #include "esvo/frontend/arc_star.hpp"
 #include "esvo/frontend/frontend_config.hpp"
-#include "esvo/common/time.hpp"
 #include "esvo/io/atomic_file.hpp"
 #include "esvo/io/sequence.hpp"
 #include "esvo/io/text_events.hpp"
@@ -120,13 +120,12 @@ Action setup_corners(CLI::App& app, const GlobalOptions& /*global*/) {
       const CameraId camera = opt->camera == "right" ? CameraId::Right : CameraId::Left;
       const std::size_t corners = corners_of_sequence(opt->input, camera, sensor, opt->filter_us, out, &events);
       out.commit();
-      logger().info("corners: {} corners out of {} {} events written to {}", corners, events, opt->camera,
-                    opt->output);
+      logger().info("corners: {} corners out of {} {} events written to {}", corners, events, opt->camera, opt->output);
       return kExitOk;
     }
     if (opt->camera != "left") {
-      throw ConfigError("command line", {{"--camera", "= '" + opt->camera +
-                                                         "': a plain-text input is monocular, use --camera left"}});
+      throw ConfigError("command line",
+                        {{"--camera", "= '" + opt->camera + "': a plain-text input is monocular, use --camera left"}});
     }
     const io::TextEvents ev = io::read_text_events(input, sensor);
     if (!sensor) {

@@ -1,9 +1,9 @@
 // esvo-cli eval: compare an estimated trajectory with a reference, as rpg_trajectory_evaluation and
 // TUM evaluate_rpe would (see include/esvo/eval/evaluate.hpp for every definition).
+#include <fmt/format.h>
+
 #include <iostream>
 #include <memory>
-
-#include <fmt/format.h>
 
 #include "cli/commands.hpp"
 #include "esvo/common/error.hpp"

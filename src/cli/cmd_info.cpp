@@ -1,10 +1,10 @@
 // esvo-cli info PATH...: what a sequence contains (sensor, events, span, rates, polarity, calibration,
 // reference), read through the same open_sequence the run command uses.
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <iostream>
 #include <memory>
-
-#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
@@ -133,18 +133,19 @@ void print_text(const nlohmann::json& j) {
                              j["dropped_unsorted"].get<std::uint64_t>());
   }
   const auto& c = j["calibration"];
-  std::cout << fmt::format("  calibration      {}\n                   f {:.3f} px, baseline {:.4f} m, f*b {:.3f} px*m, "
-                           "distortion {}\n",
-                           c["path"].get<std::string>(), c["focal_px"].get<double>(), c["baseline_m"].get<double>(),
-                           c["focal_baseline_px_m"].get<double>(), c["distortion"].get<std::string>());
+  std::cout << fmt::format(
+      "  calibration      {}\n                   f {:.3f} px, baseline {:.4f} m, f*b {:.3f} px*m, "
+      "distortion {}\n",
+      c["path"].get<std::string>(), c["focal_px"].get<double>(), c["baseline_m"].get<double>(),
+      c["focal_baseline_px_m"].get<double>(), c["distortion"].get<std::string>());
   const auto& r = j["reference"];
   if (r.is_null()) {
     std::cout << "  reference        none\n";
   } else {
-    std::cout << fmt::format("  reference        {}\n                   {} poses, [{}, {}] s, {:.3f} s, path {:.3f} m\n",
-                             r["path"].get<std::string>(), r["poses"].get<std::size_t>(), r["begin_s"].get<std::string>(),
-                             r["end_s"].get<std::string>(), r["duration_s"].get<double>(),
-                             r["path_length_m"].get<double>());
+    std::cout << fmt::format(
+        "  reference        {}\n                   {} poses, [{}, {}] s, {:.3f} s, path {:.3f} m\n",
+        r["path"].get<std::string>(), r["poses"].get<std::size_t>(), r["begin_s"].get<std::string>(),
+        r["end_s"].get<std::string>(), r["duration_s"].get<double>(), r["path_length_m"].get<double>());
   }
 }
 

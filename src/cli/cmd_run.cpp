@@ -1,8 +1,8 @@
+#include <fmt/format.h>
+
 #include <filesystem>
 #include <iostream>
 #include <memory>
-
-#include <fmt/format.h>
 
 #include "cli/commands.hpp"
 #include "cli/progress_bar.hpp"
@@ -37,8 +37,9 @@ bool prepare_output_dir(const fs::path& dir, bool force) {
       throw ConfigError("--output", {{"--output", fmt::format("{} exists and is not a directory", dir.string())}});
     }
     if (!force && !fs::is_empty(dir, ec)) {
-      throw ConfigError("--output", {{"--output", fmt::format("{} is not empty (use --force to overwrite its outputs)",
-                                                              dir.string())}});
+      throw ConfigError(
+          "--output",
+          {{"--output", fmt::format("{} is not empty (use --force to overwrite its outputs)", dir.string())}});
     }
   }
   fs::create_directories(dir, ec);

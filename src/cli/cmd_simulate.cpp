@@ -1,15 +1,15 @@
+#include <fmt/format.h>
+
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <optional>
 
-#include <fmt/format.h>
-
 #include "cli/commands.hpp"
 #include "cli/progress_bar.hpp"
 #include "esvo/common/error.hpp"
-#include "esvo/io/json_visitors.hpp"
 #include "esvo/io/atomic_file.hpp"
+#include "esvo/io/json_visitors.hpp"
 #include "esvo/sim/generate.hpp"
 #include "esvo/sim/presets.hpp"
 
@@ -21,7 +21,8 @@ Action setup_simulate(CLI::App& app, const GlobalOptions& global) {
   for (const auto& n : sim::preset_names()) presets += (presets.empty() ? "" : ", ") + n;
   describe(app,
            "Simulate a stereo event-camera sequence with known motion and write it in the MVSEC or DSEC layout, "
-           "with groundtruth.tum (raw left camera T_world_cam) and sim.json. Presets: " + presets + ".",
+           "with groundtruth.tum (raw left camera T_world_cam) and sim.json. Presets: " +
+               presets + ".",
            "esvo-cli simulate --preset mvsec_indoor_flying --duration 20 --seed 1 --format mvsec --output data/sim_if");
   struct Options {
     std::string preset;
@@ -35,7 +36,9 @@ Action setup_simulate(CLI::App& app, const GlobalOptions& global) {
   };
   auto opt = std::make_shared<Options>();
   app.add_option("--preset,-p", opt->preset, "Preset: " + presets)->required();
-  app.add_option("--duration", opt->duration_s, "Simulated duration [s]")->capture_default_str()->check(CLI::Range(0.01, 3600.0));
+  app.add_option("--duration", opt->duration_s, "Simulated duration [s]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 3600.0));
   app.add_option("--seed", opt->seed, "Random seed (scene, trajectory, thresholds, noise)")->capture_default_str();
   app.add_option("--format", opt->format, "Output layout: mvsec or dsec (default: the preset's)")
       ->check(CLI::IsMember({"mvsec", "dsec"}));
@@ -75,7 +78,8 @@ Action setup_simulate(CLI::App& app, const GlobalOptions& global) {
         throw ConfigError("--output", {{"--output", fmt::format("{} exists and is not a directory", dir.string())}});
       }
       if (!opt->force && !fs::is_empty(dir, ec)) {
-        throw ConfigError("--output", {{"--output", fmt::format("{} is not empty (use --force to overwrite)", dir.string())}});
+        throw ConfigError("--output",
+                          {{"--output", fmt::format("{} is not empty (use --force to overwrite)", dir.string())}});
       }
     }
     fs::create_directories(dir, ec);
@@ -87,7 +91,8 @@ Action setup_simulate(CLI::App& app, const GlobalOptions& global) {
     const double dur = req.options.duration_s;
     if (!g->quiet) {
       std::cout << fmt::format(
-          "simulated {} s of {} ({} layout, seed {}): {} left / {} right events ({:.0f} / {:.0f} ev/s), {} render steps, "
+          "simulated {} s of {} ({} layout, seed {}): {} left / {} right events ({:.0f} / {:.0f} ev/s), {} render "
+          "steps, "
           "GT path {:.3f} m, {} hover interval(s) -> {}\n",
           dur, req.preset, sim::format_name(req.format), req.seed, s.stats.events_left, s.stats.events_right,
           static_cast<double>(s.stats.events_left) / dur, static_cast<double>(s.stats.events_right) / dur,

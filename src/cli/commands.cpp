@@ -1,9 +1,9 @@
 #include "cli/commands.hpp"
 
-#include <iostream>
-
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+
+#include <iostream>
 
 #include "esvo/common/error.hpp"
 #include "esvo/common/version.hpp"
@@ -28,7 +28,8 @@ const std::vector<Command>& command_table() {
       {"simulate", "Simulate a stereo event sequence with known motion (MVSEC or DSEC layout)", &setup_simulate},
       {"validate", "Parse and validate a config; print it resolved, or every problem", &setup_validate},
       {"eval", "Evaluate a trajectory against a reference (rpg ATE/relative errors, TUM RPE)", &setup_eval},
-      {"check-thresholds", "Compare metrics.json values with CI thresholds; table metric/value/threshold/pass", &setup_check_thresholds},
+      {"check-thresholds", "Compare metrics.json values with CI thresholds; table metric/value/threshold/pass",
+       &setup_check_thresholds},
       {"version", "Print the version and git describe", &setup_version},
   };
   return kCommands;
@@ -53,8 +54,9 @@ void configure_logging(const GlobalOptions& g) {
 }  // namespace
 
 int run_command(int argc, const char* const* argv) {
-  CLI::App app{"esvo-cli: feature-based event stereo visual odometry (Hadviger et al., ECMR 2021)\n"
-               "Offline, deterministic batch tool for MVSEC and DSEC sequences."};
+  CLI::App app{
+      "esvo-cli: feature-based event stereo visual odometry (Hadviger et al., ECMR 2021)\n"
+      "Offline, deterministic batch tool for MVSEC and DSEC sequences."};
   app.footer(kExitCodeHelp);
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(version()) + " (" + std::string(git_describe()) + ")");

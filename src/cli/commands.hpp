@@ -3,20 +3,19 @@
 // setup function that declares its options on a CLI11 sub-app and returns the action to run.
 // Adding a subcommand = one file + one row in kCommands (commands.cpp).
 
+#include <CLI/CLI.hpp>
 #include <functional>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 namespace esvo::cli {
 
 // Exit codes of every subcommand (README "Exit codes").
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitInternal = 1;
-inline constexpr int kExitUsage = 2;     // usage or config error
-inline constexpr int kExitData = 3;      // input or data error
-inline constexpr int kExitNoPose = 4;    // run finished without a valid pose
+inline constexpr int kExitUsage = 2;   // usage or config error
+inline constexpr int kExitData = 3;    // input or data error
+inline constexpr int kExitNoPose = 4;  // run finished without a valid pose
 
 inline constexpr const char* kExitCodeHelp =
     "Exit codes: 0 success, 1 internal error, 2 usage or config error, 3 input or data error, "

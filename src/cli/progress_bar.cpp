@@ -1,11 +1,10 @@
 #include "cli/progress_bar.hpp"
 
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
-
-#include <fmt/format.h>
 
 namespace esvo::cli {
 
@@ -28,10 +27,10 @@ void ProgressBar::update(double fraction, std::uint64_t items) {
   const double eta = fraction > 1e-6 ? elapsed * (1.0 - fraction) / fraction : 0.0;
   constexpr int kWidth = 30;
   const int filled = static_cast<int>(fraction * kWidth);
-  const std::string bar = std::string(static_cast<std::size_t>(filled), '#') +
-                          std::string(static_cast<std::size_t>(kWidth - filled), '-');
-  std::fprintf(stderr, "\r%s [%s] %5.1f%%  %.2f M%s/s  ETA %4.0f s ", label_.c_str(), bar.c_str(),
-               100.0 * fraction, rate / 1e6, unit_.c_str(), eta);
+  const std::string bar =
+      std::string(static_cast<std::size_t>(filled), '#') + std::string(static_cast<std::size_t>(kWidth - filled), '-');
+  std::fprintf(stderr, "\r%s [%s] %5.1f%%  %.2f M%s/s  ETA %4.0f s ", label_.c_str(), bar.c_str(), 100.0 * fraction,
+               rate / 1e6, unit_.c_str(), eta);
   std::fflush(stderr);
 }
 

@@ -6,8 +6,8 @@ namespace esvo {
 namespace {
 
 std::string format_issues(const std::string& source, const std::vector<ConfigIssue>& issues) {
-  std::string text = fmt::format("invalid config {} ({} problem{})", source, issues.size(),
-                                 issues.size() == 1 ? "" : "s");
+  std::string text =
+      fmt::format("invalid config {} ({} problem{})", source, issues.size(), issues.size() == 1 ? "" : "s");
   for (const auto& issue : issues) {
     text += fmt::format("\n  {}{}{}", issue.pointer.empty() ? "/" : issue.pointer,
                         issue.message.starts_with("=") ? " " : ": ", issue.message);

@@ -24,9 +24,7 @@ std::uint64_t Rng::next_u64() noexcept {
   return mix64(state_);
 }
 
-double Rng::uniform01() noexcept {
-  return static_cast<double>(next_u64() >> 11U) * 0x1.0p-53;
-}
+double Rng::uniform01() noexcept { return static_cast<double>(next_u64() >> 11U) * 0x1.0p-53; }
 
 std::uint32_t Rng::uniform_index(std::uint32_t n) noexcept {
   if (n == 0) return 0;

@@ -1,9 +1,9 @@
 #include "esvo/common/time.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <limits>
-
-#include <fmt/format.h>
 
 #include "esvo/common/error.hpp"
 

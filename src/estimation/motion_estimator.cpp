@@ -16,8 +16,8 @@ bool is_finite(const SE3& T) noexcept {
 }
 
 // Indices (into the points) of the inliers of T, into `out` (cleared first).
-void collect_inliers(const StereoPointsSoA& soa, const RectifiedStereoCamera& camera, const SE3& T,
-                     double threshold_sq, std::vector<std::uint32_t>* out) {
+void collect_inliers(const StereoPointsSoA& soa, const RectifiedStereoCamera& camera, const SE3& T, double threshold_sq,
+                     std::vector<std::uint32_t>* out) {
   estimation::collect_inliers(soa, camera, T.rotation_matrix(), T.translation(), threshold_sq, out);
 }
 
@@ -113,8 +113,9 @@ RansacBest run_ransac(const std::vector<StereoPoint>& points, const StereoPoints
       const SolverResult& hyp = hyps[j];
       if (!hyp.ok()) continue;
       ++report->valid_hypotheses;
-      const std::uint32_t inl = count_inliers(soa, camera, hyp.T_cur_prev.rotation_matrix(),
-                                              hyp.T_cur_prev.translation(), threshold_sq, best.found ? best.inliers : 0);
+      const std::uint32_t inl =
+          count_inliers(soa, camera, hyp.T_cur_prev.rotation_matrix(), hyp.T_cur_prev.translation(), threshold_sq,
+                        best.found ? best.inliers : 0);
       if (best.found && inl <= best.inliers) continue;
       const std::array<std::uint32_t, 3>& s = drawn[j];
       best.found = true;
@@ -184,15 +185,16 @@ MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const Rectif
   SE3 T = best.T;
   std::vector<std::uint32_t> inliers;
   inliers.reserve(n);
-  est.status = refine_on_inliers(points, soa, camera, config.pose_solver, threshold_sq, min_inliers, &T, &inliers, &est);
+  est.status =
+      refine_on_inliers(points, soa, camera, config.pose_solver, threshold_sq, min_inliers, &T, &inliers, &est);
   if (est.status != EstimateStatus::Ok) return est;
 
   std::vector<StereoPoint> inlier_points;
   gather(points, inliers, &inlier_points);
   if (config.pose_solver.refinement == Refinement::Joint) {
     // Motion and points together on the final inliers (the inlier set stays as selected).
-    const SolverResult joint = refine_joint(inlier_points, camera, T, config.pose_solver.max_iterations,
-                                            config.pose_solver.convergence_step);
+    const SolverResult joint =
+        refine_joint(inlier_points, camera, T, config.pose_solver.max_iterations, config.pose_solver.convergence_step);
     est.gn_iterations += joint.iterations;
     if (!joint.ok() || !is_finite(joint.T_cur_prev)) {
       est.status = EstimateStatus::SolverFailed;

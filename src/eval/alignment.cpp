@@ -1,10 +1,10 @@
 #include "esvo/eval/alignment.hpp"
 
-#include <cmath>
-#include <numbers>
+#include <fmt/format.h>
 
 #include <Eigen/SVD>
-#include <fmt/format.h>
+#include <cmath>
+#include <numbers>
 
 #include "esvo/common/error.hpp"
 
@@ -24,8 +24,7 @@ Mat3 rot_z(double theta) {
   return R;
 }
 
-AlignmentTransform umeyama(std::span<const Vec3> model, std::span<const Vec3> data, bool known_scale,
-                           bool yaw_only) {
+AlignmentTransform umeyama(std::span<const Vec3> model, std::span<const Vec3> data, bool known_scale, bool yaw_only) {
   const std::size_t n = model.size();
   if (n == 0 || data.size() != n) throw DataError("alignment: no matched poses to align");
   const double nd = static_cast<double>(n);
@@ -37,8 +36,8 @@ AlignmentTransform umeyama(std::span<const Vec3> model, std::span<const Vec3> da
   }
   mu_m /= nd;
   mu_d /= nd;
-  Mat3 C = Mat3::Zero();      // (1/n) Σ (m - μ_m)(d - μ_d)ᵀ
-  Mat3 C_dm = Mat3::Zero();   // Σ (d - μ_d)(m - μ_m)ᵀ (for the yaw-only rotation)
+  Mat3 C = Mat3::Zero();     // (1/n) Σ (m - μ_m)(d - μ_d)ᵀ
+  Mat3 C_dm = Mat3::Zero();  // Σ (d - μ_d)(m - μ_m)ᵀ (for the yaw-only rotation)
   double sigma2 = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 m = model[i] - mu_m;

@@ -1,12 +1,12 @@
 #include "esvo/eval/evaluate.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <numeric>
-
-#include <fmt/format.h>
 
 #include "esvo/common/error.hpp"
 
@@ -331,7 +331,7 @@ struct MatchedPoses {
 MatchedPoses matched_poses(const io::Trajectory& estimate, const io::Trajectory& reference,
                            const std::vector<IndexPair>& pairs) {
   const std::size_t n = pairs.size();
-  MatchedPoses m{std::vector<SE3>(n), std::vector<SE3>(n), std::vector<Vec3>(n),
+  MatchedPoses m{std::vector<SE3>(n),  std::vector<SE3>(n),  std::vector<Vec3>(n),
                  std::vector<Vec3>(n), std::vector<Mat3>(n), std::vector<Mat3>(n)};
   for (std::size_t k = 0; k < n; ++k) {
     m.T_es[k] = estimate.poses[pairs[k].estimate];

@@ -1,10 +1,10 @@
 #include "esvo/eval/inputs.hpp"
 
-#include <charconv>
-#include <cmath>
-
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
+
+#include <charconv>
+#include <cmath>
 
 #include "esvo/common/error.hpp"
 #include "esvo/common/time.hpp"
@@ -37,12 +37,15 @@ std::int64_t yaml_seconds_ns(const YAML::Node& node, const fs::path& file, const
 }  // namespace
 
 RpgDirInput load_rpg_dir(const fs::path& dir) {
-  if (!fs::is_directory(dir)) throw IoError(fmt::format("{}: not a directory (expected an rpg results folder)", dir.string()));
+  if (!fs::is_directory(dir))
+    throw IoError(fmt::format("{}: not a directory (expected an rpg results folder)", dir.string()));
   RpgDirInput in;
   in.estimate_path = dir / "stamped_traj_estimate.txt";
   in.reference_path = dir / "stamped_groundtruth.txt";
   for (const auto& p : {in.estimate_path, in.reference_path}) {
-    if (!fs::exists(p)) throw IoError(fmt::format("{}: missing (an rpg folder needs stamped_traj_estimate.txt and stamped_groundtruth.txt)", p.string()));
+    if (!fs::exists(p))
+      throw IoError(fmt::format(
+          "{}: missing (an rpg folder needs stamped_traj_estimate.txt and stamped_groundtruth.txt)", p.string()));
   }
   in.estimate = io::read_tum(in.estimate_path);
   in.reference = io::read_tum(in.reference_path);
@@ -67,7 +70,8 @@ RpgDirInput load_rpg_dir(const fs::path& dir) {
       }
     }
     if (!found) {
-      throw ConfigError(cfg.string(), {{"/align_type", fmt::format("= '{}': expected se3, sim3, posyaw or none", type)}});
+      throw ConfigError(cfg.string(),
+                        {{"/align_type", fmt::format("= '{}': expected se3, sim3, posyaw or none", type)}});
     }
     if (y["align_num_frames"]) {
       try {

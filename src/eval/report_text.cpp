@@ -1,8 +1,8 @@
 #include "esvo/eval/report_text.hpp"
 
-#include <cmath>
-
 #include <fmt/format.h>
+
+#include <cmath>
 
 #include "esvo/io/atomic_file.hpp"
 
@@ -31,8 +31,8 @@ std::string format_evaluation_table(const EvaluationResult& r, const std::string
                      r.align_frames < 0 ? fmt::format("all {} matched poses", r.transform.frames_used)
                                         : fmt::format("the first {} matched poses", r.transform.frames_used),
                      v(r.transform.scale, 6));
-  out += fmt::format("reference frame    {}\n", r.ref_extrinsic_given ? "through the given T_ref_cam"
-                                                                        : "identity T_ref_cam (same body assumed)");
+  out += fmt::format("reference frame    {}\n",
+                     r.ref_extrinsic_given ? "through the given T_ref_cam" : "identity T_ref_cam (same body assumed)");
   out += fmt::format("association        {} of {} estimate poses within {} s ({} in the span){}\n", r.matches.size(),
                      r.estimate_poses, r.max_diff_s, r.evaluated.size(),
                      r.reference_interpolated ? ", reference interpolated" : "");
@@ -46,9 +46,9 @@ std::string format_evaluation_table(const EvaluationResult& r, const std::string
     out += fmt::format("{:<22}{:>12}{:>12}{:>12}{:>12}{:>12}{:>9}\n", name, v(s.rmse, d), v(s.mean, d), v(s.median, d),
                        v(s.std, d), v(s.max, d), s.num_samples);
   };
-  row("  trans [cm]", Stats{r.ate.trans.rmse * 100, r.ate.trans.mean * 100, r.ate.trans.median * 100,
-                            r.ate.trans.std * 100, r.ate.trans.min * 100, r.ate.trans.max * 100,
-                            r.ate.trans.num_samples},
+  row("  trans [cm]",
+      Stats{r.ate.trans.rmse * 100, r.ate.trans.mean * 100, r.ate.trans.median * 100, r.ate.trans.std * 100,
+            r.ate.trans.min * 100, r.ate.trans.max * 100, r.ate.trans.num_samples},
       2);
   row("  rot [deg]", r.ate.rot, 3);
   out += "\n";

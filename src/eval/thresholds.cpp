@@ -1,10 +1,10 @@
 #include "esvo/eval/thresholds.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
-
-#include <fmt/format.h>
 
 #include "esvo/common/error.hpp"
 

@@ -1,8 +1,7 @@
 #include "esvo/geometry/camera.hpp"
 
-#include <cmath>
-
 #include <Eigen/LU>  // Matrix2d::inverse / determinant in undistort
+#include <cmath>
 
 #include "esvo/common/check.hpp"
 

@@ -17,8 +17,8 @@ StereoRig make_rectified_rig(const CameraModel& left, const CameraModel& right, 
   // Split the relative rotation in half so that both views turn by the same amount.
   const SO3 R_right_left = T_right_left.so3();
   const Vec3 omega = R_right_left.log();
-  const SO3 r_half_left = SO3::exp(0.5 * omega);          // left -> "middle"
-  const SO3 r_half_right = SO3::exp(-0.5 * omega);        // right -> "middle"
+  const SO3 r_half_left = SO3::exp(0.5 * omega);    // left -> "middle"
+  const SO3 r_half_right = SO3::exp(-0.5 * omega);  // right -> "middle"
   // Baseline in the middle frame: position of the left centre seen from the right, rotated.
   const Vec3 t_mid = r_half_right * T_right_left.translation();  // p_mid_right = p_mid_left + t_mid
   ESVO_CHECK(t_mid.norm() > 1e-9) << "stereo baseline must be non-zero";

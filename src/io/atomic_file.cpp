@@ -1,12 +1,11 @@
 #include "esvo/io/atomic_file.hpp"
 
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
 #include <sstream>
-
-#include <fmt/format.h>
 
 #include "esvo/common/error.hpp"
 

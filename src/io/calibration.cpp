@@ -1,12 +1,11 @@
 #include "esvo/io/calibration.hpp"
 
+#include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
 #include <charconv>
 #include <cmath>
 #include <optional>
-
-#include <fmt/format.h>
 
 #include "esvo/common/error.hpp"
 #include "esvo/io/atomic_file.hpp"
@@ -71,8 +70,8 @@ class Yaml {
   // A rows x cols matrix as a list of rows.
   [[nodiscard]] Eigen::MatrixXd mat(const std::string& key, int rows, int cols) const {
     const YAML::Node node = at(key);
-    const std::string shape = fmt::format("expected a {}x{} matrix (a list of {} rows of {} numbers)", rows, cols,
-                                          rows, cols);
+    const std::string shape =
+        fmt::format("expected a {}x{} matrix (a list of {} rows of {} numbers)", rows, cols, rows, cols);
     if (!node.IsSequence() || node.size() != static_cast<std::size_t>(rows)) fail(key, shape);
     Eigen::MatrixXd m(rows, cols);
     for (int r = 0; r < rows; ++r) {
@@ -101,8 +100,7 @@ class Yaml {
 
   [[nodiscard]] SensorSize resolution(const std::string& key) const {
     const auto r = vec(key, 2);
-    if (r[0] < 1 || r[1] < 1 || r[0] > 65535 || r[1] > 65535 || r[0] != std::floor(r[0]) ||
-        r[1] != std::floor(r[1])) {
+    if (r[0] < 1 || r[1] < 1 || r[0] > 65535 || r[1] > 65535 || r[0] != std::floor(r[0]) || r[1] != std::floor(r[1])) {
       fail(key, "expected [width, height] in pixels");
     }
     return {static_cast<int>(r[0]), static_cast<int>(r[1])};
@@ -177,9 +175,9 @@ StereoRig load_mvsec_camchain(const fs::path& path) {
     y.fail("cam1.projection_matrix", fmt::format("baseline -P1[0,3]/P1[0,0] = {} m must be positive", rig.baseline_m));
   }
   if (rig.rectification_error() > 1e-3) {
-    y.fail("cam1.rectification_matrix",
-           fmt::format("inconsistent with T_cn_cnm1: |R_rect1 R_10 R_rect0ᵀ - I|max = {:.3g}",
-                       rig.rectification_error()));
+    y.fail(
+        "cam1.rectification_matrix",
+        fmt::format("inconsistent with T_cn_cnm1: |R_rect1 R_10 R_rect0ᵀ - I|max = {:.3g}", rig.rectification_error()));
   }
   return rig;
 }
@@ -205,8 +203,9 @@ DsecCalibration load_dsec_cam_to_cam(const fs::path& path) {
     y.fail("extrinsics", fmt::format("rectified baseline -(R_rect3 t_30).x = {} m must be positive", rig.baseline_m));
   }
   if (rig.rectification_error() > 1e-3) {
-    y.fail("extrinsics.R_rect3", fmt::format("inconsistent with T_32 T_21 T_10: |R_rect3 R_30 R_rect0ᵀ - I|max = {:.3g}",
-                                             rig.rectification_error()));
+    y.fail("extrinsics.R_rect3",
+           fmt::format("inconsistent with T_32 T_21 T_10: |R_rect3 R_30 R_rect0ᵀ - I|max = {:.3g}",
+                       rig.rectification_error()));
   }
   return c;
 }
@@ -287,7 +286,8 @@ ForwardMap load_dsec_rectify_map(const fs::path& path, SensorSize size) {
     m.y[i] = flat[2 * i + 1];
     if (!std::isfinite(m.x[i]) || !std::isfinite(m.y[i])) {
       throw IoError(fmt::format("{}: dataset /rectify_map has a non-finite entry at pixel ({}, {})", path.string(),
-                                i % static_cast<std::size_t>(size.width_px), i / static_cast<std::size_t>(size.width_px)));
+                                i % static_cast<std::size_t>(size.width_px),
+                                i / static_cast<std::size_t>(size.width_px)));
     }
   }
   return m;

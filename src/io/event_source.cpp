@@ -1,9 +1,9 @@
 #include "esvo/io/event_source.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <limits>
-
-#include <fmt/format.h>
 
 #include "esvo/common/check.hpp"
 #include "esvo/common/error.hpp"
@@ -59,8 +59,8 @@ class MemorySource final : public StereoEventSource {
 
  private:
   static void slice(const EventChunk& all, const TimeWindow& w, std::size_t* pos, EventChunk* out) {
-    const auto begin = std::lower_bound(all.t_us.begin() + static_cast<std::ptrdiff_t>(*pos), all.t_us.end(),
-                                        w.begin_us);
+    const auto begin =
+        std::lower_bound(all.t_us.begin() + static_cast<std::ptrdiff_t>(*pos), all.t_us.end(), w.begin_us);
     const auto end = std::lower_bound(begin, all.t_us.end(), w.end_us);
     const auto b = static_cast<std::size_t>(begin - all.t_us.begin());
     const auto e = static_cast<std::size_t>(end - all.t_us.begin());

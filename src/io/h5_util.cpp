@@ -1,11 +1,10 @@
 #include "h5_util.hpp"
 
 #include <H5PLpublic.h>
+#include <fmt/format.h>
 
 #include <fstream>
 #include <numeric>
-
-#include <fmt/format.h>
 
 #include "esvo/common/error.hpp"
 
@@ -59,11 +58,21 @@ Hid open_dataset(hid_t file, const fs::path& path, const std::string& name, hid_
 std::string DatasetShape::describe() const {
   std::string t;
   switch (type_class) {
-    case H5T_FLOAT: t = fmt::format("float{}", 8 * type_size); break;
-    case H5T_INTEGER: t = fmt::format("{}int{}", is_signed ? "" : "u", 8 * type_size); break;
-    case H5T_STRING: t = "string"; break;
-    case H5T_COMPOUND: t = "compound"; break;
-    default: t = "non-numeric"; break;
+    case H5T_FLOAT:
+      t = fmt::format("float{}", 8 * type_size);
+      break;
+    case H5T_INTEGER:
+      t = fmt::format("{}int{}", is_signed ? "" : "u", 8 * type_size);
+      break;
+    case H5T_STRING:
+      t = "string";
+      break;
+    case H5T_COMPOUND:
+      t = "compound";
+      break;
+    default:
+      t = "non-numeric";
+      break;
   }
   std::string d = "(";
   for (std::size_t i = 0; i < dims.size(); ++i) d += (i ? ", " : "") + std::to_string(dims[i]);
@@ -94,9 +103,8 @@ void require_filters(hid_t dataset, const fs::path& path, const std::string& nam
     std::size_t n_cd = 0;
     char filter_name[128] = {};
     unsigned config = 0;
-    const H5Z_filter_t id =
-        H5Pget_filter2(dcpl.get(), static_cast<unsigned>(i), &flags, &n_cd, nullptr, sizeof filter_name, filter_name,
-                       &config);
+    const H5Z_filter_t id = H5Pget_filter2(dcpl.get(), static_cast<unsigned>(i), &flags, &n_cd, nullptr,
+                                           sizeof filter_name, filter_name, &config);
     if (id < 0) continue;
     if (H5Zfilter_avail(id) > 0) continue;
     if (id == 32001) {
@@ -106,9 +114,10 @@ void require_filters(hid_t dataset, const fs::path& path, const std::string& nam
           "with libH5Zblosc.so)",
           path.string(), name));
     }
-    throw IoError(fmt::format("{}: dataset {} needs HDF5 filter {} ({}), which is not available (missing plugin; "
-                              "check HDF5_PLUGIN_PATH)",
-                              path.string(), name, static_cast<int>(id), filter_name[0] ? filter_name : "unknown"));
+    throw IoError(
+        fmt::format("{}: dataset {} needs HDF5 filter {} ({}), which is not available (missing plugin; "
+                    "check HDF5_PLUGIN_PATH)",
+                    path.string(), name, static_cast<int>(id), filter_name[0] ? filter_name : "unknown"));
   }
 }
 
@@ -126,9 +135,10 @@ void read_hyperslab(hid_t dataset, hid_t mem_type, std::initializer_list<hsize_t
   Hid mspace(H5Screate_simple(static_cast<int>(count.size()), count.begin(), nullptr));
   if (H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, offset.begin(), nullptr, count.begin(), nullptr) < 0 ||
       H5Dread(dataset, mem_type, mspace.get(), fspace.get(), H5P_DEFAULT, out) < 0) {
-    throw IoError(fmt::format("{}: reading dataset {} at row {} failed (truncated or corrupt file, or a missing "
-                              "filter plugin)",
-                              path.string(), name, offset.size() == 0 ? 0 : *offset.begin()));
+    throw IoError(
+        fmt::format("{}: reading dataset {} at row {} failed (truncated or corrupt file, or a missing "
+                    "filter plugin)",
+                    path.string(), name, offset.size() == 0 ? 0 : *offset.begin()));
   }
 }
 
@@ -141,8 +151,8 @@ std::vector<T> read_all(hid_t file, const fs::path& path, const std::string& nam
   require_filters(d.get(), path, name);
   const DatasetShape s = shape_of(d.get());
   if (s.type_class != H5T_FLOAT && s.type_class != H5T_INTEGER) {
-    throw IoError(fmt::format("{}: dataset {} has type {}, expected a numeric type", path.string(), name,
-                              s.describe()));
+    throw IoError(
+        fmt::format("{}: dataset {} has type {}, expected a numeric type", path.string(), name, s.describe()));
   }
   const hsize_t n = std::accumulate(s.dims.begin(), s.dims.end(), hsize_t{1}, std::multiplies<>());
   std::vector<T> out(static_cast<std::size_t>(n));
@@ -161,8 +171,7 @@ std::vector<double> read_all_f64(hid_t file, const fs::path& path, const std::st
 std::vector<float> read_all_f32(hid_t file, const fs::path& path, const std::string& name, DatasetShape* shape) {
   return read_all<float>(file, path, name, H5T_NATIVE_FLOAT, shape);
 }
-std::vector<std::int64_t> read_all_i64(hid_t file, const fs::path& path, const std::string& name,
-                                       DatasetShape* shape) {
+std::vector<std::int64_t> read_all_i64(hid_t file, const fs::path& path, const std::string& name, DatasetShape* shape) {
   return read_all<std::int64_t>(file, path, name, H5T_NATIVE_INT64, shape);
 }
 

@@ -1,10 +1,10 @@
 #include "esvo/io/hdf5_events.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
-
-#include <fmt/format.h>
 
 #include "esvo/common/check.hpp"
 #include "esvo/common/error.hpp"
@@ -114,9 +114,10 @@ class CameraStream {
       const std::int64_t t = block_.t[i];
       if (t < last) [[unlikely]] {
         if (policy_ == UnsortedPolicy::Error) {
-          throw DataError(fmt::format("{} row {}: t = {} µs is before the previous event's {} µs (timestamps "
-                                      "decrease; input.unsorted_policy = drop drops and counts such events)",
-                                      file_->where(), row0 + i, t, last));
+          throw DataError(
+              fmt::format("{} row {}: t = {} µs is before the previous event's {} µs (timestamps "
+                          "decrease; input.unsorted_policy = drop drops and counts such events)",
+                          file_->where(), row0 + i, t, last));
         }
         ++dropped_;
         continue;
@@ -154,7 +155,10 @@ class MvsecCameraFile final : public CameraFile {
  public:
   MvsecCameraFile(std::shared_ptr<h5::Hid> file, fs::path path, std::string name, SensorSize sensor,
                   std::size_t block_rows)
-      : file_(std::move(file)), path_(std::move(path)), name_(std::move(name)), sensor_(sensor),
+      : file_(std::move(file)),
+        path_(std::move(path)),
+        name_(std::move(name)),
+        sensor_(sensor),
         block_rows_(std::max<std::size_t>(1, block_rows)) {
     where_ = fmt::format("{}: dataset {}", path_.string(), name_);
     dset_ = h5::open_dataset(file_->get(), path_, name_);
@@ -183,8 +187,8 @@ class MvsecCameraFile final : public CameraFile {
 
   void load(std::uint64_t row0, std::size_t n, Block* out) override {
     h5::read_hyperslab(dset_.get(), H5T_NATIVE_DOUBLE, {row0, 0}, {n, 4}, raw_.data(), path_, name_);
-    const std::size_t bad = detail::convert_mvsec_rows(raw_.data(), n, sensor_, out->t.data(), out->x.data(),
-                                                       out->y.data(), out->p.data());
+    const std::size_t bad =
+        detail::convert_mvsec_rows(raw_.data(), n, sensor_, out->t.data(), out->x.data(), out->y.data(), out->p.data());
     if (bad < n) [[unlikely]] {
       const double* r = raw_.data() + 4 * bad;
       const double x = r[0], y = r[1], t = r[2], p = r[3];
@@ -200,8 +204,8 @@ class MvsecCameraFile final : public CameraFile {
  private:
   [[noreturn]] void fail(std::uint64_t row, double x, double y, double t, double p) const {
     if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(t) || std::isnan(p)) {
-      throw DataError(fmt::format("{} row {}: non-finite value in [x, y, t, p] = [{}, {}, {}, {}]", where_, row, x, y,
-                                  t, p));
+      throw DataError(
+          fmt::format("{} row {}: non-finite value in [x, y, t, p] = [{}, {}, {}, {}]", where_, row, x, y, t, p));
     }
     if (!(std::abs(t) < kMaxAbsSeconds)) {
       throw DataError(fmt::format("{} row {}: t = {} s is out of range", where_, row, t));
@@ -236,8 +240,8 @@ class DsecCameraFile final : public CameraFile {
       h5::Hid d = h5::open_dataset(file_.get(), path_, kNames[i]);
       const h5::DatasetShape s = h5::shape_of(d.get());
       if (s.type_class != H5T_INTEGER || s.dims.size() != 1) {
-        throw IoError(fmt::format("{}: dataset {} is {}, expected a 1-D integer array", path_.string(), kNames[i],
-                                  s.describe()));
+        throw IoError(
+            fmt::format("{}: dataset {} is {}, expected a 1-D integer array", path_.string(), kNames[i], s.describe()));
       }
       if (i == 0) {
         rows_ = s.dims[0];
@@ -270,8 +274,8 @@ class DsecCameraFile final : public CameraFile {
       h5::DatasetShape s;
       const auto v = h5::read_all_i64(file_.get(), path_, "/t_offset", &s);
       if (v.size() != 1 || s.type_class != H5T_INTEGER) {
-        throw IoError(fmt::format("{}: dataset /t_offset is {}, expected an integer scalar", path_.string(),
-                                  s.describe()));
+        throw IoError(
+            fmt::format("{}: dataset /t_offset is {}, expected an integer scalar", path_.string(), s.describe()));
       }
       t_offset_us_ = v[0];
     }
@@ -279,8 +283,8 @@ class DsecCameraFile final : public CameraFile {
       h5::DatasetShape s;
       ms_to_idx_ = h5::read_all_i64(file_.get(), path_, "/ms_to_idx", &s);
       if (s.type_class != H5T_INTEGER || s.dims.size() != 1) {
-        throw IoError(fmt::format("{}: dataset /ms_to_idx is {}, expected a 1-D integer array", path_.string(),
-                                  s.describe()));
+        throw IoError(
+            fmt::format("{}: dataset /ms_to_idx is {}, expected a 1-D integer array", path_.string(), s.describe()));
       }
       for (std::size_t i = 0; i < ms_to_idx_.size(); ++i) {
         if (ms_to_idx_[i] < 0 || static_cast<std::uint64_t>(ms_to_idx_[i]) > rows_ ||

@@ -28,7 +28,8 @@ std::size_t convert_mvsec_rows_scalar(const double* r, std::size_t begin, std::s
     }
     const auto xi = static_cast<std::uint16_t>(x);
     const auto yi = static_cast<std::uint16_t>(y);
-    if (xi != x || yi != y) [[unlikely]] return k;
+    if (xi != x || yi != y) [[unlikely]]
+      return k;
     t_out[k] = round_half_away(t * 1e6);
     x_out[k] = xi;
     y_out[k] = yi;

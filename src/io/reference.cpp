@@ -1,9 +1,9 @@
 #include "esvo/io/reference.hpp"
 
+#include <fmt/format.h>
+
 #include <charconv>
 #include <cmath>
-
-#include <fmt/format.h>
 
 #include "esvo/common/error.hpp"
 #include "esvo/common/logging.hpp"
@@ -46,8 +46,8 @@ Trajectory load_mvsec_gt(const fs::path& path) {
   const std::vector<double> pose = h5::read_all_f64(f.get(), path, "/davis/left/pose", &ps);
   const std::vector<double> t_s = h5::read_all_f64(f.get(), path, "/davis/left/pose_ts", &ts);
   if (ps.type_class != H5T_FLOAT || ps.dims.size() != 3 || ps.dims[1] != 4 || ps.dims[2] != 4) {
-    throw IoError(fmt::format("{}: dataset /davis/left/pose is {}, expected float64 (N, 4, 4)", path.string(),
-                              ps.describe()));
+    throw IoError(
+        fmt::format("{}: dataset /davis/left/pose is {}, expected float64 (N, 4, 4)", path.string(), ps.describe()));
   }
   if (ts.type_class != H5T_FLOAT || ts.dims.size() != 1 || ts.dims[0] != ps.dims[0]) {
     throw IoError(fmt::format("{}: dataset /davis/left/pose_ts is {}, expected float64 ({},) like the poses",
@@ -102,8 +102,8 @@ SE3 load_ref_extrinsic(const std::string& spec, const fs::path& calibration_path
       throw IoError(fmt::format("ref_extrinsic '{}': unknown calibration key (supported: calib:T_10)", spec));
     }
     if (calibration_path.empty()) {
-      throw IoError(fmt::format("ref_extrinsic '{}' needs a DSEC cam_to_cam.yaml calibration, but none was found",
-                                spec));
+      throw IoError(
+          fmt::format("ref_extrinsic '{}' needs a DSEC cam_to_cam.yaml calibration, but none was found", spec));
     }
     return load_dsec_cam_to_cam(calibration_path).T_10;
   }
@@ -137,7 +137,8 @@ SE3 load_ref_extrinsic(const std::string& spec, const fs::path& calibration_path
     }
   }
   if (v.size() != 16) {
-    throw IoError(fmt::format("{}: found {} numbers, expected 16 (a row-major 4x4 T_ref_cam)", path.string(), v.size()));
+    throw IoError(
+        fmt::format("{}: found {} numbers, expected 16 (a row-major 4x4 T_ref_cam)", path.string(), v.size()));
   }
   Mat4 T;
   for (int r = 0; r < 4; ++r) {
@@ -145,7 +146,8 @@ SE3 load_ref_extrinsic(const std::string& spec, const fs::path& calibration_path
   }
   SE3 out;
   std::string why;
-  if (!to_se3(T, &out, &why)) throw DataError(fmt::format("{}: T_ref_cam is not a rigid transform: {}", path.string(), why));
+  if (!to_se3(T, &out, &why))
+    throw DataError(fmt::format("{}: T_ref_cam is not a rigid transform: {}", path.string(), why));
   return out;
 }
 

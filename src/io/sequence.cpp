@@ -1,10 +1,10 @@
 #include "esvo/io/sequence.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
-
-#include <fmt/format.h>
 
 #include "esvo/common/error.hpp"
 #include "esvo/common/time.hpp"
@@ -60,16 +60,18 @@ fs::path one(const fs::path& dir, const std::string& prefix, const std::string& 
 DatasetKind detect(const fs::path& dir) {
   if (is_file(dir / "events/left/events.h5")) return DatasetKind::Dsec;
   if (!glob(dir, "", "_data.hdf5").empty()) return DatasetKind::Mvsec;
-  throw IoError(fmt::format("{}: cannot detect the dataset layout: neither a DSEC events/left/events.h5 nor an MVSEC "
-                            "*_data.hdf5 is there",
-                            dir.string()));
+  throw IoError(
+      fmt::format("{}: cannot detect the dataset layout: neither a DSEC events/left/events.h5 nor an MVSEC "
+                  "*_data.hdf5 is there",
+                  dir.string()));
 }
 
 }  // namespace
 
 SequenceFiles discover_sequence(const InputConfig& cfg) {
   if (cfg.dataset == DatasetKind::Text) {
-    throw ConfigError("input", {{"/input/dataset", "text input is opened by the text-events reader, not open_sequence"}});
+    throw ConfigError("input",
+                      {{"/input/dataset", "text input is opened by the text-events reader, not open_sequence"}});
   }
   if (cfg.path.empty()) throw ConfigError("input", {{"/input/path", "no input given (--input or /input/path)"}});
   SequenceFiles f;
@@ -80,8 +82,8 @@ SequenceFiles discover_sequence(const InputConfig& cfg) {
   if (fs::is_regular_file(path, ec)) {
     // A single MVSEC data file.
     if (cfg.dataset == DatasetKind::Dsec) {
-      throw IoError(fmt::format("{}: DSEC input must be the sequence directory (with events/ and calibration/)",
-                                path.string()));
+      throw IoError(
+          fmt::format("{}: DSEC input must be the sequence directory (with events/ and calibration/)", path.string()));
     }
     data_file = path;
     f.dir = path.parent_path().empty() ? fs::path(".") : path.parent_path();
@@ -100,8 +102,8 @@ SequenceFiles discover_sequence(const InputConfig& cfg) {
     // Maps: prefer the ones named after the sequence, else after the scene (indoor_flying_left_x_map.txt).
     const auto maps = glob(f.dir, "", "_left_x_map.txt");
     if (maps.size() > 1) {
-      throw IoError(fmt::format("{}: ambiguous: several files match *_left_x_map.txt ({})", f.dir.string(),
-                                join_names(maps)));
+      throw IoError(
+          fmt::format("{}: ambiguous: several files match *_left_x_map.txt ({})", f.dir.string(), join_names(maps)));
     }
     if (maps.size() == 1) {
       const std::string n = maps[0].filename().string();
@@ -128,7 +130,8 @@ SequenceFiles discover_sequence(const InputConfig& cfg) {
     f.events_left = f.dir / "events/left/events.h5";
     f.events_right = f.dir / "events/right/events.h5";
     for (const auto& e : {f.events_left, f.events_right}) {
-      if (!is_file(e)) throw IoError(fmt::format("{}: missing {} (DSEC layout)", f.dir.string(), fs::relative(e, f.dir).string()));
+      if (!is_file(e))
+        throw IoError(fmt::format("{}: missing {} (DSEC layout)", f.dir.string(), fs::relative(e, f.dir).string()));
     }
     f.calibration = cfg.calibration.empty() ? f.dir / "calibration/cam_to_cam.yaml" : fs::path(cfg.calibration);
     if (!is_file(f.calibration)) throw IoError(fmt::format("{}: calibration file not found", f.calibration.string()));
@@ -157,20 +160,25 @@ TimeWindow selection_window(const WindowConfig& w, const TimeWindow& events_span
                             std::optional<std::int64_t> first_pose_us, const std::string& source_name) {
   std::int64_t origin = 0;
   switch (w.origin) {
-    case WindowOrigin::Absolute: origin = 0; break;
-    case WindowOrigin::FirstEvent: origin = events_span.begin_us; break;
+    case WindowOrigin::Absolute:
+      origin = 0;
+      break;
+    case WindowOrigin::FirstEvent:
+      origin = events_span.begin_us;
+      break;
     case WindowOrigin::FirstPose:
       if (!first_pose_us) {
-        throw DataError(fmt::format("{}: window origin first_pose needs a reference trajectory, but none was given "
-                                    "or found",
-                                    source_name));
+        throw DataError(
+            fmt::format("{}: window origin first_pose needs a reference trajectory, but none was given "
+                        "or found",
+                        source_name));
       }
       origin = *first_pose_us;
       break;
   }
   const std::int64_t begin = origin + seconds_to_us(w.begin_s);
-  const std::int64_t end = w.duration_s > 0.0 ? begin + seconds_to_us(w.duration_s)
-                                              : std::max(begin, events_span.end_us);
+  const std::int64_t end =
+      w.duration_s > 0.0 ? begin + seconds_to_us(w.duration_s) : std::max(begin, events_span.end_us);
   return {begin, end};
 }
 

@@ -101,7 +101,8 @@ TextEvents read_text_events(const std::filesystem::path& path, std::optional<Sen
     std::string_view tok[5];
     const int n = tokenize(line, tok);
     if (n == 0 || tok[0].front() == '#') continue;
-    if (n != 4) fail(path, line_no, "expected 4 fields, found " + std::to_string(n > 5 ? 5 : n) + (n > 4 ? " or more" : ""));
+    if (n != 4)
+      fail(path, line_no, "expected 4 fields, found " + std::to_string(n > 5 ? 5 : n) + (n > 4 ? " or more" : ""));
     const auto t = parse_seconds_to_ns(tok[0]);
     if (!t) fail(path, line_no, "timestamp '" + std::string(tok[0]) + "' is not a decimal number of seconds");
     long long xv = 0, yv = 0, pv = 0;
@@ -112,8 +113,9 @@ TextEvents read_text_events(const std::filesystem::path& path, std::optional<Sen
       fail(path, line_no, "pixel (" + std::to_string(xv) + ", " + std::to_string(yv) + ") out of range");
     }
     if (sensor && (xv >= sensor->width_px || yv >= sensor->height_px)) {
-      fail(path, line_no, "pixel (" + std::to_string(xv) + ", " + std::to_string(yv) + ") lies outside the " +
-                              std::to_string(sensor->width_px) + "x" + std::to_string(sensor->height_px) + " sensor");
+      fail(path, line_no,
+           "pixel (" + std::to_string(xv) + ", " + std::to_string(yv) + ") lies outside the " +
+               std::to_string(sensor->width_px) + "x" + std::to_string(sensor->height_px) + " sensor");
     }
     if (!parse_int(tok[3], &pv) || (pv != 0 && pv != 1)) {
       fail(path, line_no, "polarity '" + std::string(tok[3]) + "' is not 0 or 1");
@@ -134,7 +136,7 @@ TextEvents read_text_events(const std::filesystem::path& path, std::optional<Sen
 }
 
 std::unique_ptr<StereoEventSource> make_text_event_source(const std::filesystem::path& path,
-                                                         std::optional<SensorSize> sensor) {
+                                                          std::optional<SensorSize> sensor) {
   const TextEvents ev = read_text_events(path, sensor);
   SequenceInfo info;
   info.sensor = sensor ? *sensor : ev.extent;

@@ -1,10 +1,10 @@
 #include "esvo/io/trajectory_io.hpp"
 
+#include <fmt/format.h>
+
 #include <charconv>
 #include <cmath>
 #include <string_view>
-
-#include <fmt/format.h>
 
 #include "esvo/common/check.hpp"
 #include "esvo/common/error.hpp"
@@ -49,8 +49,8 @@ Trajectory parse_tum(const std::string& text, const std::string& source_name) {
       continue;
     }
     if (fields.size() != 8) {
-      throw DataError(fmt::format("{}:{}: expected 8 columns 't tx ty tz qx qy qz qw', found {}", source_name,
-                                  line_no, fields.size()));
+      throw DataError(fmt::format("{}:{}: expected 8 columns 't tx ty tz qx qy qz qw', found {}", source_name, line_no,
+                                  fields.size()));
     }
     const auto t_ns = parse_seconds_to_ns(fields[0]);
     if (!t_ns) throw DataError(fmt::format("{}:{}: timestamp '{}' is not a number", source_name, line_no, fields[0]));
@@ -84,8 +84,8 @@ std::string format_tum_line(std::int64_t t_us, const SE3& T) {
                      z(p.y()), z(p.z()), z(q.x()), z(q.y()), z(q.z()), z(q.w()));
 }
 
-void write_tum(const std::filesystem::path& path, const std::vector<std::int64_t>& t_us,
-               const std::vector<SE3>& poses, const std::vector<std::string>& header_lines) {
+void write_tum(const std::filesystem::path& path, const std::vector<std::int64_t>& t_us, const std::vector<SE3>& poses,
+               const std::vector<std::string>& header_lines) {
   ESVO_CHECK(t_us.size() == poses.size()) << "timestamps and poses differ in length";
   std::string out;
   out.reserve(96 * (poses.size() + header_lines.size() + 1));

@@ -40,8 +40,8 @@ VisualOdometry::VisualOdometry(const StereoRig& rig, RectificationLut left_lut, 
       config_(pipeline_config),
       seed_(seed),
       clock_(clock),
-      frontend_(std::make_unique<frontend::StereoFrontend>(rig, std::move(left_lut), std::move(right_lut),
-                                                           frontend_config)) {
+      frontend_(
+          std::make_unique<frontend::StereoFrontend>(rig, std::move(left_lut), std::move(right_lut), frontend_config)) {
   ESVO_CHECK(config_.trigger.events_per_estimate >= 1) << "events_per_estimate must be >= 1";
   ESVO_CHECK(config_.trigger.max_interval_us > 0) << "max_interval_us must be > 0";
 }
@@ -178,8 +178,8 @@ VisualOdometry::StepOutcome VisualOdometry::hold(EstimateRecord* rec) {
 VisualOdometry::StepOutcome VisualOdometry::estimate(const frontend::FrameResult& frame, const SE3& prior,
                                                      const SE3& step_prior, std::int64_t dt_us, EstimateRecord* rec) {
   Rng rng = Rng::derive(seed_, "ransac", estimate_index_);
-  const estimation::MotionEstimate me = estimation::estimate_motion(
-      frame.quads, RectifiedStereoCamera::from_rig(rig_), estimation_config_, rng, prior);
+  const estimation::MotionEstimate me =
+      estimation::estimate_motion(frame.quads, RectifiedStereoCamera::from_rig(rig_), estimation_config_, rng, prior);
   rec->ransac_hypotheses = me.ransac.hypotheses;
   rec->inliers = static_cast<std::uint32_t>(me.inlier_indices.size());
   rec->samples = me.ransac.chosen_samples;
@@ -203,9 +203,9 @@ VisualOdometry::StepOutcome VisualOdometry::accept(const frontend::FrameResult& 
   rec->kind = EstimateKind::Ok;
   rec->status = "ok";
   // The reference stays while the image moved too little since it (and it is young, well matched).
-  step.promote = !(kf.min_flow_px > 0.0 && frames_since_ref_ + 1 < kf.max_frames &&
-                   me.inlier_indices.size() >= static_cast<std::size_t>(kf.min_inliers) &&
-                   step.median_flow < kf.min_flow_px);
+  step.promote =
+      !(kf.min_flow_px > 0.0 && frames_since_ref_ + 1 < kf.max_frames &&
+        me.inlier_indices.size() >= static_cast<std::size_t>(kf.min_inliers) && step.median_flow < kf.min_flow_px);
   step.T_cur_ref_kept = T_cur_ref;
   return step;
 }

@@ -10,13 +10,13 @@ namespace {
 constexpr int kTile = 16;
 
 struct QuadCam {
-  Vec3 n;       // normal (camera frame)
-  double h;     // n · origin (< 0: camera on the visible side)
-  Vec3 u, v;    // edge directions
+  Vec3 n;         // normal (camera frame)
+  double h;       // n · origin (< 0: camera on the visible side)
+  Vec3 u, v;      // edge directions
   double ou, ov;  // origin · u, origin · v
   double size_u, size_v;
-  double dmin;    // lower bound of the distance to any point of the quad
-  Vec3 edge[4];   // inward edge-plane normals (unit) of the quad's cone of view
+  double dmin;   // lower bound of the distance to any point of the quad
+  Vec3 edge[4];  // inward edge-plane normals (unit) of the quad's cone of view
 };
 
 }  // namespace
@@ -57,18 +57,22 @@ EventCamera::EventCamera(const CameraModel& camera, const EventModelOptions& opt
   const auto wc = static_cast<std::size_t>(width_ + 1);
   std::vector<Vec3> corner(wc * static_cast<std::size_t>(height_ + 1));
   for (int y = 0; y <= height_; ++y) {
-    for (int x = 0; x <= width_; ++x) corner[static_cast<std::size_t>(y) * wc + static_cast<std::size_t>(x)] = ray_at(x - 0.5, y - 0.5);
+    for (int x = 0; x <= width_; ++x)
+      corner[static_cast<std::size_t>(y) * wc + static_cast<std::size_t>(x)] = ray_at(x - 0.5, y - 0.5);
   }
   for (int y = 0; y < height_; ++y) {
     for (int x = 0; x < width_; ++x) {
-      const std::size_t i = static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x);
+      const std::size_t i =
+          static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x);
       const Vec3 d = ray_at(x, y);
       ray_x_[i] = d.x();
       ray_y_[i] = d.y();
       ray_z_[i] = d.z();
       const std::size_t c00 = static_cast<std::size_t>(y) * wc + static_cast<std::size_t>(x);
-      const double sx = 0.5 * ((corner[c00 + 1] - corner[c00]).norm() + (corner[c00 + wc + 1] - corner[c00 + wc]).norm());
-      const double sy = 0.5 * ((corner[c00 + wc] - corner[c00]).norm() + (corner[c00 + wc + 1] - corner[c00 + 1]).norm());
+      const double sx =
+          0.5 * ((corner[c00 + 1] - corner[c00]).norm() + (corner[c00 + wc + 1] - corner[c00 + wc]).norm());
+      const double sy =
+          0.5 * ((corner[c00 + wc] - corner[c00]).norm() + (corner[c00 + wc + 1] - corner[c00 + 1]).norm());
       alpha_[i] = static_cast<float>(std::sqrt(sx * sy));
     }
   }
@@ -83,7 +87,8 @@ EventCamera::EventCamera(const CameraModel& camera, const EventModelOptions& opt
       const int x1 = std::min(width_, (tx + 1) * kTile), y1 = std::min(height_, (ty + 1) * kTile);
       for (int y = ty * kTile; y < y1; ++y) {
         for (int x = tx * kTile; x < x1; ++x) {
-          const std::size_t i = static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x);
+          const std::size_t i =
+              static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x);
           acc += Vec3(ray_x_[i], ray_y_[i], ray_z_[i]);
         }
       }
@@ -91,7 +96,8 @@ EventCamera::EventCamera(const CameraModel& camera, const EventModelOptions& opt
       double min_cos = 1.0;
       for (int y = ty * kTile; y < y1; ++y) {
         for (int x = tx * kTile; x < x1; ++x) {
-          const std::size_t i = static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x);
+          const std::size_t i =
+              static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x);
           min_cos = std::min(min_cos, axis.dot(Vec3(ray_x_[i], ray_y_[i], ray_z_[i])));
         }
       }
@@ -114,8 +120,10 @@ EventCamera::EventCamera(const CameraModel& camera, const EventModelOptions& opt
   c_pos_.resize(n);
   c_neg_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    c_pos_[i] = static_cast<float>(std::max(options.min_threshold, options.threshold_pos + options.threshold_sigma * rng.normal()));
-    c_neg_[i] = static_cast<float>(std::max(options.min_threshold, options.threshold_neg + options.threshold_sigma * rng.normal()));
+    c_pos_[i] = static_cast<float>(
+        std::max(options.min_threshold, options.threshold_pos + options.threshold_sigma * rng.normal()));
+    c_neg_[i] = static_cast<float>(
+        std::max(options.min_threshold, options.threshold_neg + options.threshold_sigma * rng.normal()));
   }
   Rng hot = Rng::derive(seed, "sim/events/hot_pixels", static_cast<std::uint64_t>(camera_index));
   for (int k = 0; k < options.num_hot_pixels; ++k) {
@@ -226,7 +234,8 @@ void EventCamera::render(const Scene& scene, const SE3& T_world_cam, const Vec6&
       const int x1 = std::min(width_, (tx + 1) * kTile), y1 = std::min(height_, (ty + 1) * kTile);
       for (int y = ty * kTile; y < y1; ++y) {
         for (int x = tx * kTile; x < x1; ++x) {
-          const std::size_t i = static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x);
+          const std::size_t i =
+              static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x);
           const double dx = ray_x_[i], dy = ray_y_[i], dz = ray_z_[i];
           if (has_hood && dz > 0.0 && dy > (tan_hood + 0.15 * (dx / dz) * (dx / dz)) * dz) {
             L_new_[i] = hood_log;  // the vehicle's hood moves with the camera: constant, no motion
@@ -305,7 +314,8 @@ void EventCamera::emit_crossings(int tile, std::int64_t t0, std::int64_t t1) {
   const std::int64_t refractory = options_.refractory_us;
   for (int y = ty * kTile; y < y1; ++y) {
     for (int x = tx * kTile; x < x1; ++x) {
-      const std::size_t i = static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x);
+      const std::size_t i =
+          static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x);
       const float L0 = L_prev_[i];
       const float L1 = L_new_[i];
       L_prev_[i] = L1;
@@ -386,10 +396,9 @@ void EventCamera::step(const Scene& scene, const SE3& T_world_cam, const Vec6& t
   for (std::int64_t tl : tile_t_last_) watermark = std::min(watermark, tl);
   std::size_t release = merged_.size();
   if (!last) {
-    release = static_cast<std::size_t>(
-        std::lower_bound(merged_.begin(), merged_.end(), watermark,
-                         [](const RawEvent& e, std::int64_t w) { return e.t_us < w; }) -
-        merged_.begin());
+    release = static_cast<std::size_t>(std::lower_bound(merged_.begin(), merged_.end(), watermark,
+                                                        [](const RawEvent& e, std::int64_t w) { return e.t_us < w; }) -
+                                       merged_.begin());
   }
   const auto w = static_cast<std::uint32_t>(width_);
   for (std::size_t k = 0; k < release; ++k) {

@@ -4,8 +4,8 @@
 
 #include "esvo/common/error.hpp"
 #include "esvo/common/version.hpp"
-#include "esvo/io/json_visitors.hpp"
 #include "esvo/io/atomic_file.hpp"
+#include "esvo/io/json_visitors.hpp"
 #include "esvo/io/trajectory_io.hpp"
 
 namespace esvo::sim {

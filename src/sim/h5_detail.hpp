@@ -1,14 +1,13 @@
 #pragma once
 // Small RAII layer over the HDF5 C API for the simulator's writers (private to src/sim).
 
+#include <fmt/format.h>
 #include <hdf5.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <string>
 #include <vector>
-
-#include <fmt/format.h>
 
 #include "esvo/common/error.hpp"
 
@@ -59,7 +58,8 @@ inline std::filesystem::path temp_path(const std::filesystem::path& target) {
 inline void commit(const std::filesystem::path& temp, const std::filesystem::path& target) {
   std::error_code ec;
   std::filesystem::rename(temp, target, ec);
-  if (ec) throw IoError(fmt::format("{}: cannot rename the temporary file into place ({})", target.string(), ec.message()));
+  if (ec)
+    throw IoError(fmt::format("{}: cannot rename the temporary file into place ({})", target.string(), ec.message()));
 }
 
 inline Handle create_file(const std::filesystem::path& path) {
@@ -82,8 +82,8 @@ inline Handle dataset_plist() {
 }
 
 // Contiguous dataset written in one go.
-inline void write_dataset(hid_t parent, const char* name, hid_t file_type, hid_t mem_type, const std::vector<hsize_t>& dims,
-                          const void* data, const std::string& file) {
+inline void write_dataset(hid_t parent, const char* name, hid_t file_type, hid_t mem_type,
+                          const std::vector<hsize_t>& dims, const void* data, const std::string& file) {
   Handle space = check(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose, "H5Screate");
   Handle dcpl = dataset_plist();
   Handle ds = check(H5Dcreate2(parent, name, file_type, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT), H5Dclose,
@@ -91,7 +91,8 @@ inline void write_dataset(hid_t parent, const char* name, hid_t file_type, hid_t
   hsize_t total = 1;
   for (hsize_t d : dims) total *= d;
   if (total > 0) {
-    check(H5Dwrite(ds.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), fmt::format("{}: cannot write {}", file, name));
+    check(H5Dwrite(ds.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data),
+          fmt::format("{}: cannot write {}", file, name));
   }
 }
 

@@ -9,7 +9,7 @@ namespace esvo::sim {
 
 const std::vector<std::string>& preset_names() {
   static const std::vector<std::string> kNames = {"mvsec_indoor_flying", "dsec_driving", "tiny_mvsec",
-                                                  "tiny_dsec", "unit_edge", "unit_square"};
+                                                  "tiny_dsec",           "unit_edge",    "unit_square"};
   return kNames;
 }
 

@@ -151,8 +151,8 @@ double Scene::intensity(const Quad& q, double a, double b, double w) noexcept {
       const double inv_area = 1.0 / (4.0 * w * w);
       for (int level = 0; level < t.levels; ++level) {
         if (w > 0.5 * cell) break;  // finer levels average to ~0 over the footprint
-        value += level_sum(t.seed + static_cast<std::uint64_t>(level) * 0x632be59bd9b4e019ULL, cell, t.fill,
-                           t.contrast, ta, tb, w, inv_area);
+        value += level_sum(t.seed + static_cast<std::uint64_t>(level) * 0x632be59bd9b4e019ULL, cell, t.fill, t.contrast,
+                           ta, tb, w, inv_area);
         cell *= (1.0 / 3.0);
       }
       break;
@@ -182,8 +182,7 @@ double Scene::cast(const Vec3& o, const Vec3& d, double footprint_rad, double* i
     bcos = -denom;
   }
   if (intensity_out != nullptr) {
-    *intensity_out = hit == nullptr ? sky_
-                                    : intensity(*hit, ba, bb, 0.5 * footprint_rad * best / std::max(bcos, 0.2));
+    *intensity_out = hit == nullptr ? sky_ : intensity(*hit, ba, bb, 0.5 * footprint_rad * best / std::max(bcos, 0.2));
   }
   return best;
 }
@@ -256,11 +255,11 @@ void Scene::add_box(const Vec3& c0, const Vec3& size, double yaw_rad, const Quad
   // Outward normals: u × v = n.
   const Vec3 p000 = c0;
   const Vec3 p100 = c0 + sx * ex, p010 = c0 + sy * ey, p001 = c0 + sz * ez;
-  add_quad(p000, ex, sx, ez, sz, face_tex(), shade_for(-ey));                        // -y face: ex × ez = -ey
-  add_quad(p010 + sx * ex, -ex, sx, ez, sz, face_tex(), shade_for(ey));              // +y face: -ex × ez = ey
-  add_quad(p100, ey, sy, ez, sz, face_tex(), shade_for(ex));                         // +x face: ey × ez = ex
-  add_quad(p010, -ey, sy, ez, sz, face_tex(), shade_for(-ex));                       // -x face
-  add_quad(p001, ex, sx, ey, sy, face_tex(), shade_for(ez));                         // top: ex × ey = ez
+  add_quad(p000, ex, sx, ez, sz, face_tex(), shade_for(-ey));            // -y face: ex × ez = -ey
+  add_quad(p010 + sx * ex, -ex, sx, ez, sz, face_tex(), shade_for(ey));  // +y face: -ex × ez = ey
+  add_quad(p100, ey, sy, ez, sz, face_tex(), shade_for(ex));             // +x face: ey × ez = ex
+  add_quad(p010, -ey, sy, ez, sz, face_tex(), shade_for(-ex));           // -x face
+  add_quad(p001, ex, sx, ey, sy, face_tex(), shade_for(ez));             // top: ex × ey = ez
 }
 
 void Scene::build_room(Rng& rng) {
@@ -268,11 +267,13 @@ void Scene::build_room(Rng& rng) {
   const Vec3 ex = Vec3::UnitX(), ey = Vec3::UnitY(), ez = Vec3::UnitZ();
   // Room centred at (0, 0), floor at z = 0; inward normals.
   const double x0 = -0.5 * W, y0 = -0.5 * L;
-  add_quad({x0, y0, 0.0}, ex, W, ey, L, random_texture(rng, options_, 0.8, 0.3, 0.5), shade_for(ez));        // floor
-  add_quad({x0, y0 + L, H}, ex, W, -ey, L, random_texture(rng, options_, 1.2, 0.5, 0.7), shade_for(-ez));    // ceiling
-  add_quad({x0, y0, 0.0}, ez, H, ex, W, random_texture(rng, options_, 1.0, 0.35, 0.65), shade_for(ey));      // y = y0 wall, n = +y
+  add_quad({x0, y0, 0.0}, ex, W, ey, L, random_texture(rng, options_, 0.8, 0.3, 0.5), shade_for(ez));      // floor
+  add_quad({x0, y0 + L, H}, ex, W, -ey, L, random_texture(rng, options_, 1.2, 0.5, 0.7), shade_for(-ez));  // ceiling
+  add_quad({x0, y0, 0.0}, ez, H, ex, W, random_texture(rng, options_, 1.0, 0.35, 0.65),
+           shade_for(ey));  // y = y0 wall, n = +y
   add_quad({x0 + W, y0 + L, 0.0}, ez, H, -ex, W, random_texture(rng, options_, 1.0, 0.35, 0.65), shade_for(-ey));
-  add_quad({x0, y0 + L, 0.0}, ez, H, -ey, L, random_texture(rng, options_, 1.0, 0.35, 0.65), shade_for(ex));  // x = x0, n = +x
+  add_quad({x0, y0 + L, 0.0}, ez, H, -ey, L, random_texture(rng, options_, 1.0, 0.35, 0.65),
+           shade_for(ex));  // x = x0, n = +x
   add_quad({x0 + W, y0, 0.0}, ez, H, ey, L, random_texture(rng, options_, 1.0, 0.35, 0.65), shade_for(-ex));
   // Furniture-like boxes in the outer ring (the drone flies in the inner region).
   for (int i = 0; i < options_.num_boxes; ++i) {

@@ -25,9 +25,7 @@ Simulator::Simulator(const SimOptions& options, std::uint64_t seed)
   rig_ = make_rig(options.rig);
 }
 
-SE3 Simulator::right_pose(std::int64_t t_us) const {
-  return trajectory_->pose(t_us) * rig_.rig.T_right_left.inverse();
-}
+SE3 Simulator::right_pose(std::int64_t t_us) const { return trajectory_->pose(t_us) * rig_.rig.T_right_left.inverse(); }
 
 SimStats Simulator::run(EventSink& sink, ProgressSink* progress) {
   const EventModelOptions& eo = options_.events;

@@ -89,7 +89,8 @@ Trajectory::Trajectory(const TrajectoryOptions& options, std::int64_t duration_u
       const double a = c - 0.5 * options.hover_duration_s;
       const double b = c + 0.5 * options.hover_duration_s;
       if (a - options.hover_ramp_s < 0.0 || b + options.hover_ramp_s > duration_s || b <= a) continue;
-      hovers_.push_back({static_cast<std::int64_t>(std::llround(a * 1e6)), static_cast<std::int64_t>(std::llround(b * 1e6))});
+      hovers_.push_back(
+          {static_cast<std::int64_t>(std::llround(a * 1e6)), static_cast<std::int64_t>(std::llround(b * 1e6))});
     }
   } else if (options.kind == TrajectoryKind::Car) {
     const double var = options.speed_variation;

@@ -1,10 +1,10 @@
 // Calibration and rectification-map files of the simulated sequences (MVSEC camchain and maps, DSEC
 // cam_to_cam.yaml and rectify_map.h5), in the datasets' own layouts.
+#include <fmt/format.h>
+
 #include <cmath>
 #include <limits>
 #include <sstream>
-
-#include <fmt/format.h>
 
 #include "esvo/io/atomic_file.hpp"
 #include "esvo/sim/writers.hpp"
@@ -62,8 +62,8 @@ std::string mvsec_camchain_yaml(const RigCalibration& rc) {
   // T_cam_imu of the real MVSEC left DAVIS; the right one is T_right_left · T_left_imu.
   Mat4 T0_imu = identity4();
   T0_imu << 0.9998771896957381, -0.015128404695721132, -0.004091075349566317, -0.002760732198752687,
-      0.015081690576531692, 0.9998233340761795, -0.011217987615716542, -0.001652095229536009,
-      0.004260062852482415, 0.011154909598696812, 0.99992871, -0.017829494499329843, 0, 0, 0, 1;
+      0.015081690576531692, 0.9998233340761795, -0.011217987615716542, -0.001652095229536009, 0.004260062852482415,
+      0.011154909598696812, 0.99992871, -0.017829494499329843, 0, 0, 0, 1;
   const Mat4 T1_imu = r.T_right_left.matrix() * T0_imu;
   Eigen::Matrix<double, 3, 4> P0 = Eigen::Matrix<double, 3, 4>::Zero(), P1;
   P0.leftCols<3>() = r.K_rect.matrix();
@@ -80,7 +80,8 @@ std::string mvsec_camchain_yaml(const RigCalibration& rc) {
   const auto& c0 = r.left;
   s += "  distortion_coeffs: " + flow_list({c0.coeffs()[0], c0.coeffs()[1], c0.coeffs()[2], c0.coeffs()[3]}) + "\n";
   s += "  distortion_model: " + distortion_for_kalibr(c0) + "\n";
-  s += "  intrinsics: " + flow_list({c0.intrinsics().fx, c0.intrinsics().fy, c0.intrinsics().cx, c0.intrinsics().cy}) + "\n";
+  s += "  intrinsics: " + flow_list({c0.intrinsics().fx, c0.intrinsics().fy, c0.intrinsics().cx, c0.intrinsics().cy}) +
+       "\n";
   s += fmt::format("  resolution: [{}, {}]\n", c0.size().width_px, c0.size().height_px);
   s += "  rostopic: /davis/left/image_raw\n";
   s += "cam1:\n";
@@ -94,7 +95,8 @@ std::string mvsec_camchain_yaml(const RigCalibration& rc) {
   const auto& c1 = r.right;
   s += "  distortion_coeffs: " + flow_list({c1.coeffs()[0], c1.coeffs()[1], c1.coeffs()[2], c1.coeffs()[3]}) + "\n";
   s += "  distortion_model: " + distortion_for_kalibr(c1) + "\n";
-  s += "  intrinsics: " + flow_list({c1.intrinsics().fx, c1.intrinsics().fy, c1.intrinsics().cx, c1.intrinsics().cy}) + "\n";
+  s += "  intrinsics: " + flow_list({c1.intrinsics().fx, c1.intrinsics().fy, c1.intrinsics().cx, c1.intrinsics().cy}) +
+       "\n";
   s += fmt::format("  resolution: [{}, {}]\n", c1.size().width_px, c1.size().height_px);
   s += "  rostopic: /davis/right/image_raw\n";
   return s;
@@ -189,7 +191,8 @@ void write_dsec_rectify_map(const std::filesystem::path& path, const CameraModel
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       const auto p = rectify_point(raw, R_rect_raw, K_rect, Vec2(x, y));
-      const std::size_t i = (static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)) * 2;
+      const std::size_t i =
+          (static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)) * 2;
       data[i] = p ? static_cast<float>(p->x()) : std::numeric_limits<float>::quiet_NaN();
       data[i + 1] = p ? static_cast<float>(p->y()) : std::numeric_limits<float>::quiet_NaN();
     }
@@ -222,7 +225,8 @@ void write_mvsec_gt(const std::filesystem::path& path, const std::vector<std::in
     h5::Handle davis = h5::create_group(f.get(), "davis", path.string());
     h5::Handle left = h5::create_group(davis.get(), "left", path.string());
     const auto n = static_cast<hsize_t>(poses.size());
-    h5::write_dataset(left.get(), "pose", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, 4, 4}, pose_data.data(), path.string());
+    h5::write_dataset(left.get(), "pose", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, 4, 4}, pose_data.data(),
+                      path.string());
     h5::write_dataset(left.get(), "pose_ts", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n}, ts.data(), path.string());
   }
   h5::commit(temp, path);

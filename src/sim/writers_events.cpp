@@ -1,10 +1,10 @@
 // Streaming event writers of the MVSEC and DSEC layouts.
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-
-#include <fmt/format.h>
 
 #include "esvo/io/atomic_file.hpp"
 #include "esvo/sim/writers.hpp"
@@ -74,7 +74,8 @@ class MvsecWriter final : public SequenceWriter {
       const SO3& R = c == 0 ? r.R_rect_left : r.R_rect_right;
       const char* side = c == 0 ? "left" : "right";
       io::write_file_atomic(dir_ / fmt::format("{}_{}_x_map.txt", name_, side), mvsec_map_text(cam, R, r.K_rect, true));
-      io::write_file_atomic(dir_ / fmt::format("{}_{}_y_map.txt", name_, side), mvsec_map_text(cam, R, r.K_rect, false));
+      io::write_file_atomic(dir_ / fmt::format("{}_{}_y_map.txt", name_, side),
+                            mvsec_map_text(cam, R, r.K_rect, false));
     }
   }
 
@@ -93,8 +94,9 @@ class MvsecWriter final : public SequenceWriter {
     h5::Handle space = h5::check(H5Screate_simple(2, dims, nullptr), H5Sclose, "H5Screate");
     h5::Handle dcpl = h5::dataset_plist();
     h5::check(H5Pset_layout(dcpl.get(), H5D_CONTIGUOUS), "H5Pset_layout");
-    h5::Handle ds = h5::check(H5Dcreate2(group, "events", H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
-                              H5Dclose, fmt::format("{}: cannot create events dataset", file));
+    h5::Handle ds =
+        h5::check(H5Dcreate2(group, "events", H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
+                  H5Dclose, fmt::format("{}: cannot create events dataset", file));
     std::ifstream in(spool_path_[c], std::ios::binary);
     if (!in) throw IoError(fmt::format("{}: cannot reopen the event spool", spool_path_[c].string()));
     constexpr hsize_t kBlock = 1U << 20U;
@@ -168,7 +170,8 @@ class DsecEventFile {
   void append(const EventChunk& e) {
     for (std::size_t i = 0; i < e.size(); ++i) {
       const std::int64_t t = e.t_us[i];
-      if (t < 0 || t > 0xffffffffLL) throw DataError(fmt::format("{}: event time {} µs does not fit uint32", target_.string(), t));
+      if (t < 0 || t > 0xffffffffLL)
+        throw DataError(fmt::format("{}: event time {} µs does not fit uint32", target_.string(), t));
       while (next_ms_ * 1000 <= t) {
         ms_to_idx_.push_back(written_ + bx_.size());
         ++next_ms_;
@@ -188,14 +191,14 @@ class DsecEventFile {
       ms_to_idx_.push_back(written_);
       ++next_ms_;
     }
-    h5::write_dataset(file_.get(), "ms_to_idx", H5T_STD_U64LE, H5T_NATIVE_UINT64, {ms_to_idx_.size()}, ms_to_idx_.data(),
-                      target_.string());
+    h5::write_dataset(file_.get(), "ms_to_idx", H5T_STD_U64LE, H5T_NATIVE_UINT64, {ms_to_idx_.size()},
+                      ms_to_idx_.data(), target_.string());
     {
       h5::Handle space = h5::check(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate");
       h5::Handle dcpl = h5::dataset_plist();
-      h5::Handle ds = h5::check(H5Dcreate2(file_.get(), "t_offset", H5T_STD_I64LE, space.get(), H5P_DEFAULT, dcpl.get(),
-                                           H5P_DEFAULT),
-                                H5Dclose, fmt::format("{}: cannot create t_offset", target_.string()));
+      h5::Handle ds = h5::check(
+          H5Dcreate2(file_.get(), "t_offset", H5T_STD_I64LE, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
+          H5Dclose, fmt::format("{}: cannot create t_offset", target_.string()));
       h5::check(H5Dwrite(ds.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, &t_offset_us_),
                 fmt::format("{}: cannot write t_offset", target_.string()));
     }
@@ -260,17 +263,20 @@ class DsecWriter final : public SequenceWriter {
   DsecWriter(const fs::path& dir, const RigCalibration& rig, std::int64_t duration_us, std::int64_t t_offset_us)
       : dir_(dir), rig_(rig), duration_us_(duration_us), t_offset_us_(t_offset_us) {
     if (rig.rig.left.distortion() == DistortionModel::Equidistant) {
-      throw ConfigError("simulate", {{"--format", "dsec: the DSEC layout stores radtan cameras, this preset's rig is "
-                                                  "equidistant (use --format mvsec)"}});
+      throw ConfigError("simulate", {{"--format",
+                                      "dsec: the DSEC layout stores radtan cameras, this preset's rig is "
+                                      "equidistant (use --format mvsec)"}});
     }
     if (H5Zfilter_avail(kBloscFilter) <= 0) {
-      throw IoError("the Blosc HDF5 filter (32001) is not available: install hdf5-filter-plugin-blosc-serial "
-                    "(or fix HDF5_PLUGIN_PATH)");
+      throw IoError(
+          "the Blosc HDF5 filter (32001) is not available: install hdf5-filter-plugin-blosc-serial "
+          "(or fix HDF5_PLUGIN_PATH)");
     }
     for (const char* side : {"left", "right"}) {
       std::error_code ec;
       fs::create_directories(dir_ / "events" / side, ec);
-      if (ec) throw IoError(fmt::format("{}: cannot create directory ({})", (dir_ / "events" / side).string(), ec.message()));
+      if (ec)
+        throw IoError(fmt::format("{}: cannot create directory ({})", (dir_ / "events" / side).string(), ec.message()));
     }
     left_ = std::make_unique<DsecEventFile>(dir_ / "events" / "left" / "events.h5", t_offset_us);
     right_ = std::make_unique<DsecEventFile>(dir_ / "events" / "right" / "events.h5", t_offset_us);
@@ -291,7 +297,8 @@ class DsecWriter final : public SequenceWriter {
     write_dsec_rectify_map(dir_ / "events" / "right" / "rectify_map.h5", r.right, r.R_rect_right, r.K_rect);
     std::error_code ec;
     fs::create_directories(dir_ / "calibration", ec);
-    if (ec) throw IoError(fmt::format("{}: cannot create directory ({})", (dir_ / "calibration").string(), ec.message()));
+    if (ec)
+      throw IoError(fmt::format("{}: cannot create directory ({})", (dir_ / "calibration").string(), ec.message()));
     io::write_file_atomic(dir_ / "calibration" / "cam_to_cam.yaml", dsec_cam_to_cam_yaml(rig_));
   }
 
@@ -305,13 +312,13 @@ class DsecWriter final : public SequenceWriter {
 
 }  // namespace
 
-std::unique_ptr<SequenceWriter> make_mvsec_writer(const fs::path& dir, const std::string& name, const RigCalibration& rig,
-                                                  std::int64_t t0_us) {
+std::unique_ptr<SequenceWriter> make_mvsec_writer(const fs::path& dir, const std::string& name,
+                                                  const RigCalibration& rig, std::int64_t t0_us) {
   return std::make_unique<MvsecWriter>(dir, name, rig, t0_us);
 }
 
-std::unique_ptr<SequenceWriter> make_dsec_writer(const fs::path& dir, const RigCalibration& rig, std::int64_t duration_us,
-                                                 std::int64_t t_offset_us) {
+std::unique_ptr<SequenceWriter> make_dsec_writer(const fs::path& dir, const RigCalibration& rig,
+                                                 std::int64_t duration_us, std::int64_t t_offset_us) {
   return std::make_unique<DsecWriter>(dir, rig, duration_us, t_offset_us);
 }
 

@@ -15,7 +15,8 @@ using namespace esvo::estimation;
 void run(benchmark::State& state, bool dsec, double confidence = 0.0) {
   const int n = static_cast<int>(state.range(0));
   const double outliers = static_cast<double>(state.range(1)) / 100.0;
-  const test::PoseProblem p = test::make_pose_problem(dsec ? test::dsec_like(n, outliers) : test::mvsec_like(n, outliers));
+  const test::PoseProblem p =
+      test::make_pose_problem(dsec ? test::dsec_like(n, outliers) : test::mvsec_like(n, outliers));
   EstimationConfig config;
   config.ransac.confidence = confidence;
   std::uint64_t hypotheses = 0;
@@ -44,7 +45,8 @@ void BM_Hypothesis3Point(benchmark::State& state) {
   triangulate_quads(p.quads, p.camera, TriangulationConfig{}, &pts);
   const RansacConfig rc;
   for (auto _ : state) {
-    const SolverResult r = solve_pose(pts, p.camera, SE3(), rc.hypothesis_max_iterations, rc.hypothesis_convergence_step);
+    const SolverResult r =
+        solve_pose(pts, p.camera, SE3(), rc.hypothesis_max_iterations, rc.hypothesis_convergence_step);
     benchmark::DoNotOptimize(r.T_cur_prev);
   }
 }

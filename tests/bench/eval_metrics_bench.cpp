@@ -1,8 +1,8 @@
 // Benchmark: the whole evaluation (association, alignment, ATE, 5 relative lengths, RPE 1 s, path
 // lengths) of 100 000 matched poses. Acceptance: < 2 s on one core.
-#include <cmath>
-
 #include <benchmark/benchmark.h>
+
+#include <cmath>
 
 #include "esvo/common/rng.hpp"
 #include "esvo/eval/evaluate.hpp"

@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <chrono>
-
 #include <filesystem>
 #include <string>
 
@@ -68,13 +67,18 @@ void BM_ArcStarUniform(benchmark::State& state) {
   const std::size_t n = 1'000'000;
   for (std::size_t i = 0; i < n; ++i) {
     // 1 M events/s
-    ev.push_back({static_cast<std::int64_t>(i), static_cast<std::uint16_t>(rng.uniform_index(static_cast<std::uint32_t>(sensor.width_px))),
+    ev.push_back({static_cast<std::int64_t>(i),
+                  static_cast<std::uint16_t>(rng.uniform_index(static_cast<std::uint32_t>(sensor.width_px))),
                   static_cast<std::uint16_t>(rng.uniform_index(static_cast<std::uint32_t>(sensor.height_px))),
                   static_cast<std::int8_t>(rng.uniform_index(2) ? 1 : -1)});
   }
   run_arcstar(state, ev, sensor, 50'000);
 }
-BENCHMARK(BM_ArcStarUniform)->Args({0, 346, 260})->Args({1, 346, 260})->Args({0, 640, 480})->Args({1, 640, 480})
+BENCHMARK(BM_ArcStarUniform)
+    ->Args({0, 346, 260})
+    ->Args({1, 346, 260})
+    ->Args({0, 640, 480})
+    ->Args({1, 640, 480})
     ->Unit(benchmark::kMillisecond);
 
 // --- the whole frontend on a synthetic stereo stream ------------------------------------------------
@@ -101,7 +105,10 @@ SyntheticStereo make_stream(int w, int h, int frames) {
   };
   for (int k = 0; k < frames; ++k) {
     for (int cam_i = 0; cam_i < 2; ++cam_i) {
-      struct E { std::int64_t t; int x, y; };
+      struct E {
+        std::int64_t t;
+        int x, y;
+      };
       std::vector<E> ev;
       for (int y = 0; y < h; ++y) {
         for (int x = 0; x < w; ++x) ev.push_back({k * 100'000 + at(x - 3 * k + (cam_i ? 8 : 0), y - 2 * k), x, y});
@@ -145,7 +152,8 @@ void BM_FrontendSynthetic(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(events), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["process_ns_per_event"] = 1e9 * process_s / static_cast<double>(events);
   state.counters["make_frame_ns_per_event"] = 1e9 * frame_s / static_cast<double>(events);
-  state.counters["quads_per_frame"] = static_cast<double>(quads) / static_cast<double>(state.iterations() * s.left.size());
+  state.counters["quads_per_frame"] =
+      static_cast<double>(quads) / static_cast<double>(state.iterations() * s.left.size());
 }
 BENCHMARK(BM_FrontendSynthetic)->Args({346, 260})->Args({640, 480})->Unit(benchmark::kMillisecond);
 

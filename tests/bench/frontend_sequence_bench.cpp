@@ -117,7 +117,8 @@ void BM_ArcStarSequenceStages(benchmark::State& state) {
       }
       std::int64_t v[kLargeCircleSize];
       for (int k = 0; k < kSmallCircleSize; ++k) {
-        v[k] = d.t_ref(x + kSmallCircle[static_cast<std::size_t>(k)][0], y + kSmallCircle[static_cast<std::size_t>(k)][1], pos);
+        v[k] = d.t_ref(x + kSmallCircle[static_cast<std::size_t>(k)][0],
+                       y + kSmallCircle[static_cast<std::size_t>(k)][1], pos);
       }
       if (!arc_passes<kSmallCircleSize, 3, 6>(v)) {
         ++small_fail;

@@ -108,8 +108,8 @@ long peak_rss_kib() {
 // Peak RSS (KiB) of a fresh process (this program re-executed) that fully reads the files of length n.
 long child_peak_rss_kib(bool dsec, std::size_t n) {
   const std::string self = fs::read_symlink("/proc/self/exe").string();
-  const std::string cmd = "'" + self + "' --rss_child=" + (dsec ? "1:" : "0:") + std::to_string(n) + " '--rss_dir=" +
-                          g_dir.string() + "'";
+  const std::string cmd =
+      "'" + self + "' --rss_child=" + (dsec ? "1:" : "0:") + std::to_string(n) + " '--rss_dir=" + g_dir.string() + "'";
   std::FILE* p = popen(cmd.c_str(), "r");
   if (!p) return -1;
   long kib = -1;

@@ -60,10 +60,17 @@ void BM_Full(benchmark::State& state, const std::string& preset) {
 }
 
 BENCHMARK_CAPTURE(BM_Simulate, mvsec_indoor_flying_1s, std::string("mvsec_indoor_flying"), 1.0)
-    ->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK_CAPTURE(BM_Simulate, dsec_driving_1s, std::string("dsec_driving"), 1.0)->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK_CAPTURE(BM_Simulate, tiny_mvsec_2s, std::string("tiny_mvsec"), 2.0)->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK_CAPTURE(BM_Simulate, tiny_dsec_1s, std::string("tiny_dsec"), 1.0)->Unit(benchmark::kMillisecond)->Iterations(1);
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Simulate, dsec_driving_1s, std::string("dsec_driving"), 1.0)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Simulate, tiny_mvsec_2s, std::string("tiny_mvsec"), 2.0)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Simulate, tiny_dsec_1s, std::string("tiny_dsec"), 1.0)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 }  // namespace
 
 int main(int argc, char** argv) {

@@ -42,6 +42,7 @@
 // bins), and the bad-disparity rate (|e| > 1 px) at GT depth discontinuities (the depth in a 7x7 px
 // patch around prev_left spans more than 15 %) vs elsewhere. A statistic without data prints "n/a"
 // (JSON null).
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -50,25 +51,23 @@
 #include <filesystem>
 #include <iostream>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <numbers>
 #include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
-
 #include "cli/commands.hpp"
 #include "esvo/common/error.hpp"
 #include "esvo/common/rng.hpp"
-#include "esvo/io/json_visitors.hpp"
 #include "esvo/config/run_config_json.hpp"
 #include "esvo/estimation/motion_estimator.hpp"
 #include "esvo/frontend/stereo_frontend.hpp"
 #include "esvo/geometry/stereo_features.hpp"
 #include "esvo/io/atomic_file.hpp"
 #include "esvo/io/event_source.hpp"
+#include "esvo/io/json_visitors.hpp"
 #include "esvo/io/sequence.hpp"
 #include "esvo/sim/options.hpp"
 #include "esvo/sim/simulator.hpp"
@@ -81,19 +80,19 @@ using Json = nlohmann::ordered_json;
 
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 constexpr double kCmPerM = 100.0;
-constexpr double kScoreInlierPx = 2.0;       // pose scoring: max(|r_l|, |r_r|) below this is an inlier
+constexpr double kScoreInlierPx = 2.0;        // pose scoring: max(|r_l|, |r_r|) below this is an inlier
 constexpr double kScoreMinDisparityPx = 0.5;  // pose scoring: quads with a smaller disparity are skipped
-constexpr double kRobustErrorPx = 1.0;       // |cur_left err| (or |disparity err|) below this: well matched
-constexpr double kAlongFlowMinPx = 0.3;      // along/across-flow split only where the GT flow has a direction
-constexpr double kMovingFlowPx = 0.5;        // stuck: GT flow above this ...
-constexpr double kStuckFlowPx = 0.25;        // ... but measured flow below this
-constexpr double kBadErrorPx = 2.0;          // |cur_left err| above this counts as a gross error
-constexpr int kFlowBins = 5;                 // GT flow bins [0,1), [1,2), [2,3), [3,4), [4,inf) px
-constexpr int kPatchRadiusPx = 3;            // depth discontinuity: GT depth sampled at offsets {-r, 0, r}² ...
-constexpr double kDepthJumpRatio = 1.15;     // ... max depth > this · min depth (or a ray into nothing)
-constexpr double kBadDisparityPx = 1.0;      // |disparity err| above this: a bad disparity
-constexpr int kHistogramMinPx = -6;          // signed disparity error histogram: unit bins [-6, 6) px,
-constexpr int kHistogramBins = 12;           // the end bins also take everything beyond
+constexpr double kRobustErrorPx = 1.0;        // |cur_left err| (or |disparity err|) below this: well matched
+constexpr double kAlongFlowMinPx = 0.3;       // along/across-flow split only where the GT flow has a direction
+constexpr double kMovingFlowPx = 0.5;         // stuck: GT flow above this ...
+constexpr double kStuckFlowPx = 0.25;         // ... but measured flow below this
+constexpr double kBadErrorPx = 2.0;           // |cur_left err| above this counts as a gross error
+constexpr int kFlowBins = 5;                  // GT flow bins [0,1), [1,2), [2,3), [3,4), [4,inf) px
+constexpr int kPatchRadiusPx = 3;             // depth discontinuity: GT depth sampled at offsets {-r, 0, r}² ...
+constexpr double kDepthJumpRatio = 1.15;      // ... max depth > this · min depth (or a ray into nothing)
+constexpr double kBadDisparityPx = 1.0;       // |disparity err| above this: a bad disparity
+constexpr int kHistogramMinPx = -6;           // signed disparity error histogram: unit bins [-6, 6) px,
+constexpr int kHistogramBins = 12;            // the end bins also take everything beyond
 
 using Stat = std::optional<double>;  // nullopt: undefined (no data, zero denominator)
 
@@ -255,9 +254,9 @@ class SimGroundTruth {
 // GT of one quad: its 3-D point in the previous rectified left frame and where it should be seen.
 struct QuadTruth {
   Vec3 X_prev;
-  double disparity_px;     // GT disparity at the previous frame
+  double disparity_px;  // GT disparity at the previous frame
   Vec2 cur_left, cur_right;
-  Vec2 flow;               // GT left flow of this interval (from prev_left, which lies on the GT ray)
+  Vec2 flow;                               // GT left flow of this interval (from prev_left, which lies on the GT ray)
   std::optional<Vec2> flow_prev_interval;  // GT left flow of the interval before (from the frame before)
   bool depth_discontinuity = false;        // near_depth_discontinuity at prev_left
 };
@@ -299,7 +298,7 @@ PoseScore score_pose(const std::vector<QuadMatch>& quads, const RectifiedStereoC
 
 struct FlowStats {
   Mean measured_px, gt_px;
-  SlopeFit all, robust;  // measured = a · GT flow; robust: |cur_left err| < 1 px
+  SlopeFit all, robust;                        // measured = a · GT flow; robust: |cur_left err| < 1 px
   std::array<SlopeFit, kFlowBins> by_gt_flow;  // robust quads by |GT flow|
   TwoSlopeFit two_interval;  // robust quads: measured = a · GT flow + b · GT flow of the interval before
   std::uint64_t moving = 0, stuck = 0;
@@ -328,11 +327,11 @@ std::array<std::uint64_t, kHistogramBins> signed_histogram(const std::vector<dou
 
 struct QuadErrors {
   std::uint64_t quads = 0;
-  std::uint64_t without_truth = 0;  // the GT ray hit nothing
+  std::uint64_t without_truth = 0;                        // the GT ray hit nothing
   Mean along_flow_px, across_flow_px, gt_flow_moving_px;  // quads with GT flow > 0.3 px
-  Mean cur_right_px;        // |cur_right err| (rms)
-  Mean disparity_px;        // signed disparity error (mean, rms)
-  Mean disparity_robust_px, disparity_robust_rel;  // signed, |e| < 1 px
+  Mean cur_right_px;                                      // |cur_right err| (rms)
+  Mean disparity_px;                                      // signed disparity error (mean, rms)
+  Mean disparity_robust_px, disparity_robust_rel;         // signed, |e| < 1 px
   BadRate disparity_at_discontinuity, disparity_elsewhere;
   Samples cur_left_abs, cur_right_abs, disparity_abs, disparity_signed;
 };
@@ -365,7 +364,8 @@ void add_quad(const QuadMatch& q, const QuadTruth& gt, QuadErrors* qe, FlowStats
   fs->all.add(measured, gt.flow);
   if (robust) {
     fs->robust.add(measured, gt.flow);
-    fs->by_gt_flow[static_cast<std::size_t>(std::min(kFlowBins - 1, static_cast<int>(gt_flow_px)))].add(measured, gt.flow);
+    fs->by_gt_flow[static_cast<std::size_t>(std::min(kFlowBins - 1, static_cast<int>(gt_flow_px)))].add(measured,
+                                                                                                        gt.flow);
   }
   fs->measured_px.add(measured.norm());
   fs->gt_px.add(gt_flow_px);
@@ -397,8 +397,8 @@ std::string pct(Stat fraction, int precision = 1) { return fmt(scaled(fraction, 
 Json js(Stat s) { return s && std::isfinite(*s) ? Json(*s) : Json(nullptr); }
 
 Json percentiles_json(Samples& s) {
-  return {{"n", s.values.size()},         {"p25", js(s.quantile(0.25))}, {"p50", js(s.quantile(0.5))},
-          {"p75", js(s.quantile(0.75))},  {"p90", js(s.quantile(0.9))},  {"above_1px", js(s.fraction_above(1.0))}};
+  return {{"n", s.values.size()},        {"p25", js(s.quantile(0.25))}, {"p50", js(s.quantile(0.5))},
+          {"p75", js(s.quantile(0.75))}, {"p90", js(s.quantile(0.9))},  {"above_1px", js(s.fraction_above(1.0))}};
 }
 void print_percentiles(const char* name, Samples& s) {
   std::printf("%-10s |e| p25 %s p50 %s p75 %s p90 %s  >1px %s\n", name, fmt(s.quantile(0.25)).c_str(),
@@ -417,13 +417,16 @@ void print_summary(Summary& s) {
   std::printf("frames %llu quads/frame %s (without GT point: %llu)  mean gt flow (>%.1f px) %s px\n",
               static_cast<unsigned long long>(s.frames),
               fmt(ratio(static_cast<double>(q.quads), static_cast<double>(s.frames)), 1).c_str(),
-              static_cast<unsigned long long>(q.without_truth), kAlongFlowMinPx, fmt(q.gt_flow_moving_px.mean(), 2).c_str());
+              static_cast<unsigned long long>(q.without_truth), kAlongFlowMinPx,
+              fmt(q.gt_flow_moving_px.mean(), 2).c_str());
   std::printf("cur_left err: along-flow mean %s rms %s | perp rms %s | median |e| %s p90 %s  >2px %s\n",
-              fmt(q.along_flow_px.mean()).c_str(), fmt(q.along_flow_px.rms()).c_str(), fmt(q.across_flow_px.rms()).c_str(),
-              fmt(q.cur_left_abs.quantile(0.5)).c_str(), fmt(q.cur_left_abs.quantile(0.9)).c_str(),
+              fmt(q.along_flow_px.mean()).c_str(), fmt(q.along_flow_px.rms()).c_str(),
+              fmt(q.across_flow_px.rms()).c_str(), fmt(q.cur_left_abs.quantile(0.5)).c_str(),
+              fmt(q.cur_left_abs.quantile(0.9)).c_str(),
               pct(ratio(static_cast<double>(std::count_if(q.cur_left_abs.values.begin(), q.cur_left_abs.values.end(),
                                                           [](double x) { return x > kBadErrorPx; })),
-                        with_truth)).c_str());
+                        with_truth))
+                  .c_str());
   std::printf("cur_right err rms %s | prev disparity err mean %s rms %s\n", fmt(q.cur_right_px.rms()).c_str(),
               fmt(q.disparity_px.mean()).c_str(), fmt(q.disparity_px.rms()).c_str());
   std::printf("stuck (gt flow>%.1f, measured<%.2f): %s of %llu\n", kMovingFlowPx, kStuckFlowPx,
@@ -434,11 +437,13 @@ void print_summary(Summary& s) {
               fmt(scaled(e.t_gt_m.mean(), kCmPerM), 2).c_str(), fmt(scaled(e.t_est_m.mean(), kCmPerM), 2).c_str(),
               fmt(scaled(e.t_err_m.mean(), kCmPerM), 2).c_str(), fmt(e.rot_err_deg.mean()).c_str());
   std::printf("inliers at gt %s at est %s | mean sq err/inlier gt %s est %s\n", fmt(e.inliers_gt.mean(), 1).c_str(),
-              fmt(e.inliers_est.mean(), 1).c_str(), fmt(e.mse_gt_px2.mean()).c_str(), fmt(e.mse_est_px2.mean()).c_str());
+              fmt(e.inliers_est.mean(), 1).c_str(), fmt(e.mse_gt_px2.mean()).c_str(),
+              fmt(e.mse_est_px2.mean()).c_str());
   std::printf("flow: measured mean %s gt mean %s slope %s (|e|<1px: %s)\n", fmt(f.measured_px.mean()).c_str(),
               fmt(f.gt_px.mean()).c_str(), fmt(f.all.slope()).c_str(), fmt(f.robust.slope()).c_str());
-  std::printf("disparity signed: median %s px, mean of |e|<1: %s px (relative %s)\n", fmt(q.disparity_signed.median()).c_str(),
-              fmt(q.disparity_robust_px.mean()).c_str(), pct(q.disparity_robust_rel.mean(), 2).c_str());
+  std::printf("disparity signed: median %s px, mean of |e|<1: %s px (relative %s)\n",
+              fmt(q.disparity_signed.median()).c_str(), fmt(q.disparity_robust_px.mean()).c_str(),
+              pct(q.disparity_robust_rel.mean(), 2).c_str());
   for (int b = 0; b < kFlowBins; ++b) {
     const SlopeFit& bin = f.by_gt_flow[static_cast<std::size_t>(b)];
     std::printf("  gt flow %-6s px: n %llu slope %s\n", bin_name(b).c_str(), static_cast<unsigned long long>(bin.n),
@@ -454,7 +459,8 @@ void print_summary(Summary& s) {
   std::printf("signed disparity error histogram [%d..%d) px:", kHistogramMinPx, kHistogramMinPx + kHistogramBins);
   const auto histogram = signed_histogram(q.disparity_signed.values);
   for (int b = 0; b < kHistogramBins; ++b) {
-    std::printf(" %d:%llu", kHistogramMinPx + b, static_cast<unsigned long long>(histogram[static_cast<std::size_t>(b)]));
+    std::printf(" %d:%llu", kHistogramMinPx + b,
+                static_cast<unsigned long long>(histogram[static_cast<std::size_t>(b)]));
   }
   std::printf("\n");
   print_percentiles("cur_left", q.cur_left_abs);
@@ -494,22 +500,24 @@ Json summary_json(Summary& s) {
       {"across_flow_rms_px", js(q.across_flow_px.rms())},
       {"along_flow_quads", q.along_flow_px.n},
       {"mean_gt_flow_of_those_px", js(q.gt_flow_moving_px.mean())},
-      {"above_2px", js(ratio(static_cast<double>(std::count_if(q.cur_left_abs.values.begin(), q.cur_left_abs.values.end(),
-                                                               [](double x) { return x > kBadErrorPx; })),
-                             with_truth))},
+      {"above_2px",
+       js(ratio(static_cast<double>(std::count_if(q.cur_left_abs.values.begin(), q.cur_left_abs.values.end(),
+                                                  [](double x) { return x > kBadErrorPx; })),
+                with_truth))},
       {"abs_px", percentiles_json(q.cur_left_abs)}};
   j["cur_right_error"] = {{"rms_px", js(q.cur_right_px.rms())}, {"abs_px", percentiles_json(q.cur_right_abs)}};
-  j["disparity_error"] = {{"mean_px", js(q.disparity_px.mean())},
-                          {"rms_px", js(q.disparity_px.rms())},
-                          {"signed_median_px", js(q.disparity_signed.median())},
-                          {"robust_mean_px", js(q.disparity_robust_px.mean())},
-                          {"robust_mean_relative", js(q.disparity_robust_rel.mean())},
-                          {"robust_quads", q.disparity_robust_px.n},
-                          {"depth_discontinuity_quads", q.disparity_at_discontinuity.quads},
-                          {"bad_rate_at_depth_discontinuity", js(q.disparity_at_discontinuity.rate())},
-                          {"bad_rate_elsewhere", js(q.disparity_elsewhere.rate())},
-                          {"signed_histogram", {{"min_px", kHistogramMinPx}, {"counts", signed_histogram(q.disparity_signed.values)}}},
-                          {"abs_px", percentiles_json(q.disparity_abs)}};
+  j["disparity_error"] = {
+      {"mean_px", js(q.disparity_px.mean())},
+      {"rms_px", js(q.disparity_px.rms())},
+      {"signed_median_px", js(q.disparity_signed.median())},
+      {"robust_mean_px", js(q.disparity_robust_px.mean())},
+      {"robust_mean_relative", js(q.disparity_robust_rel.mean())},
+      {"robust_quads", q.disparity_robust_px.n},
+      {"depth_discontinuity_quads", q.disparity_at_discontinuity.quads},
+      {"bad_rate_at_depth_discontinuity", js(q.disparity_at_discontinuity.rate())},
+      {"bad_rate_elsewhere", js(q.disparity_elsewhere.rate())},
+      {"signed_histogram", {{"min_px", kHistogramMinPx}, {"counts", signed_histogram(q.disparity_signed.values)}}},
+      {"abs_px", percentiles_json(q.disparity_abs)}};
   j["flow"] = {{"measured_mean_px", js(f.measured_px.mean())},
                {"gt_mean_px", js(f.gt_px.mean())},
                {"slope", js(f.all.slope())},
@@ -529,10 +537,11 @@ void print_step(std::int64_t t_us, const SE3& gt, const estimation::MotionEstima
   }
   const Vec3 a = gt.translation() * kCmPerM, b = me.T_cur_prev.translation() * kCmPerM;
   const Vec3 ra = gt.so3().log() * kRadToDeg, rb = me.T_cur_prev.so3().log() * kRadToDeg;
-  std::printf("t=%.3f gt (%.2f %.2f %.2f) est (%.2f %.2f %.2f) cm | rot gt (%.3f %.3f %.3f) est (%.3f %.3f %.3f) deg"
-              " inl %zu/%zu rmse %.2f\n",
-              static_cast<double>(t_us) * 1e-6, a.x(), a.y(), a.z(), b.x(), b.y(), b.z(), ra.x(), ra.y(), ra.z(), rb.x(),
-              rb.y(), rb.z(), me.inlier_indices.size(), quads, me.rmse_px);
+  std::printf(
+      "t=%.3f gt (%.2f %.2f %.2f) est (%.2f %.2f %.2f) cm | rot gt (%.3f %.3f %.3f) est (%.3f %.3f %.3f) deg"
+      " inl %zu/%zu rmse %.2f\n",
+      static_cast<double>(t_us) * 1e-6, a.x(), a.y(), a.z(), b.x(), b.y(), b.z(), ra.x(), ra.y(), ra.z(), rb.x(),
+      rb.y(), rb.z(), me.inlier_indices.size(), quads, me.rmse_px);
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -646,8 +655,12 @@ class Replay {
         continue;
       }
       const Vec3 X_cur = T_cur_prev * *X;
-      QuadTruth truth{*X, cam_.f * cam_.baseline_m / X->z(), cam_.project_left(X_cur), cam_.project_right(X_cur),
-                      Vec2::Zero(), std::nullopt};
+      QuadTruth truth{*X,
+                      cam_.f * cam_.baseline_m / X->z(),
+                      cam_.project_left(X_cur),
+                      cam_.project_right(X_cur),
+                      Vec2::Zero(),
+                      std::nullopt};
       truth.flow = truth.cur_left - q.prev_left;
       if (T_pp_prev) truth.flow_prev_interval = q.prev_left - cam_.project_left(*T_pp_prev * *X);
       truth.depth_discontinuity = gt_.near_depth_discontinuity(cam_, T_world_prev, q.prev_left);
@@ -701,11 +714,14 @@ int run(const Options& opt) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Diagnostic: frontend quad errors and frame-to-frame motion errors against the simulator's "
-               "ground truth, on a sequence written by `esvo-cli simulate` (not a timing benchmark)."};
+  CLI::App app{
+      "Diagnostic: frontend quad errors and frame-to-frame motion errors against the simulator's "
+      "ground truth, on a sequence written by `esvo-cli simulate` (not a timing benchmark)."};
   Options opt;
   app.add_option("--config,-c", opt.config, "Run config (JSON)")->required()->check(CLI::ExistingFile);
-  app.add_option("--input,-i", opt.input, "Simulated sequence directory (with sim.json)")->required()->check(CLI::ExistingDirectory);
+  app.add_option("--input,-i", opt.input, "Simulated sequence directory (with sim.json)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
   app.add_option("--prior", opt.prior, "Frontend motion prediction: oracle (GT) or identity")
       ->check(CLI::IsMember({"oracle", "identity"}))
       ->capture_default_str();

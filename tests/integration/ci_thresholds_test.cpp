@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-
 #include <nlohmann/json.hpp>
 
 #include "support/cli_runner.hpp"
@@ -40,9 +39,9 @@ TEST_P(CiThresholds, MetricsWithinThresholds) {
   const auto run = test::run_cli({"run", "--config", (kRoot / spec["config"].get<std::string>()).string(), "--input",
                                   seq.string(), "--output", out.string(), "--quiet"});
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  const auto check = test::run_cli({"check-thresholds", "--thresholds",
-                                    (kRoot / "tests/thresholds/ci_thresholds.json").string(), "--metrics",
-                                    GetParam() + "=" + (out / "metrics.json").string()});
+  const auto check =
+      test::run_cli({"check-thresholds", "--thresholds", (kRoot / "tests/thresholds/ci_thresholds.json").string(),
+                     "--metrics", GetParam() + "=" + (out / "metrics.json").string()});
   std::cout << check.out;
   EXPECT_EQ(check.exit_code, 0) << check.out << check.err;
 }

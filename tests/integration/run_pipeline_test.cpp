@@ -5,9 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <set>
-
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "support/cli_runner.hpp"
 #include "support/sim_sequences.hpp"
@@ -26,8 +25,8 @@ fs::path mvsec_sequence() { return test::ensure_sim_sequence("tiny_mvsec", 2.0, 
 
 test::CliResult run(const fs::path& input, const fs::path& out, const std::vector<std::string>& extra = {},
                     const std::string& config = kMvsecConfig) {
-  std::vector<std::string> args{"run", "--config", config, "--input", input.string(), "--output", out.string(),
-                                "--quiet"};
+  std::vector<std::string> args{"run",          "--config", config,       "--input",
+                                input.string(), "--output", out.string(), "--quiet"};
   args.insert(args.end(), extra.begin(), extra.end());
   return test::run_cli(args);
 }
@@ -60,7 +59,8 @@ TEST(RunPipeline, WorldAnchorWaitsForEnoughStereoMatches) {
   EXPECT_EQ(m0["counts"]["frames_before_anchor"].get<int>(), 0);
   const int early = first(tmp / "a0")["stereo_matches"].get<int>();
   const int need = early + 50;
-  ASSERT_EQ(run(mvsec_sequence(), tmp / "a1", {"--set", "/pipeline/anchor_min_stereo=" + std::to_string(need)}).exit_code, 0);
+  ASSERT_EQ(
+      run(mvsec_sequence(), tmp / "a1", {"--set", "/pipeline/anchor_min_stereo=" + std::to_string(need)}).exit_code, 0);
   const Json m1 = Json::parse(test::slurp(tmp / "a1/metrics.json"));
   const Json e1 = first(tmp / "a1");
   EXPECT_EQ(e1["status"], "held");
@@ -77,7 +77,8 @@ TEST(RunPipeline, MvsecWritesExactlyTheDocumentedFiles) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::set<std::string> files;
   for (const auto& e : fs::directory_iterator(tmp / "out")) files.insert(e.path().filename().string());
-  EXPECT_EQ(files, (std::set<std::string>{"trajectory.tum", "estimates.jsonl", "metrics.json", "config.resolved.json"}));
+  EXPECT_EQ(files,
+            (std::set<std::string>{"trajectory.tum", "estimates.jsonl", "metrics.json", "config.resolved.json"}));
   const std::string traj = test::slurp(tmp / "out/trajectory.tum");
   EXPECT_THAT(traj, HasSubstr("# pose: T_world_cam of the raw (unrectified) left event camera"));
   const Json m = Json::parse(test::slurp(tmp / "out/metrics.json"));
@@ -101,9 +102,9 @@ TEST(RunPipeline, MvsecWritesExactlyTheDocumentedFiles) {
   int n = 0;
   while (std::getline(lines, line)) {
     const Json e = Json::parse(line);
-    for (const char* k : {"t_us", "status", "reference", "corners_left", "corners_right", "stereo_matches",
-                          "temporal_matches", "circular_matches", "ransac_hypotheses", "inliers", "samples", "rmse_px",
-                          "gn_iterations"}) {
+    for (const char* k :
+         {"t_us", "status", "reference", "corners_left", "corners_right", "stereo_matches", "temporal_matches",
+          "circular_matches", "ransac_hypotheses", "inliers", "samples", "rmse_px", "gn_iterations"}) {
       ASSERT_TRUE(e.contains(k)) << k;
     }
     ++n;
@@ -130,8 +131,8 @@ TEST(RunPipeline, ReaderChunkSizeDoesNotChangeResults) {
 TEST(RunPipeline, RerunFromResolvedConfigReproduces) {
   test::TempDir tmp;
   ASSERT_EQ(run(mvsec_sequence(), tmp / "a", {"--seed", "3"}).exit_code, 0);
-  const auto r = test::run_cli({"run", "--config", (tmp / "a/config.resolved.json").string(), "--output",
-                                (tmp / "b").string(), "--quiet"});
+  const auto r = test::run_cli(
+      {"run", "--config", (tmp / "a/config.resolved.json").string(), "--output", (tmp / "b").string(), "--quiet"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   expect_same_outputs(tmp / "a", tmp / "b");
   EXPECT_EQ(test::slurp(tmp / "a/config.resolved.json"), test::slurp(tmp / "b/config.resolved.json"));

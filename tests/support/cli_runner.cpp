@@ -1,11 +1,10 @@
 #include "support/cli_runner.hpp"
 
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 
 #include <cstdio>
 #include <filesystem>
-
-#include <gtest/gtest.h>
 
 #include "cli/commands.hpp"
 #include "support/temp_dir.hpp"

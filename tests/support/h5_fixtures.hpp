@@ -71,7 +71,7 @@ void write_mvsec_gt(const std::filesystem::path& path, const std::vector<double>
 struct DsecLayout {
   std::int64_t t_offset_us = 0;
   hsize_t chunk_rows = 16384;
-  bool blosc = true;          // falls back to plain chunks when blosc_available() is false and `require` unset
+  bool blosc = true;  // falls back to plain chunks when blosc_available() is false and `require` unset
   bool write_ms_to_idx = true;
   bool write_t_offset = true;
 };

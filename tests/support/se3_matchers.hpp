@@ -21,7 +21,8 @@ inline double translation_error_m(const SE3& a, const SE3& b) {
 }
 // Angle of R_a R_bᵀ (radians); +inf if either is not finite.
 inline double rotation_error_rad(const SE3& a, const SE3& b) {
-  if (!a.so3().quaternion().coeffs().allFinite() || !b.so3().quaternion().coeffs().allFinite()) return std::numeric_limits<double>::infinity();
+  if (!a.so3().quaternion().coeffs().allFinite() || !b.so3().quaternion().coeffs().allFinite())
+    return std::numeric_limits<double>::infinity();
   return (a.so3() * b.so3().inverse()).angle();
 }
 inline bool is_finite_pose(const SE3& T) {

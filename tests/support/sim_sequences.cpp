@@ -1,11 +1,10 @@
 #include "support/sim_sequences.hpp"
 
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <system_error>
-
-#include <fmt/format.h>
 
 #include "esvo/common/error.hpp"
 #include "esvo/sim/generate.hpp"

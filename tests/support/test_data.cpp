@@ -1,5 +1,6 @@
 #include "support/test_data.hpp"
 
+#include <fmt/format.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -8,8 +9,6 @@
 #include <fstream>
 #include <stdexcept>
 #include <system_error>
-
-#include <fmt/format.h>
 
 #ifndef ESVO_TEST_DATA_DIR  // benchmarks may leave it out
 #define ESVO_TEST_DATA_DIR "esvo_testdata"
@@ -108,8 +107,8 @@ fs::path data_path(const std::string& relative) {
   if (fs::is_regular_file(plain)) return plain;
   if (fs::is_directory(plain)) return holds_gz(plain) ? cached_copy(plain, relative) : plain;
   if (fs::is_regular_file(packed)) return cached_copy(packed, relative);
-  throw std::runtime_error(fmt::format("test data {} missing (neither {} nor {} exists)", relative, plain.string(),
-                                       packed.string()));
+  throw std::runtime_error(
+      fmt::format("test data {} missing (neither {} nor {} exists)", relative, plain.string(), packed.string()));
 }
 
 }  // namespace esvo::test

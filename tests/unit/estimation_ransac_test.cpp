@@ -81,8 +81,8 @@ class RansacRecovers : public ::testing::TestWithParam<Case> {};
 TEST_P(RansacRecovers, MotionAndInliers) {
   const Case c = GetParam();
   const bool dsec = std::string(c.rig) == "dsec";
-  const test::PoseProblem p = test::make_pose_problem(dsec ? test::dsec_like(150, c.outlier_ratio)
-                                                           : test::mvsec_like(150, c.outlier_ratio));
+  const test::PoseProblem p =
+      test::make_pose_problem(dsec ? test::dsec_like(150, c.outlier_ratio) : test::mvsec_like(150, c.outlier_ratio));
   const EstimationConfig& config = kMotionOnly;
   Rng rng = Rng::derive(0, "ransac", 0);
   const MotionEstimate est = estimate_motion(p.quads, p.camera, config, rng, SE3());
@@ -249,7 +249,8 @@ TEST(Ransac, RngAdvancesByTheUsedDrawsOnly) {
         if (confidence == 0.0) {
           EXPECT_EQ(est.ransac.hypotheses, static_cast<std::uint32_t>(iterations));
         }
-        stops_inside_a_batch += est.ransac.hypotheses % 8 != 0 && est.ransac.hypotheses < static_cast<std::uint32_t>(iterations);
+        stops_inside_a_batch +=
+            est.ransac.hypotheses % 8 != 0 && est.ransac.hypotheses < static_cast<std::uint32_t>(iterations);
       }
     }
   }

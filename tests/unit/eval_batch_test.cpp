@@ -1,15 +1,14 @@
 // tools/run_batch with a fake `esvo-cli run` (tests/fixtures/eval/fake_esvo_cli.sh): table outputs,
 // parameter grid, failures, resumability after a kill midway, the Slurm array script; and a smoke
 // test of eval/plot_trajectory.py.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <fstream>
 #include <thread>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "support/temp_dir.hpp"
 #include "support/test_data.hpp"
@@ -51,9 +50,7 @@ struct Batch {
   Batch() {
     for (const char* s : {"mvsec_indoor_flying1", "sim_b", "sim_c"}) fs::create_directories(seqs / s);
   }
-  [[nodiscard]] std::string cmd(const std::string& extra = "") const {
-    return cmd_for(q(seqs), extra);
-  }
+  [[nodiscard]] std::string cmd(const std::string& extra = "") const { return cmd_for(q(seqs), extra); }
   [[nodiscard]] std::string cmd_for(const std::string& sequences, const std::string& extra) const {
     return "env FAKE_CLI_LOG=" + q(log) + " " + kRunBatch + " --sequences " + sequences + " --output " + q(out) +
            " --cli " + kFakeCli + " " + extra;
@@ -125,8 +122,8 @@ TEST(RunBatch, KilledMidwayLeavesNoHalfResultAndResumes) {
   std::ofstream(b.seqs / "sim_c/sleep") << "30";
   const fs::path pidfile = b.tmp / "pid";
   // Own process group (setsid) so that the kill reaches only this batch and its children.
-  ASSERT_EQ(std::system(("bash -c \"setsid " + b.cmd("-j 1") + " >/dev/null 2>&1 & echo \\$! > " + q(pidfile) + "\"")
-                            .c_str()),
+  ASSERT_EQ(std::system(
+                ("bash -c \"setsid " + b.cmd("-j 1") + " >/dev/null 2>&1 & echo \\$! > " + q(pidfile) + "\"").c_str()),
             0);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (count_lines_starting(b.log, "sim_c") == 0 && std::chrono::steady_clock::now() < deadline) {
@@ -191,11 +188,11 @@ TEST(PlotTrajectory, WritesThreePngsNamedAfterTheSequence) {
   ASSERT_EQ(sh(cli + " eval -q --rpg-dir " + q(d) + " --output " + q(tmp / "m.json") + " --aligned-output " +
                q(tmp / "al.tum")),
             0);
-  ASSERT_EQ(sh("/usr/bin/python3 " + q(kSource / "eval/plot_trajectory.py") + " --estimate " +
-               q(d / "stamped_traj_estimate.txt") + " --reference " + q(d / "stamped_groundtruth.txt") +
-               " --aligned " + q(tmp / "al.tum") + " --metrics " + q(tmp / "m.json") + " --output " +
-               q(tmp / "png") + " --name flying1"),
-            0);
+  ASSERT_EQ(
+      sh("/usr/bin/python3 " + q(kSource / "eval/plot_trajectory.py") + " --estimate " +
+         q(d / "stamped_traj_estimate.txt") + " --reference " + q(d / "stamped_groundtruth.txt") + " --aligned " +
+         q(tmp / "al.tum") + " --metrics " + q(tmp / "m.json") + " --output " + q(tmp / "png") + " --name flying1"),
+      0);
   for (const char* f : {"flying1_xyz.png", "flying1_topview.png", "flying1_relative.png"}) {
     EXPECT_GT(fs::file_size(tmp / "png" / f), 10'000u) << f;
   }

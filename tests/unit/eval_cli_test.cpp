@@ -1,8 +1,8 @@
 // esvo-cli eval and check-thresholds: exit codes, outputs, JSON layout; the 4x4 extrinsic parser.
-#include <fstream>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "esvo/common/error.hpp"
@@ -151,8 +151,9 @@ TEST(Thresholds, PassFailMissingAndWildcard) {
   EXPECT_EQ(check_thresholds(thr, "thr.json", "other", metrics).size(), 1u);
   EXPECT_THROW((void)check_thresholds(nlohmann::json::parse(R"({"seq_a": {}})"), "thr.json", "other", metrics),
                ConfigError);
-  EXPECT_THROW((void)check_thresholds(nlohmann::json::parse(R"({"s": {"/a": {"below": 1}}})"), "thr.json", "s", metrics),
-               ConfigError);
+  EXPECT_THROW(
+      (void)check_thresholds(nlohmann::json::parse(R"({"s": {"/a": {"below": 1}}})"), "thr.json", "s", metrics),
+      ConfigError);
   EXPECT_THROW((void)check_thresholds(nlohmann::json::parse(R"({"s": {"a": {"max": 1}}})"), "thr.json", "s", metrics),
                ConfigError);
 }
@@ -165,21 +166,21 @@ TEST(Thresholds, CliExitCodesOnFixtureFiles) {
       << R"({"evaluation": {"paper": {"t_pct": 5.5}, "ate": {"trans_rmse_m": 0.05}, "matched_poses": 500}})";
   std::ofstream(tmp / "bad.json")
       << R"({"evaluation": {"paper": {"t_pct": 7.5}, "ate": {"trans_rmse_m": 0.05}, "matched_poses": 500}})";
-  const auto ok = test::run_cli({"check-thresholds", "-t", (tmp / "thr.json").string(), "-m",
-                                 (tmp / "seq_a/metrics.json").string()});
+  const auto ok = test::run_cli(
+      {"check-thresholds", "-t", (tmp / "thr.json").string(), "-m", (tmp / "seq_a/metrics.json").string()});
   EXPECT_EQ(ok.exit_code, 0) << ok.out << ok.err;
   EXPECT_THAT(ok.out, HasSubstr("seq_a"));
-  const auto bad = test::run_cli({"check-thresholds", "-t", (tmp / "thr.json").string(), "-m",
-                                  "seq_a=" + (tmp / "bad.json").string()});
+  const auto bad = test::run_cli(
+      {"check-thresholds", "-t", (tmp / "thr.json").string(), "-m", "seq_a=" + (tmp / "bad.json").string()});
   EXPECT_EQ(bad.exit_code, 5);
   EXPECT_THAT(bad.out, HasSubstr("FAIL"));
-  EXPECT_EQ(test::run_cli({"check-thresholds", "-t", (tmp / "thr.json").string(), "-m",
-                           "nosuch=" + (tmp / "bad.json").string()})
+  EXPECT_EQ(test::run_cli(
+                {"check-thresholds", "-t", (tmp / "thr.json").string(), "-m", "nosuch=" + (tmp / "bad.json").string()})
                 .exit_code,
             0);  // wildcard only: matched_poses passes
   std::ofstream(tmp / "broken.json") << "{";
-  EXPECT_EQ(test::run_cli({"check-thresholds", "-t", (tmp / "broken.json").string(), "-m",
-                           (tmp / "seq_a/metrics.json").string()})
+  EXPECT_EQ(test::run_cli(
+                {"check-thresholds", "-t", (tmp / "broken.json").string(), "-m", (tmp / "seq_a/metrics.json").string()})
                 .exit_code,
             2);
 }

@@ -1,11 +1,11 @@
 // Metric properties on synthetic trajectories: alignment recovery, ATE under noise, zero relative
 // error for identical trajectories, association edge cases, the fast end search equal to rpg's scan,
 // numpy statistics semantics.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <limits>
 #include <numbers>
-
-#include <gtest/gtest.h>
 
 #include "esvo/common/error.hpp"
 #include "esvo/common/rng.hpp"
@@ -169,8 +169,10 @@ TEST(Relative, FastEndSearchEqualsRpgScanIncludingTiesPlateausAndGaps) {
     for (std::size_t k = 1; k < n; ++k) {
       const double u = rng.uniform01();
       // plateaus (0), quantised steps (ties), occasional gaps, smooth steps
-      double step = u < 0.2 ? 0.0 : u < 0.6 ? 0.25 * static_cast<double>(1 + rng.uniform_index(3))
-                                 : u < 0.65 ? 5.0 : rng.uniform(0.0, 0.5);
+      double step = u < 0.2    ? 0.0
+                    : u < 0.6  ? 0.25 * static_cast<double>(1 + rng.uniform_index(3))
+                    : u < 0.65 ? 5.0
+                               : rng.uniform(0.0, 0.5);
       d.push_back(d.back() + step);
     }
     const double L = trial % 3 == 0 ? 1.0 : rng.uniform(0.1, 10.0);
@@ -199,7 +201,8 @@ TEST(Association, ToleranceIsStrictAndEachIndexUsedOnce) {
   ASSERT_EQ(m.size(), 1u);
   EXPECT_EQ(m[0], (IndexPair{1, 0}));
   // Unsorted reference file: indices refer to file order.
-  const auto u = associate(std::vector<std::int64_t>{10, 1'000'000'000}, std::vector<std::int64_t>{1'000'000'001, 11}, 0.02);
+  const auto u =
+      associate(std::vector<std::int64_t>{10, 1'000'000'000}, std::vector<std::int64_t>{1'000'000'001, 11}, 0.02);
   ASSERT_EQ(u.size(), 2u);
   EXPECT_EQ(u[0], (IndexPair{0, 1}));
   EXPECT_EQ(u[1], (IndexPair{1, 0}));

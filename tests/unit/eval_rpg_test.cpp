@@ -1,13 +1,13 @@
 // Reproduces rpg_trajectory_evaluation on ESVO2's published trajectories (tests/data/
 // esvo2_trajectories): every statistic of expected_rpg/*.yaml (relative 1e-6, inf == inf,
 // nan == nan, zeros exact) and the association pairs of stamped_est_gt_matches.txt.
-#include <cmath>
-#include <fstream>
-#include <sstream>
-
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
 
 #include "esvo/common/error.hpp"
 #include "esvo/eval/evaluate.hpp"

@@ -25,9 +25,7 @@ TEST(StillDrift, FirstToLastPoseInsideEachInterval) {
   EXPECT_EQ(d[3].interval, (TimeWindow{500, 900}));
 }
 
-TEST(StillDrift, MismatchedInputsAreRejected) {
-  EXPECT_THROW((void)still_drift({1, 2}, {SE3()}, {}), esvo::Error);
-}
+TEST(StillDrift, MismatchedInputsAreRejected) { EXPECT_THROW((void)still_drift({1, 2}, {SE3()}, {}), esvo::Error); }
 
 }  // namespace
 }  // namespace esvo::eval

@@ -8,9 +8,9 @@
 
 #include "esvo/common/error.hpp"
 #include "esvo/common/rng.hpp"
-#include "esvo/io/json_visitors.hpp"
 #include "esvo/frontend/matching.hpp"
 #include "esvo/frontend/time_surface.hpp"
+#include "esvo/io/json_visitors.hpp"
 
 namespace esvo::frontend {
 namespace {

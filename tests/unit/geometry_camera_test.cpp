@@ -3,10 +3,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
-
-#include <cmath>
 #include <string>
 #include <vector>
 
@@ -31,15 +30,19 @@ CameraModel dsec_left() {
           {-0.09356476362537607, 0.19445779814646236, 7.642434980998821e-05, 0.0019563864604273664}};
 }
 CameraModel pinhole() {
-  return {{640, 480}, {553.4686750102932, 553.3994078799127, 346.65339162053317, 216.52092103243012},
-          DistortionModel::None, {0, 0, 0, 0}};
+  return {{640, 480},
+          {553.4686750102932, 553.3994078799127, 346.65339162053317, 216.52092103243012},
+          DistortionModel::None,
+          {0, 0, 0, 0}};
 }
 
 struct Named {
   std::string name;
   CameraModel camera;
 };
-std::vector<Named> cameras() { return {{"mvsec_equidistant", mvsec_left()}, {"dsec_radtan", dsec_left()}, {"pinhole", pinhole()}}; }
+std::vector<Named> cameras() {
+  return {{"mvsec_equidistant", mvsec_left()}, {"dsec_radtan", dsec_left()}, {"pinhole", pinhole()}};
+}
 
 // Every 4th pixel, plus the last row and column (the corners are where distortion is largest).
 std::vector<Vec2> pixel_grid(const SensorSize& s) {

@@ -49,8 +49,8 @@ std::vector<Vec3> curated_rotation_vectors() {
 }
 
 std::vector<Vec3> curated_translations() {
-  return {Vec3::Zero(), Vec3(1e-9, -1e-9, 2e-9), Vec3(0.1, -0.2, 0.3), Vec3(-4.0, 2.5, 1.0),
-          Vec3(1e3, -5e2, 2e3), Vec3(-1e5, 3e4, 1e5)};
+  return {Vec3::Zero(),         Vec3(1e-9, -1e-9, 2e-9), Vec3(0.1, -0.2, 0.3),
+          Vec3(-4.0, 2.5, 1.0), Vec3(1e3, -5e2, 2e3),    Vec3(-1e5, 3e4, 1e5)};
 }
 
 std::vector<SO3> curated_rotations() {
@@ -83,8 +83,7 @@ TEST(SO3, ExpIsARotation) {
 TEST(SO3, ExpMatchesRodrigues) {
   for (const Vec3& w : curated_rotation_vectors()) {
     const double theta = w.norm();
-    const Mat3 expected =
-        theta == 0.0 ? Mat3::Identity() : Eigen::AngleAxisd(theta, w / theta).toRotationMatrix();
+    const Mat3 expected = theta == 0.0 ? Mat3::Identity() : Eigen::AngleAxisd(theta, w / theta).toRotationMatrix();
     EXPECT_LT(matrix_err(SO3::exp(w).matrix(), expected), 1e-14) << w.transpose();
   }
 }

@@ -18,37 +18,39 @@ namespace {
 // MVSEC indoor_flying DAVIS pair (equidistant) and the DSEC zurich_city_04 event pair (radtan):
 // real intrinsics, distortion and extrinsics T_cn_cnm1 (right <- left).
 CameraModel mvsec_left() {
-  return {{346, 260}, {226.38018519795807, 226.15002947047415, 173.6470807871759, 133.73271487507847},
+  return {{346, 260},
+          {226.38018519795807, 226.15002947047415, 173.6470807871759, 133.73271487507847},
           DistortionModel::Equidistant,
           {-0.048031442223833355, 0.011330957517194437, -0.055378166304281135, 0.021500973881459395}};
 }
 CameraModel mvsec_right() {
-  return {{346, 260}, {226.0181418548734, 225.7869434267677, 174.5433576736815, 124.21627572590607},
+  return {{346, 260},
+          {226.0181418548734, 225.7869434267677, 174.5433576736815, 124.21627572590607},
           DistortionModel::Equidistant,
           {-0.04846669832871334, 0.010092844338123635, -0.04293073765014637, 0.005194706897326005}};
 }
 SE3 mvsec_T_right_left() {
   Mat4 T;
-  T << 0.9999285439274112, 0.011088072985503046, -0.004467849222081981, -0.09988137641750752,  //
-      -0.011042817783611191, 0.9998887260774646, 0.01002953830336461, -0.0003927067773089277,  //
+  T << 0.9999285439274112, 0.011088072985503046, -0.004467849222081981, -0.09988137641750752,   //
+      -0.011042817783611191, 0.9998887260774646, 0.01002953830336461, -0.0003927067773089277,   //
       0.004578560319692358, -0.009979483987103495, 0.9999397215256256, 1.8880107752680777e-06,  //
       0.0, 0.0, 0.0, 1.0;
   return SE3::from_matrix(T, 1e-6);
 }
 CameraModel dsec_left() {
-  return {{640, 480}, {553.4686750102932, 553.3994078799127, 346.65339162053317, 216.52092103243012},
+  return {{640, 480},
+          {553.4686750102932, 553.3994078799127, 346.65339162053317, 216.52092103243012},
           DistortionModel::RadTan,
           {-0.09356476362537607, 0.19445779814646236, 7.642434980998821e-05, 0.0019563864604273664}};
 }
 CameraModel dsec_right() {
-  return {{640, 480}, {552.1819422959984, 551.4454720096484, 336.87432177064744, 226.32630571403274},
+  return {{640, 480},
+          {552.1819422959984, 551.4454720096484, 336.87432177064744, 226.32630571403274},
           DistortionModel::RadTan,
           {-0.09493681546997375, 0.2021148065491477, 0.0005821287651820125, 0.0014552921745527136}};
 }
 // A synthetic right-of-left pair with a few degrees of relative rotation and a 0.6 m baseline.
-SE3 dsec_like_T_right_left() {
-  return SE3(SO3::exp(Vec3(0.02, -0.04, 0.015)), Vec3(-0.6, 0.01, -0.02));
-}
+SE3 dsec_like_T_right_left() { return SE3(SO3::exp(Vec3(0.02, -0.04, 0.015)), Vec3(-0.6, 0.01, -0.02)); }
 
 struct RigCase {
   const char* name;
@@ -57,16 +59,17 @@ struct RigCase {
 
 std::vector<RigCase> rigs() {
   return {
-      {"mvsec", make_rectified_rig(mvsec_left(), mvsec_right(), mvsec_T_right_left(), {199.653, 199.653, 177.43, 126.81},
-                                   {346, 260})},
-      {"dsec", make_rectified_rig(dsec_left(), dsec_right(), dsec_like_T_right_left(), {569.287, 569.287, 336.27, 222.29},
-                                  {640, 480})},
+      {"mvsec", make_rectified_rig(mvsec_left(), mvsec_right(), mvsec_T_right_left(),
+                                   {199.653, 199.653, 177.43, 126.81}, {346, 260})},
+      {"dsec", make_rectified_rig(dsec_left(), dsec_right(), dsec_like_T_right_left(),
+                                  {569.287, 569.287, 336.27, 222.29}, {640, 480})},
   };
 }
 
 TEST(StereoRig, RectificationRotationsAreConsistent) {
   for (const auto& [name, rig] : rigs()) {
-    const Mat3 E = rig.R_rect_right.matrix() * rig.T_right_left.rotation_matrix() * rig.R_rect_left.matrix().transpose();
+    const Mat3 E =
+        rig.R_rect_right.matrix() * rig.T_right_left.rotation_matrix() * rig.R_rect_left.matrix().transpose();
     EXPECT_LT((E - Mat3::Identity()).cwiseAbs().maxCoeff(), 1e-12) << name;
     EXPECT_LT(rig.rectification_error(), 1e-12) << name;
     EXPECT_NEAR(rig.baseline_m, rig.T_right_left.translation().norm(), 1e-12) << name;
@@ -118,7 +121,8 @@ TEST(StereoRig, RectifiedRowsAreAligned) {
       const Vec3 p_rect = rig.R_rect_left * p_left;
       worst_row = std::max(worst_row, std::abs(rl->y() - rr->y()));
       worst_disp = std::max(worst_disp, std::abs((rl->x() - rr->x()) - cam.f * cam.baseline_m / p_rect.z()));
-      worst_model = std::max({worst_model, (cam.project_left(p_rect) - *rl).norm(), (cam.project_right(p_rect) - *rr).norm()});
+      worst_model =
+          std::max({worst_model, (cam.project_left(p_rect) - *rl).norm(), (cam.project_right(p_rect) - *rr).norm()});
       // Triangulating the rectified pair gives the point back.
       worst_tri = std::max(worst_tri, (cam.triangulate(*rl, rl->x() - rr->x()) - p_rect).norm() / z);
       ++checked;
@@ -196,8 +200,8 @@ TEST(RectificationLut, ForwardMapMustMatchTheSensor) {
                                                         std::vector<float>(10), std::vector<float>(10)),
                Error);
   const auto n = static_cast<std::size_t>(346 * 260);
-  const RectificationLut lut = RectificationLut::with_forward_map(rig.left, rig.R_rect_left, rig.K_rect, rig.rect_size,
-                                                                  std::vector<float>(n, 1.5f), std::vector<float>(n, 2.5f));
+  const RectificationLut lut = RectificationLut::with_forward_map(
+      rig.left, rig.R_rect_left, rig.K_rect, rig.rect_size, std::vector<float>(n, 1.5f), std::vector<float>(n, 2.5f));
   EXPECT_EQ(lut.raw_to_rect_x(5, 7), 1.5f);
   EXPECT_EQ(lut.raw_to_rect_y(5, 7), 2.5f);
 }

@@ -1,13 +1,12 @@
 // Calibration readers against the real MVSEC camchain + official maps and the real DSEC
 // zurich_city_04 cam_to_cam.yaml in tests/data/; and their error messages.
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <fstream>
 #include <iostream>
-
-#include <fmt/format.h>
 
 #include "esvo/common/error.hpp"
 #include "esvo/io/atomic_file.hpp"

@@ -2,12 +2,10 @@
 // into the discovery layout (checked with esvo-cli info), resume/skip, checksum failure.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 
 #include <cstdlib>
 #include <fstream>
-
 #include <nlohmann/json.hpp>
 
 #include "esvo/io/atomic_file.hpp"
@@ -40,14 +38,15 @@ int sh(const std::string& cmd, const fs::path& log, std::string* out) {
 }
 
 bool have_tools() {
-  return std::system("command -v curl >/dev/null && command -v unzip >/dev/null && command -v python3 >/dev/null") ==
-         0;
+  return std::system("command -v curl >/dev/null && command -v unzip >/dev/null && command -v python3 >/dev/null") == 0;
 }
 
 // Zips `files` (paths relative to `dir`) into `zip`.
 void make_zip(const fs::path& zip, const fs::path& dir, const std::vector<std::string>& files) {
   fs::create_directories(zip.parent_path());
-  std::string cmd = "cd " + quote(dir) + " && { [ -x /usr/bin/python3 ] && P=/usr/bin/python3 || P=python3; } && $P -m zipfile -c " + quote(zip);
+  std::string cmd = "cd " + quote(dir) +
+                    " && { [ -x /usr/bin/python3 ] && P=/usr/bin/python3 || P=python3; } && $P -m zipfile -c " +
+                    quote(zip);
   for (const auto& f : files) cmd += " '" + f + "'";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
 }
@@ -92,8 +91,8 @@ TEST(FetchDataset, DsecSequenceFromAFileMirror) {
                 mirror / "extra/stamped_groundtruth.txt");
 
   const fs::path data = tmp / "data";
-  const std::string cmd = quote(kTool) + " --dest " + quote(data) + " --mirror file://" + mirror.string() +
-                          " --with-reference " + seq;
+  const std::string cmd =
+      quote(kTool) + " --dest " + quote(data) + " --mirror file://" + mirror.string() + " --with-reference " + seq;
   std::string out;
   ASSERT_EQ(sh(cmd, tmp / "log1", &out), 0) << out;
   EXPECT_TRUE(fs::is_regular_file(data / seq / "events/left/events.h5"));

@@ -98,7 +98,7 @@ TEST_P(ReaderTest, FullReadEqualsTheWrittenEvents) {
   EXPECT_EQ(info.num_right, f_.right.size());
   StereoEventChunk c;
   ASSERT_TRUE(src->read(info.span, &c));
-  EXPECT_EQ(c.left, f_.left);    // includes the first and the last event of each camera
+  EXPECT_EQ(c.left, f_.left);  // includes the first and the last event of each camera
   EXPECT_EQ(c.right, f_.right);
   EXPECT_FALSE(src->read({info.span.end_us, info.span.end_us + 10}, &c));
   EXPECT_TRUE(c.left.empty());
@@ -152,7 +152,7 @@ TEST_P(ReaderTest, RandomSchedulesConcatenateToTheFullRead) {
       std::int64_t end = 0;
       const auto r = rng.uniform_index(4);
       if (r == 0) {
-        end = t;  // empty window
+        end = t;            // empty window
       } else if (r == 1) {  // ends exactly on an event timestamp
         end = std::max(t, f_.left.t_us[rng.uniform_index(static_cast<std::uint32_t>(f_.left.size()))]);
       } else {

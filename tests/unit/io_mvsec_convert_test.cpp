@@ -32,8 +32,8 @@ Converted convert(const std::vector<double>& rows, bool twin) {
   c.x.assign(n, 0);
   c.y.assign(n, 0);
   c.p.assign(n, 0);
-  c.stop = twin ? detail::convert_mvsec_rows_scalar(rows.data(), 0, n, kSensor.width_px, kSensor.height_px,
-                                                    c.t.data(), c.x.data(), c.y.data(), c.p.data())
+  c.stop = twin ? detail::convert_mvsec_rows_scalar(rows.data(), 0, n, kSensor.width_px, kSensor.height_px, c.t.data(),
+                                                    c.x.data(), c.y.data(), c.p.data())
                 : detail::convert_mvsec_rows(rows.data(), n, kSensor, c.t.data(), c.x.data(), c.y.data(), c.p.data());
   return c;
 }
@@ -46,10 +46,17 @@ std::vector<double> random_rows(Rng& rng, std::size_t n) {
     rows.push_back(rng.uniform_index(kSensor.height_px));
     double t = base + rng.uniform01() * 10.0;
     switch (rng.uniform_index(6)) {
-      case 0: t = std::round(t * 1e6) / 1e6 + 0.5e-6; break;  // near a half microsecond
-      case 1: t = -t; break;
-      case 2: t = (static_cast<double>(rng.uniform_index(1u << 20)) + 0.5) / 1e6; break;  // small, exact halves
-      default: break;
+      case 0:
+        t = std::round(t * 1e6) / 1e6 + 0.5e-6;
+        break;  // near a half microsecond
+      case 1:
+        t = -t;
+        break;
+      case 2:
+        t = (static_cast<double>(rng.uniform_index(1u << 20)) + 0.5) / 1e6;
+        break;  // small, exact halves
+      default:
+        break;
     }
     rows.push_back(t);
     const double polarities[] = {-1.0, 1.0, 0.0, 0.5, -0.0};
@@ -82,8 +89,8 @@ TEST_P(MvsecConvert, StopsAtTheFirstBadRowAsItsTwin) {
   const double inf = std::numeric_limits<double>::infinity();
   Rng rng(32);
   const std::vector<std::vector<double>> bad_rows = {
-      {346.0, 0.0, 1.0, 1.0}, {-1.0, 0.0, 1.0, 1.0}, {0.0, 260.0, 1.0, 1.0}, {0.0, -0.5, 1.0, 1.0},
-      {3.5, 0.0, 1.0, 1.0},   {0.0, 7.25, 1.0, 1.0}, {nan, 0.0, 1.0, 1.0},   {0.0, 0.0, nan, 1.0},
+      {346.0, 0.0, 1.0, 1.0}, {-1.0, 0.0, 1.0, 1.0}, {0.0, 260.0, 1.0, 1.0},  {0.0, -0.5, 1.0, 1.0},
+      {3.5, 0.0, 1.0, 1.0},   {0.0, 7.25, 1.0, 1.0}, {nan, 0.0, 1.0, 1.0},    {0.0, 0.0, nan, 1.0},
       {0.0, 0.0, 1.0, nan},   {0.0, 0.0, inf, 1.0},  {0.0, 0.0, 9.0e12, 1.0}, {0.0, 0.0, -9.5e12, 1.0}};
   for (const auto& bad : bad_rows) {
     for (const std::size_t at : {std::size_t{0}, std::size_t{5}, std::size_t{8}, std::size_t{37}, std::size_t{63}}) {

@@ -92,8 +92,7 @@ TEST(Reference, TumTextAndMissingFile) {
 TEST(RefExtrinsic, IdentityFileAndCalibration) {
   test::TempDir dir("esvo_io_ext");
   EXPECT_LT((load_ref_extrinsic("", "").matrix() - Mat4::Identity()).norm(), 1e-15);
-  write_file_atomic(dir / "T.txt",
-                    "# T_ref_cam\n0 -1 0 0.5  # rotation about z\n1 0 0 -0.25\n0 0 1 2\n0 0 0 1\n");
+  write_file_atomic(dir / "T.txt", "# T_ref_cam\n0 -1 0 0.5  # rotation about z\n1 0 0 -0.25\n0 0 1 2\n0 0 0 1\n");
   const SE3 T = load_ref_extrinsic((dir / "T.txt").string(), "");
   EXPECT_NEAR(T.translation().x(), 0.5, 1e-15);
   EXPECT_NEAR(T.translation().z(), 2.0, 1e-15);

@@ -1,8 +1,8 @@
 // Discovery, precedence and selection (open_sequence), and `esvo-cli info` on MVSEC and DSEC layouts.
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "esvo/common/error.hpp"

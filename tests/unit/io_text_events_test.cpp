@@ -19,8 +19,8 @@ std::filesystem::path write(const test::TempDir& dir, const std::string& name, c
 
 TEST(TextEvents, ParsesExactlyAndPrintsTheInputText) {
   test::TempDir dir;
-  const auto p = write(dir, "ev.txt",
-                       "# comment\n43.499029000 61 31 1\n\n43.499039001 181 102 0\r\n43.5 7 8 1\n44 0 0 0\n");
+  const auto p =
+      write(dir, "ev.txt", "# comment\n43.499029000 61 31 1\n\n43.499039001 181 102 0\r\n43.5 7 8 1\n44 0 0 0\n");
   const TextEvents ev = read_text_events(p);
   ASSERT_EQ(ev.size(), 4u);
   EXPECT_EQ(ev.t_ns[0], 43'499'029'000);
@@ -51,7 +51,10 @@ TEST(TextEvents, MicrosecondRoundingHalfAwayFromZero) {
 
 TEST(TextEvents, ErrorsNameFileAndLine) {
   test::TempDir dir;
-  struct Case { std::string text; std::string needle; };
+  struct Case {
+    std::string text;
+    std::string needle;
+  };
   const std::vector<Case> cases = {
       {"0.1 1 1 1\n0.2 1 1\n", "bad.txt:2"},
       {"0.1 1 1 2\n", "polarity"},

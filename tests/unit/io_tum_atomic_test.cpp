@@ -37,8 +37,9 @@ TEST(Tum, WriteReadWriteIsByteExact) {
 
 TEST(Tum, QuaternionIsCanonical) {
   const SE3 T(SO3(Eigen::Quaterniond(-0.5, 0.5, 0.5, 0.5)), Vec3::Zero());
-  EXPECT_EQ(format_tum_line(1, T), "0.000001 0.000000000 0.000000000 0.000000000 -0.500000000 -0.500000000 "
-                                   "-0.500000000 0.500000000");
+  EXPECT_EQ(format_tum_line(1, T),
+            "0.000001 0.000000000 0.000000000 0.000000000 -0.500000000 -0.500000000 "
+            "-0.500000000 0.500000000");
 }
 
 TEST(Tum, ReadsForeignFilesExactly) {

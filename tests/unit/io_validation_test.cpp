@@ -2,7 +2,6 @@
 // the file and the dataset (issue 3, item 8).
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -120,7 +119,8 @@ TEST_F(Validation, PixelOutsideTheSensor) {
   r[3][1] = -1.0;
   test::h5::write_mvsec_data(mvsec_, good_rows(5), r);
   auto src2 = open_mvsec(mvsec_);
-  EXPECT_THAT(error_of<DataError>([&] { read_all(*src2); }), AllOf(HasSubstr("/davis/right/events"), HasSubstr("row 3")));
+  EXPECT_THAT(error_of<DataError>([&] { read_all(*src2); }),
+              AllOf(HasSubstr("/davis/right/events"), HasSubstr("row 3")));
   src2.reset();
   Rows h = good_rows(10);
   h[4][0] = 2.5;  // not a pixel
@@ -155,9 +155,8 @@ TEST_F(Validation, DecreasingTimestampsErrorPolicy) {
   l[500][2] = l[400][2];  // jumps back
   test::h5::write_mvsec_data(mvsec_, l, good_rows(5));
   auto src = open_mvsec(mvsec_);
-  EXPECT_THAT(error_of<DataError>([&] { read_all(*src); }),
-              AllOf(HasSubstr("/davis/left/events"), HasSubstr("row 500"), HasSubstr("decrease"),
-                    HasSubstr("unsorted_policy")));
+  EXPECT_THAT(error_of<DataError>([&] { read_all(*src); }), AllOf(HasSubstr("/davis/left/events"), HasSubstr("row 500"),
+                                                                  HasSubstr("decrease"), HasSubstr("unsorted_policy")));
 }
 
 TEST_F(Validation, DecreasingTimestampsDropPolicyCountsAndIsScheduleIndependent) {

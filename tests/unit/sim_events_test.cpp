@@ -1,11 +1,11 @@
 // Acceptance tests of the simulator's geometry and event model (issue 4): a straight edge moving at a
 // known speed, a known 3D corner projected with the ground-truth poses, noise statistics, and the
 // properties of the trajectories and scenes.
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
-
-#include <gtest/gtest.h>
 
 #include "esvo/sim/presets.hpp"
 #include "esvo/sim/simulator.hpp"

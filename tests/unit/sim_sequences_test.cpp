@@ -1,9 +1,10 @@
 // The cached CI sequences (tests/support/sim_sequences): generated once, then reused as they are.
-#include <filesystem>
+#include "support/sim_sequences.hpp"
 
 #include <gtest/gtest.h>
 
-#include "support/sim_sequences.hpp"
+#include <filesystem>
+
 #include "support/temp_dir.hpp"
 
 namespace esvo::test {

@@ -1,14 +1,13 @@
 // Layout of the simulated MVSEC and DSEC files, read back with the HDF5 C API (the io readers are
 // tested against these files separately), and byte-identical regeneration.
+#include <gtest/gtest.h>
 #include <hdf5.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
 #include <fstream>
-#include <sstream>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "esvo/io/trajectory_io.hpp"
 #include "esvo/sim/generate.hpp"
@@ -173,7 +172,8 @@ TEST(SimWriters, MvsecLayout) {
   const RigCalibration rig = make_rig(RigOptions{});
   for (int side = 0; side < 2; ++side) {
     for (int axis = 0; axis < 2; ++axis) {
-      const std::string file = std::string("seq_") + (side == 0 ? "left" : "right") + (axis == 0 ? "_x" : "_y") + "_map.txt";
+      const std::string file =
+          std::string("seq_") + (side == 0 ? "left" : "right") + (axis == 0 ? "_x" : "_y") + "_map.txt";
       std::ifstream in(tmp / file);
       std::string line;
       int rows = 0;
@@ -308,7 +308,8 @@ TEST(SimWriters, DsecLayout) {
     EXPECT_EQ(cc["intrinsics"][cam]["resolution"].size(), 2U) << cam;
   }
   EXPECT_EQ(cc["intrinsics"]["cam0"]["distortion_model"].as<std::string>(), "radtan");
-  const Mat4 T30 = yaml_mat(cc["extrinsics"]["T_32"]) * yaml_mat(cc["extrinsics"]["T_21"]) * yaml_mat(cc["extrinsics"]["T_10"]);
+  const Mat4 T30 =
+      yaml_mat(cc["extrinsics"]["T_32"]) * yaml_mat(cc["extrinsics"]["T_21"]) * yaml_mat(cc["extrinsics"]["T_10"]);
   const Mat3 R0 = yaml_mat(cc["extrinsics"]["R_rect0"]).topLeftCorner<3, 3>();
   const Mat3 R3 = yaml_mat(cc["extrinsics"]["R_rect3"]).topLeftCorner<3, 3>();
   EXPECT_LT((R3 * T30.topLeftCorner<3, 3>() * R0.transpose() - Mat3::Identity()).cwiseAbs().maxCoeff(), 1e-5);

@@ -17,11 +17,11 @@ struct RunSummary {
   std::uint64_t held = 0;
   std::uint64_t failed = 0;
   bool evaluated = false;
-  double paper_t_pct = 0.0;          // valid when evaluated
+  double paper_t_pct = 0.0;  // valid when evaluated
   double paper_r_deg_per_m = 0.0;
   double ate_trans_rmse_m = 0.0;
-  double path_ratio = 0.0;           // estimate / reference path length
-  double realtime_factor = 0.0;      // wall clock: sequence duration / run time
+  double path_ratio = 0.0;       // estimate / reference path length
+  double realtime_factor = 0.0;  // wall clock: sequence duration / run time
   double events_per_s = 0.0;
   [[nodiscard]] bool has_valid_pose() const noexcept { return ok > 0; }
 };

@@ -15,9 +15,7 @@ enum class CameraId : std::uint8_t { Left = 0, Right = 1 };
 struct SensorSize {
   int width_px = 0;
   int height_px = 0;
-  [[nodiscard]] bool contains(int x, int y) const noexcept {
-    return x >= 0 && y >= 0 && x < width_px && y < height_px;
-  }
+  [[nodiscard]] bool contains(int x, int y) const noexcept { return x >= 0 && y >= 0 && x < width_px && y < height_px; }
   bool operator==(const SensorSize&) const = default;
 };
 
@@ -81,9 +79,7 @@ struct StereoEventChunk {
   EventChunk left;
   EventChunk right;
   [[nodiscard]] EventChunk& camera(CameraId id) noexcept { return id == CameraId::Left ? left : right; }
-  [[nodiscard]] const EventChunk& camera(CameraId id) const noexcept {
-    return id == CameraId::Left ? left : right;
-  }
+  [[nodiscard]] const EventChunk& camera(CameraId id) const noexcept { return id == CameraId::Left ? left : right; }
 };
 
 }  // namespace esvo

@@ -16,6 +16,8 @@
 // It lives in common/ (no JSON dependency) so that every module declares its own config struct without
 // including config/, which only assembles them; the names stay in namespace esvo::config.
 
+#include <fmt/format.h>
+
 #include <array>
 #include <cstdint>
 #include <functional>
@@ -23,8 +25,6 @@
 #include <string_view>
 #include <utility>
 #include <vector>
-
-#include <fmt/format.h>
 
 #include "esvo/common/error.hpp"
 

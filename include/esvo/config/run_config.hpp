@@ -41,7 +41,8 @@ void visit_fields(V& v, OutputConfig& c) {
 
 template <class V>
 void visit_fields(V& v, RunConfig& c) {
-  v.field("schema_version", c.schema_version, "config schema version (required)", in_range(kSchemaVersion, kSchemaVersion));
+  v.field("schema_version", c.schema_version, "config schema version (required)",
+          in_range(kSchemaVersion, kSchemaVersion));
   v.field("random_seed", c.random_seed, "seed of every random stream (RANSAC)");
   v.object("input", c.input, "events, calibration, reference and time window");
   v.object("frontend", c.frontend, "event maps, Arc*, descriptors, matching");

@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "esvo/io/json_visitors.hpp"
 #include "esvo/config/run_config.hpp"
+#include "esvo/io/json_visitors.hpp"
 
 namespace esvo::config {
 

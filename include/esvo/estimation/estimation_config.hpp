@@ -15,10 +15,10 @@ struct TriangulationConfig {
 };
 
 struct RansacConfig {
-  int iterations = 200;               // hypotheses per estimate (paper: 50; libviso2: 200)
-  double inlier_threshold_px = 2.0;   // max(|r_left|, |r_right|) below this: inlier (libviso2: 2 px)
-  int min_inliers = 6;                // fewer: the estimate fails
-  int hypothesis_max_iterations = 10;        // Gauss-Newton iterations of one 3-point hypothesis
+  int iterations = 200;                       // hypotheses per estimate (paper: 50; libviso2: 200)
+  double inlier_threshold_px = 2.0;           // max(|r_left|, |r_right|) below this: inlier (libviso2: 2 px)
+  int min_inliers = 6;                        // fewer: the estimate fails
+  int hypothesis_max_iterations = 10;         // Gauss-Newton iterations of one 3-point hypothesis
   double hypothesis_convergence_step = 1e-6;  // |δ| at which a hypothesis has converged (libviso2: 1e-6)
   // Adaptive stop (deterministic: depends only on the data and the draws): after k hypotheses, stop
   // once 1 - (1 - w³)^k >= confidence, w = best inlier count / usable quads, i.e. an all-inlier sample
@@ -35,12 +35,12 @@ struct RansacConfig {
 //           sideways one that a rotation can imitate when depths vary little (simulated MVSEC
 //           flights: 7-13 % short; joint brings the mean t % from 8.8 to 5.5). The default.
 enum class Refinement { Motion, Joint };
-inline constexpr config::EnumNames<Refinement, 2> kRefinementNames{{
-    {"motion", Refinement::Motion}, {"joint", Refinement::Joint}}};
+inline constexpr config::EnumNames<Refinement, 2> kRefinementNames{
+    {{"motion", Refinement::Motion}, {"joint", Refinement::Joint}}};
 
 struct PoseSolverConfig {
-  int max_iterations = 20;            // Gauss-Newton iterations of each refinement on the inliers
-  double convergence_step = 1e-8;     // stop when |δ| falls below this (libviso2: 1e-8)
+  int max_iterations = 20;         // Gauss-Newton iterations of each refinement on the inliers
+  double convergence_step = 1e-8;  // stop when |δ| falls below this (libviso2: 1e-8)
   Refinement refinement = Refinement::Joint;
   bool operator==(const PoseSolverConfig&) const = default;
 };
@@ -62,8 +62,8 @@ void visit_fields(V& v, TriangulationConfig& c) {
 template <class V>
 void visit_fields(V& v, RansacConfig& c) {
   v.field("iterations", c.iterations, "RANSAC hypotheses per estimate", config::in_range(1, 100000));
-  v.field("inlier_threshold_px", c.inlier_threshold_px,
-          "inlier threshold on max(left, right) reprojection error [px]", config::greater_than(0.0));
+  v.field("inlier_threshold_px", c.inlier_threshold_px, "inlier threshold on max(left, right) reprojection error [px]",
+          config::greater_than(0.0));
   v.field("min_inliers", c.min_inliers, "minimum inliers for a valid estimate", config::at_least(3));
   v.field("hypothesis_max_iterations", c.hypothesis_max_iterations, "Gauss-Newton iterations per hypothesis",
           config::in_range(1, 1000));

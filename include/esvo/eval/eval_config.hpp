@@ -8,11 +8,11 @@
 namespace esvo::eval {
 
 enum class Alignment { Se3, Sim3, PosYaw, None };
-inline constexpr config::EnumNames<Alignment, 4> kAlignmentNames{{
-    {"se3", Alignment::Se3}, {"sim3", Alignment::Sim3}, {"posyaw", Alignment::PosYaw}, {"none", Alignment::None}}};
+inline constexpr config::EnumNames<Alignment, 4> kAlignmentNames{
+    {{"se3", Alignment::Se3}, {"sim3", Alignment::Sim3}, {"posyaw", Alignment::PosYaw}, {"none", Alignment::None}}};
 
 struct EvalConfig {
-  bool enabled = true;                 // --no-eval turns it off
+  bool enabled = true;  // --no-eval turns it off
   Alignment alignment = Alignment::Se3;
   int align_frames = -1;               // -1: all matched poses
   double max_diff_s = 0.02;            // association tolerance (rpg default)

@@ -57,15 +57,15 @@ namespace esvo::eval {
 
 struct EvalOptions {
   Alignment alignment = Alignment::Se3;
-  int align_frames = -1;                       // -1: all matched poses of the span
-  double max_diff_s = 0.02;                    // association tolerance (rpg default)
-  std::optional<std::int64_t> start_ns;        // absolute, inclusive, on reference time
-  std::optional<std::int64_t> end_ns;          // absolute, inclusive, on reference time
-  bool crop_to_estimate_span = true;           // used when start_ns/end_ns are not given
-  std::optional<SE3> T_ref_cam;                // fixed extrinsic; identity when absent
+  int align_frames = -1;                 // -1: all matched poses of the span
+  double max_diff_s = 0.02;              // association tolerance (rpg default)
+  std::optional<std::int64_t> start_ns;  // absolute, inclusive, on reference time
+  std::optional<std::int64_t> end_ns;    // absolute, inclusive, on reference time
+  bool crop_to_estimate_span = true;     // used when start_ns/end_ns are not given
+  std::optional<SE3> T_ref_cam;          // fixed extrinsic; identity when absent
   bool interpolate_reference = false;
   std::vector<double> relative_percentages = {0.1, 0.2, 0.3, 0.4, 0.5};
-  std::vector<double> relative_lengths_m;      // overrides the percentages when non-empty
+  std::vector<double> relative_lengths_m;  // overrides the percentages when non-empty
   double rpe_delta_s = 1.0;
 };
 
@@ -73,16 +73,16 @@ struct EvalOptions {
 [[nodiscard]] EvalOptions options_from_config(const EvalConfig& config);
 
 struct AbsoluteError {
-  Stats trans;  // m
-  Stats rot;    // deg
-  Stats scale;  // %, rpg's quirk (see above)
+  Stats trans;                                      // m
+  Stats rot;                                        // deg
+  Stats scale;                                      // %, rpg's quirk (see above)
   std::vector<double> trans_m, rot_deg, scale_pct;  // per matched pose of the span
 };
 
 struct RelativeError {
   double length_m = 0.0;
   Stats trans, trans_perc, rot, rot_deg_per_m, yaw, gravity;
-  std::vector<double> start_distance_m;  // distance along the reference of each sample's start
+  std::vector<double> start_distance_m;   // distance along the reference of each sample's start
   std::vector<double> trans_perc_values;  // per sample, for plots
   std::vector<double> rot_deg_per_m_values;
 };
@@ -114,12 +114,12 @@ struct EvaluationResult {
   bool ref_extrinsic_given = false;
   SE3 T_ref_cam;
   bool reference_interpolated = false;
-  std::size_t estimate_poses = 0;   // in the estimate file
-  std::size_t reference_poses = 0;  // in the reference (after interpolation, if any)
+  std::size_t estimate_poses = 0;                // in the estimate file
+  std::size_t reference_poses = 0;               // in the reference (after interpolation, if any)
   std::optional<std::int64_t> start_ns, end_ns;  // the span bounds actually applied
-  std::vector<IndexPair> matches;   // all associated pairs (rpg's stamped_est_gt_matches.txt)
-  std::vector<IndexPair> evaluated; // the matched pairs inside the span, in estimate order
-  std::int64_t span_first_ns = 0;   // reference time of the first / last evaluated pair
+  std::vector<IndexPair> matches;                // all associated pairs (rpg's stamped_est_gt_matches.txt)
+  std::vector<IndexPair> evaluated;              // the matched pairs inside the span, in estimate order
+  std::int64_t span_first_ns = 0;                // reference time of the first / last evaluated pair
   std::int64_t span_last_ns = 0;
   double reference_length_m = 0.0;  // raw reference path inside [start, end] (rpg's traj_length)
 

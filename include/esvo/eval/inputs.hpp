@@ -18,7 +18,7 @@ struct RpgDirInput {
   io::Trajectory reference;
   EvalOptions options;
   std::filesystem::path estimate_path, reference_path;
-  std::string alignment_source;   // "eval_cfg.yaml" or "rpg default (no eval_cfg.yaml)"
+  std::string alignment_source;  // "eval_cfg.yaml" or "rpg default (no eval_cfg.yaml)"
   bool has_start_end_time = false;
 };
 

@@ -18,9 +18,8 @@
 //   rpe_1s {trans_cm_per_s, rot_deg_per_s, num_pairs, delta_s},
 //   path_length {reference_m, estimate_m, ratio}
 
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "esvo/eval/evaluate.hpp"
 
@@ -34,8 +33,7 @@ struct EvaluationJsonInfo {
   bool include_samples = false;      // per-sample relative errors (for plots; large)
 };
 
-[[nodiscard]] nlohmann::ordered_json evaluation_to_json(const EvaluationResult& result,
-                                                        const EvaluationJsonInfo& info);
+[[nodiscard]] nlohmann::ordered_json evaluation_to_json(const EvaluationResult& result, const EvaluationJsonInfo& info);
 
 // The file `eval --output` writes: {schema_version, tool {version, git}, evaluation {...}}.
 [[nodiscard]] nlohmann::ordered_json eval_metrics_document(const EvaluationResult& result,

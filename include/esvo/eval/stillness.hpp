@@ -12,7 +12,7 @@
 namespace esvo::eval {
 
 struct StillDrift {
-  TimeWindow interval;   // [t0, t1] (both inclusive here), absolute µs
+  TimeWindow interval;      // [t0, t1] (both inclusive here), absolute µs
   std::uint32_t poses = 0;  // estimated poses inside it
   double drift_m = 0.0;     // |p(last) - p(first)|; 0 with fewer than two poses
 };

@@ -9,11 +9,10 @@
 // A check passes when the value exists, is a finite number, and min <= value <= max (each bound
 // optional, at least one given).
 
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace esvo::eval {
 

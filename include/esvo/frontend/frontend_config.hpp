@@ -2,12 +2,12 @@
 // Configuration of the frontend: event maps + Arc*, time-surface descriptors, matching.
 // Defaults: the paper's values where it gives them, our choices otherwise (README "Method choices").
 
+#include <fmt/format.h>
+
 #include <cstdint>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <fmt/format.h>
 
 #include "esvo/common/visit.hpp"
 
@@ -122,9 +122,9 @@ struct TemporalMatchConfig {
   // The near square, when on, lies inside the search square (else it would be the whole search).
   [[nodiscard]] std::vector<ConfigIssue> check() const {
     if (near_radius_px <= 0.0 || near_radius_px < search_radius_px) return {};
-    return {config::violated("/near_radius_px", near_radius_px,
-                             fmt::format("near_radius_px = 0 (off) or near_radius_px < search_radius_px ({})",
-                                         search_radius_px))};
+    return {config::violated(
+        "/near_radius_px", near_radius_px,
+        fmt::format("near_radius_px = 0 (off) or near_radius_px < search_radius_px ({})", search_radius_px))};
   }
 };
 
@@ -181,8 +181,8 @@ void visit_subpixel_fields(V& v, C& c) {
   v.field("subpixel", c.subpixel, "sub-pixel refinement of the best integer position");
   v.enumeration("subpixel_method", c.subpixel_method, kSubpixelMethodNames,
                 "parabola: fit through the neighbouring scores; lk: Gauss-Newton on the interpolated time surface");
-  v.field("lk_max_iterations", c.lk_max_iterations, "lk: Gauss-Newton steps at most (also stops on a step < lk_min_step_px)",
-          config::in_range(1, 50));
+  v.field("lk_max_iterations", c.lk_max_iterations,
+          "lk: Gauss-Newton steps at most (also stops on a step < lk_min_step_px)", config::in_range(1, 50));
   v.field("lk_min_step_px", c.lk_min_step_px, "lk: stop on a step |dx| + |dy| below this [px]",
           config::in_range(0.0, 0.5));
 }

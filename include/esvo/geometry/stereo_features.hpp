@@ -14,7 +14,7 @@ namespace esvo {
 // x = +baseline_m in the rectified left frame, so a point p in rectified-left coordinates projects to
 //   left:  (f x/z + cx, f y/z + cy)      right: (f (x - b)/z + cx, f y/z + cy),  disparity d = f b / z.
 struct RectifiedStereoCamera {
-  double f = 0.0;           // fx == fy of K_rect (MVSEC and DSEC rectified views are square-pixel)
+  double f = 0.0;  // fx == fy of K_rect (MVSEC and DSEC rectified views are square-pixel)
   double cx = 0.0;
   double cy = 0.0;
   double baseline_m = 0.0;
@@ -23,7 +23,9 @@ struct RectifiedStereoCamera {
     return {rig.K_rect.fx, rig.K_rect.cx, rig.K_rect.cy, rig.baseline_m};
   }
   // Rectified left pixel of a point in the rectified left frame (z must be > 0).
-  [[nodiscard]] Vec2 project_left(const Vec3& p) const noexcept { return {f * p.x() / p.z() + cx, f * p.y() / p.z() + cy}; }
+  [[nodiscard]] Vec2 project_left(const Vec3& p) const noexcept {
+    return {f * p.x() / p.z() + cx, f * p.y() / p.z() + cy};
+  }
   [[nodiscard]] Vec2 project_right(const Vec3& p) const noexcept {
     return {f * (p.x() - baseline_m) / p.z() + cx, f * p.y() / p.z() + cy};
   }

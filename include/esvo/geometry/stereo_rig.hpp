@@ -37,9 +37,8 @@ struct StereoRig {
 // A rectification of `left` / `right` (Bouguet-style: both views rotated half-way to a common
 // orientation whose x axis is the baseline), for rigs that come without one (the simulator).
 // K_rect: focal length and centre chosen by the caller (usually close to the raw ones).
-[[nodiscard]] StereoRig make_rectified_rig(const CameraModel& left, const CameraModel& right,
-                                           const SE3& T_right_left, const PinholeIntrinsics& K_rect,
-                                           SensorSize rect_size);
+[[nodiscard]] StereoRig make_rectified_rig(const CameraModel& left, const CameraModel& right, const SE3& T_right_left,
+                                           const PinholeIntrinsics& K_rect, SensorSize rect_size);
 
 // Per-pixel lookup tables of one camera between raw pixels and rectified pixels.
 //   raw_to_rect(x, y): where the raw integer pixel lands in the rectified image (may be outside it).

@@ -21,11 +21,11 @@
 namespace esvo::io {
 
 struct SequenceInfo {
-  SensorSize sensor;                // raw sensor size (both cameras)
-  TimeWindow span;                  // [first event, last event + 1) over both cameras, after selection
-  std::uint64_t num_left = 0;       // events in span (when known; 0 if unknown)
+  SensorSize sensor;           // raw sensor size (both cameras)
+  TimeWindow span;             // [first event, last event + 1) over both cameras, after selection
+  std::uint64_t num_left = 0;  // events in span (when known; 0 if unknown)
   std::uint64_t num_right = 0;
-  std::string description;          // e.g. "mvsec:/data/indoor_flying1"
+  std::string description;  // e.g. "mvsec:/data/indoor_flying1"
 };
 
 // Counters the sources keep while reading (reported in metrics.json `counts`).
@@ -44,7 +44,7 @@ class StereoEventSource {
 // In-memory source over already-loaded events (tests, simulator). Checks sortedness and bounds:
 // throws DataError naming `info.description` otherwise.
 [[nodiscard]] std::unique_ptr<StereoEventSource> make_memory_source(SequenceInfo info, EventChunk left,
-                                                                   EventChunk right);
+                                                                    EventChunk right);
 
 // Steps through `limit` in windows of chunk_us; the last window ends at limit.end_us.
 class ChunkCursor {

@@ -32,25 +32,25 @@ inline constexpr SensorSize kMvsecSensor{346, 260};
 inline constexpr SensorSize kDsecSensor{640, 480};
 
 struct MvsecEventsOptions {
-  std::filesystem::path file;                       // <seq>_data.hdf5
+  std::filesystem::path file;  // <seq>_data.hdf5
   SensorSize sensor = kMvsecSensor;
   UnsortedPolicy unsorted_policy = UnsortedPolicy::Error;
-  std::optional<TimeWindow> selection;              // served span = events' span ∩ selection
+  std::optional<TimeWindow> selection;  // served span = events' span ∩ selection
   std::size_t block_rows = std::size_t{1} << 16;
-  std::string description;                          // info().description; default "mvsec:<file>"
+  std::string description;  // info().description; default "mvsec:<file>"
 };
 
 struct DsecEventsOptions {
-  std::filesystem::path left_file;                  // events/left/events.h5
-  std::filesystem::path right_file;                 // events/right/events.h5
+  std::filesystem::path left_file;   // events/left/events.h5
+  std::filesystem::path right_file;  // events/right/events.h5
   SensorSize sensor = kDsecSensor;
   UnsortedPolicy unsorted_policy = UnsortedPolicy::Error;
   std::optional<TimeWindow> selection;
-  std::size_t block_rows = std::size_t{1} << 16;    // rounded up to a multiple of the chunk length
+  std::size_t block_rows = std::size_t{1} << 16;  // rounded up to a multiple of the chunk length
   // HDF5 chunk cache per dataset; 0 = auto: 4 chunks (at least 1 MiB). Blocks are whole chunks, so each
   // chunk is decompressed once; the cache serves the seeks. Bigger values only cost memory.
   std::size_t chunk_cache_bytes = 0;
-  std::string description;                          // default "dsec:<dir>"
+  std::string description;  // default "dsec:<dir>"
 };
 
 // Both throw IoError (missing file/dataset, wrong dtype/shape, missing Blosc plugin, corrupt file) and

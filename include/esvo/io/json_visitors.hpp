@@ -8,16 +8,15 @@
 
 #include <cstdint>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 #include <type_traits>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "esvo/common/error.hpp"
-#include "esvo/io/field_count.hpp"
 #include "esvo/common/visit.hpp"
+#include "esvo/io/field_count.hpp"
 
 namespace esvo::config {
 

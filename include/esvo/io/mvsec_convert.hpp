@@ -26,8 +26,8 @@ namespace detail {
 // which converts whole groups of 8 rows from 0 and returns where it stopped (a group with a bad row,
 // or fewer than 8 left); callable only where isa_supported(Isa::Avx512).
 [[nodiscard]] std::size_t convert_mvsec_rows_scalar(const double* rows, std::size_t begin, std::size_t n, double w,
-                                                    double h, std::int64_t* t_us, std::uint16_t* x,
-                                                    std::uint16_t* y, std::int8_t* polarity) noexcept;
+                                                    double h, std::int64_t* t_us, std::uint16_t* x, std::uint16_t* y,
+                                                    std::int8_t* polarity) noexcept;
 [[nodiscard]] std::size_t convert_mvsec_rows_avx512(const double* rows, std::size_t n, double w, double h,
                                                     std::int64_t* t_us, std::uint16_t* x, std::uint16_t* y,
                                                     std::int8_t* polarity) noexcept;

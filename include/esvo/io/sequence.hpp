@@ -31,15 +31,15 @@
 namespace esvo::io {
 
 struct SequenceFiles {
-  DatasetKind kind = DatasetKind::Auto;       // Mvsec or Dsec after discovery
+  DatasetKind kind = DatasetKind::Auto;  // Mvsec or Dsec after discovery
   std::filesystem::path dir;
-  std::filesystem::path events_left;          // MVSEC: the one *_data.hdf5 (both cameras)
+  std::filesystem::path events_left;  // MVSEC: the one *_data.hdf5 (both cameras)
   std::filesystem::path events_right;
   std::filesystem::path calibration;
-  std::filesystem::path reference;            // empty if none
+  std::filesystem::path reference;  // empty if none
   // Official rectification maps: MVSEC {left_x, left_y, right_x, right_y}; DSEC {left, right} in [0], [2].
   std::filesystem::path map_left_x, map_left_y, map_right_x, map_right_y;
-  std::string name;                           // sequence name (file stem or directory name)
+  std::string name;  // sequence name (file stem or directory name)
   [[nodiscard]] bool has_maps() const noexcept { return !map_left_x.empty() && !map_right_x.empty(); }
 };
 
@@ -53,8 +53,8 @@ struct OpenedSequence {
   // Official maps (rectification = maps); nullopt with rectification = calibration.
   std::optional<RectificationLut> left_map, right_map;
   std::filesystem::path calibration_path;
-  std::filesystem::path reference_path;       // empty if none
-  TimeWindow window;                          // = source->info().span
+  std::filesystem::path reference_path;  // empty if none
+  TimeWindow window;                     // = source->info().span
   std::string name;
   SequenceFiles files;
 };

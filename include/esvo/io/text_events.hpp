@@ -23,9 +23,9 @@ struct TextEvents {
   std::vector<std::int64_t> t_ns;
   std::vector<std::uint16_t> x;
   std::vector<std::uint16_t> y;
-  std::vector<std::int8_t> polarity;       // +1 / -1
-  std::vector<std::uint8_t> t_decimals;    // decimals of the timestamp as written (0..9)
-  SensorSize extent;                       // (max x + 1, max y + 1) over the events
+  std::vector<std::int8_t> polarity;     // +1 / -1
+  std::vector<std::uint8_t> t_decimals;  // decimals of the timestamp as written (0..9)
+  SensorSize extent;                     // (max x + 1, max y + 1) over the events
 
   [[nodiscard]] std::size_t size() const noexcept { return t_ns.size(); }
   // The timestamp of event i as text, "as in the input".
@@ -43,6 +43,6 @@ struct TextEvents {
 // A monocular StereoEventSource over a text file: the events are the left camera, the right camera is
 // empty. `sensor` defaults to the extent of the events.
 [[nodiscard]] std::unique_ptr<StereoEventSource> make_text_event_source(const std::filesystem::path& path,
-                                                                       std::optional<SensorSize> sensor);
+                                                                        std::optional<SensorSize> sensor);
 
 }  // namespace esvo::io

@@ -33,7 +33,7 @@ struct Trajectory {
 [[nodiscard]] std::string format_tum_line(std::int64_t t_us, const SE3& T);
 
 // Writes `header_lines` (each prefixed with "# ") and then one line per pose, atomically.
-void write_tum(const std::filesystem::path& path, const std::vector<std::int64_t>& t_us,
-               const std::vector<SE3>& poses, const std::vector<std::string>& header_lines);
+void write_tum(const std::filesystem::path& path, const std::vector<std::int64_t>& t_us, const std::vector<SE3>& poses,
+               const std::vector<std::string>& header_lines);
 
 }  // namespace esvo::io

@@ -55,11 +55,11 @@ enum class EstimateKind { Ok, Held, Failed };
 struct EstimateRecord {
   std::int64_t t_us = 0;
   EstimateKind kind = EstimateKind::Held;
-  std::string status;                  // "ok", "held", "failed:<reason>"
-  bool reference = false;              // this frame is the reference of the next estimates
-  std::uint32_t left_events = 0;       // left events since the previous estimate
+  std::string status;             // "ok", "held", "failed:<reason>"
+  bool reference = false;         // this frame is the reference of the next estimates
+  std::uint32_t left_events = 0;  // left events since the previous estimate
   std::uint32_t corners_left = 0;
-  std::uint32_t corners_right = 0;     // 0 with stereo.mode dense_row (no right Arc*, FrameStats)
+  std::uint32_t corners_right = 0;  // 0 with stereo.mode dense_row (no right Arc*, FrameStats)
   // A reference frame: the stereo matches of its own left features; a frame that only tracked the
   // reference (keyframe tracking): those it made (FrameStats: tracked, or its own when not deferred).
   std::uint32_t stereo_matches = 0;
@@ -70,7 +70,7 @@ struct EstimateRecord {
   std::vector<std::array<std::uint32_t, 3>> samples;  // RANSAC samples of the chosen hypothesis
   double rmse_px = 0.0;
   std::uint32_t gn_iterations = 0;
-  SE3 T_world_rect;                    // pose of the RECTIFIED left camera
+  SE3 T_world_rect;  // pose of the RECTIFIED left camera
 };
 
 class VisualOdometry {

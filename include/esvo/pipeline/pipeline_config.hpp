@@ -10,8 +10,8 @@
 namespace esvo::pipeline {
 
 enum class FailurePolicy { Hold, ConstantVelocity };
-inline constexpr config::EnumNames<FailurePolicy, 2> kFailurePolicyNames{{
-    {"hold", FailurePolicy::Hold}, {"constant_velocity", FailurePolicy::ConstantVelocity}}};
+inline constexpr config::EnumNames<FailurePolicy, 2> kFailurePolicyNames{
+    {{"hold", FailurePolicy::Hold}, {"constant_velocity", FailurePolicy::ConstantVelocity}}};
 
 struct TriggerConfig {
   int events_per_estimate = 10'000;        // N left events per estimate (paper: 10 000 MVSEC, 150 000 DSEC)
@@ -22,8 +22,8 @@ struct TriggerConfig {
   // new events, so with more required it would always hold the pose.
   [[nodiscard]] std::vector<ConfigIssue> check() const {
     if (min_events <= events_per_estimate) return {};
-    return {config::violated("/min_events", min_events, fmt::format("min_events <= events_per_estimate ({})",
-                                                                      events_per_estimate))};
+    return {config::violated("/min_events", min_events,
+                             fmt::format("min_events <= events_per_estimate ({})", events_per_estimate))};
   }
 };
 

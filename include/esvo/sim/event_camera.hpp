@@ -67,7 +67,7 @@ class EventCamera {
   int width_ = 0, height_ = 0;
   // per pixel (row-major)
   std::vector<double> ray_x_, ray_y_, ray_z_;  // unit direction in the camera frame
-  std::vector<float> alpha_;                    // angular pixel size [rad]
+  std::vector<float> alpha_;                   // angular pixel size [rad]
   std::vector<float> L_prev_, L_new_, L_ref_, c_pos_, c_neg_;
   std::vector<std::int64_t> last_event_us_;
   std::vector<std::uint32_t> hot_pixels_;

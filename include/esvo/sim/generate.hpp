@@ -24,17 +24,17 @@ struct GenerateRequest {
   SimOptions options;
   std::uint64_t seed = 0;
   OutputFormat format = OutputFormat::Mvsec;
-  std::string name;    // MVSEC file prefix; default: the preset's name
+  std::string name;                  // MVSEC file prefix; default: the preset's name
   std::filesystem::path output_dir;  // must exist
 };
 
 struct GenerateSummary {
   SimStats stats;
-  std::int64_t time_origin_us = 0;     // absolute µs of simulated time 0
-  double path_length_m = 0.0;          // over the written GT poses
+  std::int64_t time_origin_us = 0;  // absolute µs of simulated time 0
+  double path_length_m = 0.0;       // over the written GT poses
   std::size_t gt_poses = 0;
   std::vector<TimeWindow> hover_intervals_us;  // absolute
-  std::string sim_json;                // the content written to sim.json
+  std::string sim_json;                        // the content written to sim.json
 };
 
 [[nodiscard]] GenerateSummary generate_sequence(const GenerateRequest& request, ProgressSink* progress = nullptr);

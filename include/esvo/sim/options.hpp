@@ -20,9 +20,9 @@ namespace esvo::sim {
 // ---------------------------------------------------------------------------------------------
 enum class SceneKind { Room, Street, Edge, Square };
 inline constexpr config::EnumNames<SceneKind, 4> kSceneKindNames{{{"room", SceneKind::Room},
-                                                                   {"street", SceneKind::Street},
-                                                                   {"edge", SceneKind::Edge},
-                                                                   {"square", SceneKind::Square}}};
+                                                                  {"street", SceneKind::Street},
+                                                                  {"edge", SceneKind::Edge},
+                                                                  {"square", SceneKind::Square}}};
 
 // room: a closed room (walls, floor, ceiling) with furniture-like boxes, depths ~1-6 m (MVSEC-like).
 // street: ground plane and building facades at varied setbacks with gaps along the car path
@@ -33,22 +33,22 @@ inline constexpr config::EnumNames<SceneKind, 4> kSceneKindNames{{{"room", Scene
 struct SceneOptions {
   SceneKind kind = SceneKind::Room;
   // room
-  double room_width_m = 7.0;    // along world x
-  double room_length_m = 9.0;   // along world y
+  double room_width_m = 7.0;   // along world x
+  double room_length_m = 9.0;  // along world y
   double room_height_m = 3.2;
   int num_boxes = 10;
   // street (world x is the start direction of the car)
-  double street_half_width_m = 7.0;      // minimum facade setback from the path centre
-  double setback_spread_m = 8.0;         // extra setback, uniform in [0, spread]
-  double gap_probability = 0.3;          // probability of a gap instead of a building
-  double street_length_m = 1200.0;       // length of the path that is lined with buildings
-  double hood_angle_rad = 0.0;           // street: rays this far below the optical axis see the car's hood (0: none)
-  double turn_angle_rad = 1.2;           // typical turn angle of the street
-  double turn_spacing_m = 120.0;         // mean distance between turns
+  double street_half_width_m = 7.0;  // minimum facade setback from the path centre
+  double setback_spread_m = 8.0;     // extra setback, uniform in [0, spread]
+  double gap_probability = 0.3;      // probability of a gap instead of a building
+  double street_length_m = 1200.0;   // length of the path that is lined with buildings
+  double hood_angle_rad = 0.0;       // street: rays this far below the optical axis see the car's hood (0: none)
+  double turn_angle_rad = 1.2;       // typical turn angle of the street
+  double turn_spacing_m = 120.0;     // mean distance between turns
   // textures: random rectangles at three scales per surface (cell sizes texture_cell_m * {1, 1/3, 1/9})
   double texture_cell_m = 0.9;
-  double texture_fill = 0.7;             // probability that a texture cell holds a rectangle
-  double texture_contrast = 0.35;        // max |intensity step| of one rectangle (base ~0.5)
+  double texture_fill = 0.7;       // probability that a texture cell holds a rectangle
+  double texture_contrast = 0.35;  // max |intensity step| of one rectangle (base ~0.5)
   // test scenes
   double plane_depth_m = 3.0;
   double edge_offset_m = 0.0;
@@ -68,12 +68,12 @@ void visit_fields(V& v, SceneOptions& s) {
   v.field("street_half_width_m", s.street_half_width_m, "minimum facade setback from the path [m]",
           config::greater_than(2.0));
   v.field("setback_spread_m", s.setback_spread_m, "extra random facade setback [m]", config::at_least(0.0));
-  v.field("gap_probability", s.gap_probability, "probability of a gap between buildings",
-          config::in_range(0.0, 0.95));
+  v.field("gap_probability", s.gap_probability, "probability of a gap between buildings", config::in_range(0.0, 0.95));
   v.field("street_length_m", s.street_length_m, "length of the built-up path [m]", config::greater_than(10.0));
-  v.field("hood_angle_rad", s.hood_angle_rad,
-          "rays more than this below the optical axis see the vehicle's hood (rigid with the camera, no events); 0 = none",
-          config::in_range(0.0, 1.4));
+  v.field(
+      "hood_angle_rad", s.hood_angle_rad,
+      "rays more than this below the optical axis see the vehicle's hood (rigid with the camera, no events); 0 = none",
+      config::in_range(0.0, 1.4));
   v.field("turn_angle_rad", s.turn_angle_rad, "street: typical turn angle [rad]", config::in_range(0.0, 3.0));
   v.field("turn_spacing_m", s.turn_spacing_m, "street: mean distance between turns [m]", config::greater_than(5.0));
   v.field("texture_cell_m", s.texture_cell_m, "largest texture cell size [m]", config::greater_than(0.005));
@@ -83,8 +83,7 @@ void visit_fields(V& v, SceneOptions& s) {
           config::in_range(0.0, 1.0));
   v.field("plane_depth_m", s.plane_depth_m, "test scenes: depth of the plane [m]", config::greater_than(0.05));
   v.field("edge_offset_m", s.edge_offset_m, "edge scene: x of the edge in the start camera frame [m]");
-  v.field("square_size_m", s.square_size_m, "square scene: side of the bright square [m]",
-          config::greater_than(0.0));
+  v.field("square_size_m", s.square_size_m, "square scene: side of the bright square [m]", config::greater_than(0.0));
   v.field("dark_intensity", s.dark_intensity, "test scenes: dark intensity", config::in_range(0.001, 1.0));
   v.field("bright_intensity", s.bright_intensity, "test scenes: bright intensity", config::in_range(0.001, 1.0));
 }
@@ -112,16 +111,15 @@ struct TrajectoryOptions {
   int num_hovers = 1;             // drone: hover segments spread over the sequence
   double hover_duration_s = 2.0;  // length of each hover core (ramps of hover_ramp_s on each side)
   double hover_ramp_s = 0.6;
-  double camera_height_m = 1.4;   // car: camera height above the ground
-  std::vector<double> velocity_mps{0.5, 0.0, 0.0};       // tests: linear velocity (start camera frame)
+  double camera_height_m = 1.4;                               // car: camera height above the ground
+  std::vector<double> velocity_mps{0.5, 0.0, 0.0};            // tests: linear velocity (start camera frame)
   std::vector<double> angular_velocity_radps{0.0, 0.0, 0.0};  // tests: angular velocity
   bool operator==(const TrajectoryOptions&) const = default;
 };
 
 template <class V>
 void visit_fields(V& v, TrajectoryOptions& t) {
-  v.enumeration("kind", t.kind, kTrajectoryKindNames,
-                "motion: drone, car, translation, rotation, constant_velocity");
+  v.enumeration("kind", t.kind, kTrajectoryKindNames, "motion: drone, car, translation, rotation, constant_velocity");
   v.field("speed_mps", t.speed_mps, "mean speed [m/s]", config::at_least(0.0));
   v.field("speed_variation", t.speed_variation, "relative speed variation", config::in_range(0.0, 0.95));
   v.field("yaw_rate_radps", t.yaw_rate_radps, "drone yaw rate amplitude [rad/s]", config::at_least(0.0));
@@ -175,10 +173,10 @@ struct EventModelOptions {
   double threshold_sigma = 0.03;
   double min_threshold = 0.05;
   std::int64_t refractory_us = 100;
-  double noise_rate_hz = 0.1;        // per pixel
+  double noise_rate_hz = 0.1;  // per pixel
   int num_hot_pixels = 4;
   double hot_pixel_rate_hz = 50.0;
-  double max_motion_px = 0.5;        // adaptive render step: max image motion between renders
+  double max_motion_px = 0.5;  // adaptive render step: max image motion between renders
   std::int64_t min_step_us = 20;
   std::int64_t max_step_us = 5'000;
   bool operator==(const EventModelOptions&) const = default;
@@ -194,8 +192,7 @@ void visit_fields(V& v, EventModelOptions& e) {
   v.field("noise_rate_hz", e.noise_rate_hz, "background noise rate per pixel [Hz]", config::at_least(0.0));
   v.field("num_hot_pixels", e.num_hot_pixels, "hot pixels per camera", config::in_range(0, 10000));
   v.field("hot_pixel_rate_hz", e.hot_pixel_rate_hz, "event rate of a hot pixel [Hz]", config::at_least(0.0));
-  v.field("max_motion_px", e.max_motion_px, "max image motion between render steps [px]",
-          config::in_range(0.01, 5.0));
+  v.field("max_motion_px", e.max_motion_px, "max image motion between render steps [px]", config::in_range(0.01, 5.0));
   v.field("min_step_us", e.min_step_us, "smallest render step [µs]", config::at_least<std::int64_t>(1));
   v.field("max_step_us", e.max_step_us, "largest render step [µs]", config::at_least<std::int64_t>(1));
 }

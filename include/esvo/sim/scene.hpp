@@ -22,26 +22,26 @@ namespace esvo::sim {
 
 struct QuadTexture {
   std::uint64_t seed = 0;
-  double base = 0.5;          // base intensity (0..1)
-  double cell_m = 0.9;        // level-0 cell size
-  double fill = 0.7;          // probability of a rectangle per cell
-  double contrast = 0.35;     // max |intensity step|
-  double angle_rad = 0.0;     // texture frame rotation in the quad plane
-  double cos_angle = 1.0;     // cached by Scene (cos / sin of angle_rad)
+  double base = 0.5;       // base intensity (0..1)
+  double cell_m = 0.9;     // level-0 cell size
+  double fill = 0.7;       // probability of a rectangle per cell
+  double contrast = 0.35;  // max |intensity step|
+  double angle_rad = 0.0;  // texture frame rotation in the quad plane
+  double cos_angle = 1.0;  // cached by Scene (cos / sin of angle_rad)
   double sin_angle = 0.0;
-  double offset_s = 0.0;      // texture frame offset
+  double offset_s = 0.0;  // texture frame offset
   double offset_t = 0.0;
-  int levels = 3;             // 0: uniform (base only)
+  int levels = 3;  // 0: uniform (base only)
   // Test textures: half-plane (edge) or centred square; uniform base otherwise.
   enum class Pattern : std::uint8_t { Random, Edge, Square } pattern = Pattern::Random;
-  double pattern_size = 0.0;  // square side / edge position (in quad coordinates)
-  double pattern_value = 1.0; // intensity of the bright part
+  double pattern_size = 0.0;   // square side / edge position (in quad coordinates)
+  double pattern_value = 1.0;  // intensity of the bright part
 };
 
 struct Quad {
-  Vec3 origin;   // corner (0, 0)
-  Vec3 u, v;     // unit edge directions, u × v = normal
-  Vec3 normal;   // visible side
+  Vec3 origin;  // corner (0, 0)
+  Vec3 u, v;    // unit edge directions, u × v = normal
+  Vec3 normal;  // visible side
   double size_u = 1.0, size_v = 1.0;
   double shade = 1.0;  // multiplies the texture (lighting by orientation)
   QuadTexture texture;
@@ -87,8 +87,8 @@ class Scene {
   void build_room(Rng& rng);
   void build_street(Rng& rng);
   void build_test_plane();
-  void add_quad(const Vec3& origin, const Vec3& u_dir, double size_u, const Vec3& v_dir, double size_v,
-                QuadTexture tex, double shade);
+  void add_quad(const Vec3& origin, const Vec3& u_dir, double size_u, const Vec3& v_dir, double size_v, QuadTexture tex,
+                double shade);
   void add_box(const Vec3& min_corner, const Vec3& size, double yaw_rad, const QuadTexture& tex, Rng& rng);
 
   SceneOptions options_;

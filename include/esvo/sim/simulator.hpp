@@ -49,7 +49,7 @@ struct SimStats {
   std::uint64_t events_right = 0;
   std::uint64_t render_steps = 0;
   std::int64_t duration_us = 0;
-  std::int64_t max_step_us = 0;  // largest global render step taken
+  std::int64_t max_step_us = 0;     // largest global render step taken
   std::uint64_t pixel_renders = 0;  // both cameras (tiles are rendered only when needed)
 };
 

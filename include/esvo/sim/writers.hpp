@@ -45,8 +45,8 @@ class SequenceWriter : public EventSink {
 };
 
 // Throws IoError if files cannot be created (or the Blosc filter is unavailable for DSEC).
-[[nodiscard]] std::unique_ptr<SequenceWriter> make_mvsec_writer(const std::filesystem::path& dir, const std::string& name,
-                                                                const RigCalibration& rig,
+[[nodiscard]] std::unique_ptr<SequenceWriter> make_mvsec_writer(const std::filesystem::path& dir,
+                                                                const std::string& name, const RigCalibration& rig,
                                                                 std::int64_t t0_us = kMvsecStartUs);
 [[nodiscard]] std::unique_ptr<SequenceWriter> make_dsec_writer(const std::filesystem::path& dir,
                                                                const RigCalibration& rig, std::int64_t duration_us,

@@ -15,9 +15,9 @@ namespace esvo::io::detail {
 // failure: the scalar loop takes over at that group and finds the row), then the scalar operations
 // lane by lane: (uint16) truncation and its exactness test, t * 1e6, truncation to int64, the
 // fraction, +-1 at |frac| >= 0.5, the polarity sign.
-[[ESVO_TARGET_AVX512]] std::size_t convert_mvsec_rows_avx512(
-    const double* r, std::size_t n, double w, double h, std::int64_t* t_out, std::uint16_t* x_out,
-    std::uint16_t* y_out, std::int8_t* p_out) noexcept {
+[[ESVO_TARGET_AVX512]] std::size_t convert_mvsec_rows_avx512(const double* r, std::size_t n, double w, double h,
+                                                             std::int64_t* t_out, std::uint16_t* x_out,
+                                                             std::uint16_t* y_out, std::int8_t* p_out) noexcept {
   const __m512i even = _mm512_set_epi64(14, 12, 10, 8, 6, 4, 2, 0);
   const __m512i odd = _mm512_set_epi64(15, 13, 11, 9, 7, 5, 3, 1);
   const __m512d zero = _mm512_setzero_pd();
@@ -39,10 +39,13 @@ namespace esvo::io::detail {
     __mmask8 ok = _mm512_cmp_pd_mask(x, zero, _CMP_GE_OQ) & _mm512_cmp_pd_mask(x, wv, _CMP_LT_OQ) &
                   _mm512_cmp_pd_mask(y, zero, _CMP_GE_OQ) & _mm512_cmp_pd_mask(y, hv, _CMP_LT_OQ) &
                   _mm512_cmp_pd_mask(_mm512_abs_pd(t), tmax, _CMP_LT_OQ) & _mm512_cmp_pd_mask(p, p, _CMP_ORD_Q);
-    if (ok != 0xFF) [[unlikely]] break;
+    if (ok != 0xFF) [[unlikely]]
+      break;
     const __m256i xi = _mm512_cvttpd_epi32(x), yi = _mm512_cvttpd_epi32(y);
-    ok = _mm512_cmp_pd_mask(_mm512_cvtepi32_pd(xi), x, _CMP_EQ_OQ) & _mm512_cmp_pd_mask(_mm512_cvtepi32_pd(yi), y, _CMP_EQ_OQ);
-    if (ok != 0xFF) [[unlikely]] break;
+    ok = _mm512_cmp_pd_mask(_mm512_cvtepi32_pd(xi), x, _CMP_EQ_OQ) &
+         _mm512_cmp_pd_mask(_mm512_cvtepi32_pd(yi), y, _CMP_EQ_OQ);
+    if (ok != 0xFF) [[unlikely]]
+      break;
     const __m512d v = _mm512_mul_pd(t, mega);
     __m512i ti = _mm512_cvttpd_epi64(v);
     const __m512d frac = _mm512_sub_pd(v, _mm512_cvtepi64_pd(ti));
@@ -51,7 +54,8 @@ namespace esvo::io::detail {
     _mm512_storeu_si512(t_out + k, ti);
     _mm_storeu_si128(reinterpret_cast<__m128i*>(x_out + k), _mm256_cvtepi32_epi16(xi));
     _mm_storeu_si128(reinterpret_cast<__m128i*>(y_out + k), _mm256_cvtepi32_epi16(yi));
-    const __m128i pol = _mm_mask_blend_epi8(static_cast<__mmask16>(_mm512_cmp_pd_mask(p, zero, _CMP_GT_OQ)), minus, plus);
+    const __m128i pol =
+        _mm_mask_blend_epi8(static_cast<__mmask16>(_mm512_cmp_pd_mask(p, zero, _CMP_GT_OQ)), minus, plus);
     _mm_storel_epi64(reinterpret_cast<__m128i*>(p_out + k), pol);
   }
   return k;
