@@ -24,6 +24,31 @@ void transform(const Pose& T, const Vec3& X, double p[3]) noexcept {
   p[2] = (T.R[2][0] * X(0) + (T.R[2][1] * X(1) + T.R[2][2] * X(2))) + T.t[2];
 }
 
+// A sample point under T: its camera-frame position, normalised coordinates and the four residuals
+// (left u, v, right u, v) against its current observations.
+struct Projected {
+  double p[3];
+  double inv_z, xl, xr, yn;
+  double r[4];
+  bool in_front;
+};
+
+Projected project(const StereoPoint& point, const RectifiedStereoCamera& cam, const Pose& T) noexcept {
+  Projected q;
+  transform(T, point.X_prev, q.p);
+  q.in_front = q.p[2] >= kMinProjectionDepthM;
+  q.inv_z = 1.0 / q.p[2];
+  q.xl = q.p[0] * q.inv_z;
+  q.xr = (q.p[0] - cam.baseline_m) * q.inv_z;
+  q.yn = q.p[1] * q.inv_z;
+  const Vec4& obs = point.obs_cur;
+  q.r[0] = obs(0) - (cam.f * q.xl + cam.cx);
+  q.r[1] = obs(1) - (cam.f * q.yn + cam.cy);
+  q.r[2] = obs(2) - (cam.f * q.xr + cam.cx);
+  q.r[3] = obs(3) - (cam.f * q.yn + cam.cy);
+  return q;
+}
+
 constexpr int up(int r, int c) noexcept { return r * 6 - r * (r - 1) / 2 + (c - r); }
 
 // The cost Σ |r|² ((r_lu² + r_v²) + r_ru²) + r_rv² and the upper triangle of H (21) and b; +inf if a
@@ -36,21 +61,13 @@ double accumulate(const std::array<const StereoPoint*, 3>& s, const RectifiedSte
   bool valid = true;
   const double f = cam.f;
   for (const StereoPoint* point : s) {
-    double p[3];
-    transform(T, point->X_prev, p);
-    const double z = p[2];
-    valid = valid && z >= kMinProjectionDepthM;
-    const double inv_z = 1.0 / z;
-    const double xl = p[0] * inv_z;
-    const double xr = (p[0] - cam.baseline_m) * inv_z;
-    const double yn = p[1] * inv_z;
-    const Vec4& obs = point->obs_cur;
-    const double r_lu = obs(0) - (f * xl + cam.cx);
-    const double r_v = obs(1) - (f * yn + cam.cy);
-    const double r_ru = obs(2) - (f * xr + cam.cx);
-    const double r_rv = obs(3) - (f * yn + cam.cy);
+    const Projected q = project(*point, cam, T);
+    valid = valid && q.in_front;
+    const double* p = q.p;
+    const double xl = q.xl, xr = q.xr, yn = q.yn;
+    const double r_lu = q.r[0], r_v = q.r[1], r_ru = q.r[2], r_rv = q.r[3];
     cost += ((r_lu * r_lu + r_v * r_v) + r_ru * r_ru) + r_rv * r_rv;
-    const double fz = f * inv_z;
+    const double fz = f * q.inv_z;
     const double a_lu[3] = {fz, 0.0, -fz * xl};
     const double a_v[3] = {0.0, fz, -fz * yn};
     const double a_ru[3] = {fz, 0.0, -fz * xr};
@@ -155,22 +172,11 @@ Pose apply_update(const double delta[6], const Pose& T) noexcept {
 double cost_at(const std::array<const StereoPoint*, 3>& s, const RectifiedStereoCamera& cam, const Pose& T) noexcept {
   double cost = 0.0;
   bool valid = true;
-  const double f = cam.f;
   for (const StereoPoint* point : s) {
-    double p[3];
-    transform(T, point->X_prev, p);
-    const double z = p[2];
-    valid = valid && z >= kMinProjectionDepthM;
-    const double inv_z = 1.0 / z;
-    const double xl = p[0] * inv_z;
-    const double xr = (p[0] - cam.baseline_m) * inv_z;
-    const double yn = p[1] * inv_z;
-    const Vec4& obs = point->obs_cur;
-    const double r0 = obs(0) - (f * xl + cam.cx);
-    const double r1 = obs(1) - (f * yn + cam.cy);
-    const double r2 = obs(2) - (f * xr + cam.cx);
-    const double r3 = obs(3) - (f * yn + cam.cy);
-    cost += (r0 * r0 + r2 * r2) + (r1 * r1 + r3 * r3);
+    const Projected q = project(*point, cam, T);
+    valid = valid && q.in_front;
+    const double* r = q.r;
+    cost += (r[0] * r[0] + r[2] * r[2]) + (r[1] * r[1] + r[3] * r[3]);
   }
   return valid && std::isfinite(cost) ? cost : kInf;
 }
