@@ -5,7 +5,6 @@
 #include <zlib.h>
 
 #include <atomic>
-#include <chrono>
 #include <fstream>
 #include <stdexcept>
 #include <system_error>
