@@ -48,6 +48,7 @@ OrderedJson estimate_json(const pipeline::EstimateRecord& r) {
   OrderedJson j;
   j["t_us"] = r.t_us;
   j["status"] = r.status;
+  j["recovery"] = std::string(config::enum_name(pipeline::kRecoveryNames, r.recovery));
   j["reference"] = r.reference;
   j["left_events"] = r.left_events;
   j["corners_left"] = r.corners_left;
@@ -124,7 +125,10 @@ OrderedJson metrics_json(const RunMetrics& r) {
                  {"dropped_events", r.dropped_events},
                  {"frames_before_anchor", r.frames_before_anchor},
                  {"frames_without_corners", r.frames_without_corners},
-                 {"late_references", r.late_references}};
+                 {"late_references", r.late_references},
+                 {"intervals_recovered", r.intervals_recovered},
+                 {"intervals_bridged", r.intervals_bridged},
+                 {"intervals_lost", r.intervals_lost}};
   m["evaluation"] = r.evaluation;
 
   const std::uint64_t events = r.events_left + r.events_right;

@@ -202,6 +202,10 @@ RunSummary run_sequence(const config::RunConfig& config, const fs::path& output_
   metrics.frames_before_anchor = vo.frames_before_anchor();
   metrics.frames_without_corners = vo.frames_without_corners();
   metrics.late_references = vo.late_references();
+  const auto& recovery = vo.recovery_counts();
+  metrics.intervals_recovered = recovery[static_cast<std::size_t>(pipeline::Recovery::Recovered)];
+  metrics.intervals_bridged = recovery[static_cast<std::size_t>(pipeline::Recovery::Bridged)];
+  metrics.intervals_lost = recovery[static_cast<std::size_t>(pipeline::Recovery::Lost)];
   metrics.evaluation = std::move(evaluation.json);
   metrics.wall_s = wall_s;
   metrics.stage_ns = vo.stage_ns();

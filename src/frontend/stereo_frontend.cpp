@@ -167,7 +167,7 @@ FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T
       result.stats.temporal_matches = circ.temporal_matches;
       result.quads = std::move(circ.quads);
     } else {
-      track_dense(predicted, t_us, &result);
+      track_dense(predicted, t_us, /*radius_scale=*/1.0, &result);
     }
   }
   result.stats.circular_matches = static_cast<std::uint32_t>(result.quads.size());
@@ -203,13 +203,24 @@ bool StereoFrontend::retain_reference() noexcept {
   return true;
 }
 
-void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted, std::int64_t t_us,
+std::optional<FrameResult> StereoFrontend::retrack(const SE3* predicted_T_cur_prev, double radius_scale) {
+  // Deferred references: prev_ still holds the reference and the maps are at the frame's time.
+  if (!(defers_references() && reference_pending_ && can_retain_)) return std::nullopt;
+  FrameResult result;
+  result.stats.reference_deferred = true;
+  result.stats.corners_left = count_corners(left_, pending_lo_, reference_t_us_);
+  track_dense(predict_features(prev_, rect_cam_, predicted_T_cur_prev), reference_t_us_, radius_scale, &result);
+  result.stats.circular_matches = static_cast<std::uint32_t>(result.quads.size());
+  return result;
+}
+
+void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted, std::int64_t t_us, double radius_scale,
                                  FrameResult* result) {
   // Loop per previous stereo feature j: L(t-dt) -> L(t) and R(t-dt) -> R(t) by dense search of the
   // current time surfaces around the predictions; L(t) -> R(t) by the stereo matcher from the tracked
   // left position; kept if that stereo partner lands within max_loop_error_px of the tracked R(t).
   DenseWindowOptions window;
-  window.radius_px = static_cast<int>(std::ceil(config_.temporal.search_radius_px));
+  window.radius_px = static_cast<int>(std::ceil(config_.temporal.search_radius_px * radius_scale));
   window.near_radius_px = static_cast<int>(std::ceil(config_.temporal.near_radius_px));
   window.min_zncc = config_.temporal.min_zncc;
   window.subpixel = config_.temporal.subpixel;

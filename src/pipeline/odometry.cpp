@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <optional>
 
 #include "esvo/common/check.hpp"
 #include "esvo/estimation/motion_estimator.hpp"
@@ -81,10 +82,12 @@ void VisualOdometry::process(const StereoEventChunk& chunk, std::vector<Estimate
     std::int64_t t_count = std::numeric_limits<std::int64_t>::max();
     const std::uint64_t need = n_per_estimate > left_since_estimate_ ? n_per_estimate - left_since_estimate_ : 1;
     if (left_pos_ + need - 1 < left.size()) t_count = left.t_us[left_pos_ + need - 1] + 1;
-    const std::int64_t t_deadline = last_estimate_us_ + config_.trigger.max_interval_us;
+    const bool flow_capped = flow_interval_us_ > 0 && flow_interval_us_ < config_.trigger.max_interval_us;
+    const std::int64_t t_deadline =
+        last_estimate_us_ + (flow_capped ? flow_interval_us_ : config_.trigger.max_interval_us);
     if (t_deadline < t_count && t_deadline <= chunk.window.end_us) {
       feed(chunk, t_deadline);
-      trigger(t_deadline, Trigger::Interval, out);
+      trigger(t_deadline, flow_capped ? Trigger::Flow : Trigger::Interval, out);
     } else if (t_count != std::numeric_limits<std::int64_t>::max()) {
       feed(chunk, t_count);
       trigger(t_count, Trigger::Count, out);
@@ -100,6 +103,11 @@ void VisualOdometry::finish(std::int64_t end_us, std::vector<EstimateRecord>* ou
       left_since_estimate_ >= static_cast<std::uint64_t>(std::max(1, config_.trigger.min_events))) {
     trigger(end_us, Trigger::End, out);
   }
+  // Nothing after the stream can measure across a gap still open.
+  if (!gap_.empty()) {
+    T_world_rect_ = gap_.back().T_world_rect;
+    give_up_gap(out);
+  }
 }
 
 // One estimate at t_us: match, anchor or estimate, keyframe decision, Arc* schedule.
@@ -113,6 +121,7 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
   }
   left_since_estimate_ = 0;
   const std::int64_t dt_us = t_us - last_estimate_us_;
+  interval_begin_us_ = last_estimate_us_;
   last_estimate_us_ = t_us;
 
   EstimateRecord rec;
@@ -126,15 +135,84 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
   if (first && !anchor()) return;
 
   const int steps_since_ref = frames_since_ref_ + 1;  // intervals between the reference and this frame
+  const std::int64_t ref_t_us = ref_t_us_;
+  if (quiet && !gap_.empty()) {
+    // A quiet interval ends a gap (nothing measures across it): its frames keep their predicted poses.
+    T_world_rect_ = gap_.back().T_world_rect;
+    give_up_gap(out);
+  }
   // The first frame anchors the world; a quiet interval holds the pose. Neither attempts a motion.
   const StepOutcome step = first || quiet ? hold(&rec) : estimate(frame, prior, step_prior, dt_us, &rec);
   decide_reference(step, &rec);
   lap(Stage::Pose);
   count_stereo_matches(frame, &rec);
   schedule_left_corners(rec, step.median_flow, steps_since_ref);
+  schedule_flow_cap(rec, step.median_flow, ref_t_us);
   ++estimate_index_;
   rec.T_world_rect = T_world_rect_;
+  emit(std::move(rec), out);
+}
+
+void VisualOdometry::emit(EstimateRecord rec, std::vector<EstimateRecord>* out) {
+  if (gap_by_velocity_ && !gap_.empty()) {
+    if (rec.kind == EstimateKind::Ok) {
+      // accept() has closed it (close_gap_by_velocity).
+      ++recovery_counts_[static_cast<std::size_t>(Recovery::Bridged)];
+      out->push_back(std::move(gap_.front()));
+      gap_.clear();
+    } else {
+      give_up_gap(out);
+    }
+  }
+  if (rec.recovery == Recovery::Bridged) {
+    // A failed frame waits for a measured frame, with its predicted pose (the reference's pose moved by
+    // the constant-velocity prediction) should the gap be lost. fail() has set the gap's beginning.
+    gap_by_velocity_ = rec.reference;
+    rec.T_world_rect = rec.reference ? T_world_rect_ : T_world_ref_ * T_last_ref_.inverse();
+    gap_.push_back(std::move(rec));
+    return;
+  }
+  if (!gap_.empty()) {
+    if (rec.kind == EstimateKind::Ok) {
+      // Measured across the gap: its frames lie on the SE3 geodesic between the poses on both sides,
+      // at their times; the motion prior is the mean motion over the gap.
+      const SE3 T_begin_end = T_world_gap_begin_.inverse() * rec.T_world_rect;
+      const Vec6 xi = T_begin_end.log();
+      const auto span = static_cast<double>(rec.t_us - gap_begin_us_);
+      for (EstimateRecord& g : gap_) {
+        g.T_world_rect = T_world_gap_begin_ * SE3::exp(static_cast<double>(g.t_us - gap_begin_us_) / span * xi);
+        ++recovery_counts_[static_cast<std::size_t>(Recovery::Bridged)];
+        out->push_back(std::move(g));
+      }
+      gap_.clear();
+      last_T_cur_prev_ = T_begin_end.inverse();
+      last_motion_dt_us_ = rec.t_us - gap_begin_us_;
+    } else {
+      give_up_gap(out);
+    }
+  }
+  ++recovery_counts_[static_cast<std::size_t>(rec.recovery)];
   out->push_back(std::move(rec));
+}
+
+void VisualOdometry::close_gap_by_velocity(const SE3& T_cur_ref, std::int64_t dt_us) {
+  EstimateRecord& g = gap_.front();
+  const Vec6 rate_after = T_cur_ref.inverse().log() / static_cast<double>(std::max<std::int64_t>(dt_us, 1));
+  const Vec6 rate_before = has_motion_ && last_motion_dt_us_ > 0
+                               ? Vec6(last_T_cur_prev_.inverse().log() / static_cast<double>(last_motion_dt_us_))
+                               : Vec6(Vec6::Zero());
+  const auto dt_gap = static_cast<double>(g.t_us - gap_begin_us_);
+  g.T_world_rect = T_world_gap_begin_ * SE3::exp(0.5 * dt_gap * (rate_before + rate_after));
+  T_world_ref_ = g.T_world_rect;
+}
+
+void VisualOdometry::give_up_gap(std::vector<EstimateRecord>* out) {
+  for (EstimateRecord& g : gap_) {
+    g.recovery = Recovery::Lost;
+    ++recovery_counts_[static_cast<std::size_t>(Recovery::Lost)];
+    out->push_back(std::move(g));
+  }
+  gap_.clear();
 }
 
 void VisualOdometry::lap(Stage stage) {
@@ -185,7 +263,33 @@ VisualOdometry::StepOutcome VisualOdometry::estimate(const frontend::FrameResult
   rec->samples = me.ransac.chosen_samples;
   rec->rmse_px = me.rmse_px;
   rec->gn_iterations = me.gn_iterations;
-  return me.status == estimation::EstimateStatus::Ok ? accept(frame, me, dt_us, rec) : fail(me, prior, step_prior, rec);
+  if (me.ok()) return accept(frame, me, dt_us, rec);
+  if (std::optional<StepOutcome> recovered = recover(prior, dt_us, rec)) return *recovered;
+  return fail(me, prior, step_prior, rec);
+}
+
+std::optional<VisualOdometry::StepOutcome> VisualOdometry::recover(const SE3& prior, std::int64_t dt_us,
+                                                                   EstimateRecord* rec) {
+  const RecoveryConfig& rc = config_.recovery;
+  if (!rc.enabled) return std::nullopt;
+  const std::optional<frontend::FrameResult> frame = frontend_->retrack(&prior, rc.search_radius_scale);
+  if (!frame) return std::nullopt;
+  estimation::EstimationConfig ec = estimation_config_;
+  ec.ransac.inlier_threshold_px = std::max(ec.ransac.inlier_threshold_px, rc.inlier_threshold_px);
+  ec.ransac.min_inliers = std::min(ec.ransac.min_inliers, rc.min_inliers);
+  Rng rng = Rng::derive(seed_, "ransac_recovery", estimate_index_);
+  const estimation::MotionEstimate me =
+      estimation::estimate_motion(frame->quads, RectifiedStereoCamera::from_rig(rig_), ec, rng, prior);
+  if (!me.ok()) return std::nullopt;
+  rec->temporal_matches = frame->stats.temporal_matches;
+  rec->circular_matches = frame->stats.circular_matches;
+  rec->ransac_hypotheses = me.ransac.hypotheses;
+  rec->inliers = static_cast<std::uint32_t>(me.inlier_indices.size());
+  rec->samples = me.ransac.chosen_samples;
+  rec->rmse_px = me.rmse_px;
+  rec->gn_iterations = me.gn_iterations;
+  rec->recovery = Recovery::Recovered;
+  return accept(*frame, me, dt_us, rec);
 }
 
 VisualOdometry::StepOutcome VisualOdometry::accept(const frontend::FrameResult& frame,
@@ -196,6 +300,7 @@ VisualOdometry::StepOutcome VisualOdometry::accept(const frontend::FrameResult& 
   step.median_flow = median_inlier_flow(frame.quads, me.inlier_indices);
   // Standing still (hover): no measurable image motion since the reference -> exactly none.
   const SE3 T_cur_ref = step.median_flow < kf.still_flow_px ? SE3() : me.T_cur_prev;
+  if (gap_by_velocity_ && !gap_.empty()) close_gap_by_velocity(T_cur_ref, dt_us);
   T_world_rect_ = T_world_ref_ * T_cur_ref.inverse();
   last_T_cur_prev_ = T_cur_ref * T_last_ref_.inverse();
   last_motion_dt_us_ = dt_us;
@@ -215,6 +320,36 @@ VisualOdometry::StepOutcome VisualOdometry::fail(const estimation::MotionEstimat
   const KeyframeConfig& kf = config_.keyframe;
   rec->kind = EstimateKind::Failed;
   rec->status = "failed:" + std::string(estimation::status_name(me.status));
+  rec->recovery = Recovery::Lost;
+  if (config_.failure_policy == FailurePolicy::Bridge) {
+    StepOutcome step;
+    step.T_cur_ref_kept = prior;
+    // The reference stays, so that the next estimate against it measures across this interval
+    // (emit() then interpolates this frame's pose) ...
+    const RecoveryConfig& rc = config_.recovery;
+    const bool kept_gap = !gap_.empty() && !gap_by_velocity_;
+    if (!kept_gap) {
+      // A new gap begins after the previous frame (a gap by velocity still open is given up by emit()).
+      T_world_gap_begin_ = T_world_rect_;
+      gap_begin_us_ = interval_begin_us_;
+    }
+    // A reference made in a quiet interval (a hover: from a few hundred events) is the likely cause of
+    // the failure, as is one with few stereo features.
+    const bool good_reference =
+        !reference_held_ && reference_stereo_ >= static_cast<std::uint32_t>(config_.keyframe.min_kept_stereo);
+    if (frontend_->can_retain_reference() && good_reference &&
+        gap_.size() + 1 < static_cast<std::size_t>(std::max(1, rc.max_bridge_frames))) {
+      rec->recovery = Recovery::Bridged;
+      step.promote = false;
+      return step;
+    }
+    // ... else the prediction becomes this frame's pose and it becomes the reference: with a poor
+    // reference, its motion is bridged by velocity once the next frame is measured against it; after
+    // max_bridge_frames, the gap is lost.
+    T_world_rect_ = T_world_ref_ * prior.inverse();
+    if (!kept_gap) rec->recovery = Recovery::Bridged;
+    return step;
+  }
   if (config_.failure_policy == FailurePolicy::ConstantVelocity && has_motion_) {
     T_world_rect_ = T_world_rect_ * step_prior.inverse();
   }
@@ -242,6 +377,8 @@ void VisualOdometry::decide_reference(const StepOutcome& step, EstimateRecord* r
     T_world_ref_ = T_world_rect_;
     T_last_ref_ = SE3();
     frames_since_ref_ = 0;
+    ref_t_us_ = rec->t_us;
+    reference_held_ = rec->kind == EstimateKind::Held;
     rec->reference = true;
   }
 }
@@ -250,10 +387,25 @@ void VisualOdometry::count_stereo_matches(const frontend::FrameResult& frame, Es
   // A new reference: its stereo features (matched now if deferred); a frame that only tracked: the
   // stereo matches it made (its tracked features' with deferred matching, else its own features').
   const std::uint32_t reference_stereo = frontend_->finish_reference();
+  if (rec->reference) reference_stereo_ = reference_stereo;
   rec->stereo_matches = rec->reference ? reference_stereo
                                        : (frame.stats.reference_deferred ? frame.stats.tracked_stereo_matches
                                                                          : frame.stats.stereo_matches);
   lap(Stage::Matching);
+}
+
+void VisualOdometry::schedule_flow_cap(const EstimateRecord& rec, double median_flow, std::int64_t ref_t_us) {
+  const TriggerConfig& tc = config_.trigger;
+  if (tc.max_flow_px <= 0.0) return;
+  if (rec.kind == EstimateKind::Held) {
+    flow_interval_us_ = 0;  // no motion known: max_interval_us
+  } else if (rec.kind == EstimateKind::Ok && rec.t_us > ref_t_us) {
+    const double px_per_us = median_flow / static_cast<double>(rec.t_us - ref_t_us);
+    const double interval = px_per_us > 0.0 ? tc.max_flow_px / px_per_us : static_cast<double>(tc.max_interval_us);
+    flow_interval_us_ =
+        std::clamp(static_cast<std::int64_t>(std::min(interval, 1e15)), tc.min_interval_us, tc.max_interval_us);
+  }
+  // A failed frame keeps the interval: the motion that made it fail is likely still there.
 }
 
 void VisualOdometry::schedule_left_corners(const EstimateRecord& rec, double median_flow, int steps_since_ref) {

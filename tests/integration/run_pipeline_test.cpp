@@ -5,9 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "esvo/geometry/se3.hpp"
+#include "esvo/io/trajectory_io.hpp"
 #include "support/cli_runner.hpp"
 #include "support/sim_sequences.hpp"
 #include "support/temp_dir.hpp"
@@ -172,6 +175,68 @@ TEST(RunPipeline, CornersAheadOnlyChangeTrackingFramesCorners) {
   if (late == 0) {
     EXPECT_EQ(test::slurp(tmp / "ahead/trajectory.tum"), test::slurp(tmp / "all/trajectory.tum"));
   }
+}
+
+std::vector<Json> estimate_lines(const fs::path& dir) {
+  std::vector<Json> lines;
+  std::istringstream in(test::slurp(dir / "estimates.jsonl"));
+  for (std::string line; std::getline(in, line);) lines.push_back(Json::parse(line));
+  return lines;
+}
+
+// Failure path (README "Failures"): with an inlier requirement that many first attempts miss,
+// every failed frame is recovered, bridged or lost; the counts in metrics.json are those of
+// estimates.jsonl; a frame bridged across a kept reference (no reference itself) lies on the SE3
+// geodesic between the poses on both sides, at its time; recovered frames met the retry's own
+// inlier requirement.
+TEST(RunPipeline, FailedFramesAreRecoveredOrBridgedBetweenMeasuredPoses) {
+  test::TempDir tmp;
+  const std::vector<std::string> strict{"--set", "/estimation/ransac/min_inliers=300", "--set",
+                                        "/pipeline/keyframe/min_inliers=0"};
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "r", strict).exit_code, 0);
+  std::vector<std::string> no_retry = strict;
+  no_retry.insert(no_retry.end(), {"--set", "/pipeline/recovery/enabled=false"});
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "b", no_retry).exit_code, 0);
+
+  const std::vector<Json> recovered_run = estimate_lines(tmp / "r");
+  int recovered = 0;
+  for (const Json& e : recovered_run) {
+    if (e["recovery"] != "recovered") continue;
+    ++recovered;
+    EXPECT_EQ(e["status"], "ok");
+    EXPECT_GE(e["inliers"].get<int>(), 10);
+  }
+  EXPECT_GT(recovered, 0);
+  EXPECT_EQ(Json::parse(test::slurp(tmp / "r/metrics.json"))["counts"]["intervals_recovered"].get<int>(), recovered);
+
+  const std::vector<Json> lines = estimate_lines(tmp / "b");
+  const io::Trajectory traj = io::read_tum(tmp / "b/trajectory.tum");
+  ASSERT_EQ(traj.size(), lines.size());
+  std::map<std::string, int> counted;
+  int checked = 0;
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    const std::string recovery = lines[i]["recovery"];
+    ++counted[recovery];
+    const bool failed = lines[i]["status"].get<std::string>().rfind("failed:", 0) == 0;
+    EXPECT_EQ(failed, recovery == "bridged" || recovery == "lost") << lines[i].dump();
+    if (recovery != "bridged" || lines[i]["reference"].get<bool>() || i == 0) continue;
+    // The gap: [a, b] with a the last frame before it and b the measured frame after it.
+    std::size_t a = i;
+    while (a > 0 && lines[a]["recovery"] == "bridged") --a;
+    std::size_t b = i;
+    while (b + 1 < lines.size() && lines[b]["recovery"] == "bridged") ++b;
+    ASSERT_EQ(lines[b]["status"], "ok") << "a bridge ends at a measured frame";
+    const double s =
+        static_cast<double>(traj.t_ns[i] - traj.t_ns[a]) / static_cast<double>(traj.t_ns[b] - traj.t_ns[a]);
+    const SE3 expected = traj.poses[a] * SE3::exp(s * (traj.poses[a].inverse() * traj.poses[b]).log());
+    EXPECT_LT((expected.translation() - traj.poses[i].translation()).norm(), 1e-6) << lines[i].dump();
+    ++checked;
+  }
+  EXPECT_GT(checked, 0) << "no bridged frame";
+  const Json counts = Json::parse(test::slurp(tmp / "b/metrics.json"))["counts"];
+  EXPECT_EQ(counts["intervals_recovered"].get<int>(), 0);
+  EXPECT_EQ(counts["intervals_bridged"].get<int>(), counted["bridged"]);
+  EXPECT_EQ(counts["intervals_lost"].get<int>(), counted["lost"]);
 }
 
 TEST(RunPipeline, DsecLayoutRuns) {

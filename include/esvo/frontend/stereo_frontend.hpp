@@ -7,6 +7,7 @@
 // stereo features.
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "esvo/common/types.hpp"
@@ -61,6 +62,14 @@ class StereoFrontend {
   // next make_frame stays the older reference; predictions passed to it are then reference-relative).
   // No effect (returns false) if the last frame had no reference to keep.
   bool retain_reference() noexcept;
+  // Whether retain_reference() would keep a reference now.
+  [[nodiscard]] bool can_retain_reference() const noexcept { return can_retain_; }
+  // Failure recovery: the temporal tracking of the last make_frame once more, at the same maps and
+  // time, from another prediction and with the search radius times `radius_scale` (the frame's
+  // features and the reference are unchanged). Only right after make_frame (before process(),
+  // retain_reference() or finish_reference()), with dense temporal tracking and deferred references
+  // (the defaults); nullopt otherwise or without a reference.
+  [[nodiscard]] std::optional<FrameResult> retrack(const SE3* predicted_T_cur_prev, double radius_scale);
 
   // The number of stereo features of the reference. With FrameStats::reference_deferred, make_frame
   // leaves the stereo matching of its features out (they are needed only if the frame becomes the
@@ -109,7 +118,8 @@ class StereoFrontend {
   [[nodiscard]] Camera& cam(CameraId id) noexcept { return id == CameraId::Left ? left_ : right_; }
   [[nodiscard]] const Camera& cam(CameraId id) const noexcept { return id == CameraId::Left ? left_ : right_; }
   // Features of one camera from its corners in [lo, t_us), newest first.
-  void track_dense(const std::vector<PredictedFeature>& predicted, std::int64_t t_us, FrameResult* result);
+  void track_dense(const std::vector<PredictedFeature>& predicted, std::int64_t t_us, double radius_scale,
+                   FrameResult* result);
   std::uint32_t select_features(Camera& c, std::int64_t lo, std::int64_t t_us, bool bucketing,
                                 std::vector<FeaturePoint>* out);
   // The corners of one camera in [lo, t_us) (what select_features returns, without selecting).

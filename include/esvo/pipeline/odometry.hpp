@@ -8,8 +8,11 @@
 //
 // Trigger (adaptive rate): an estimate after every N left events (`events_per_estimate`); also at
 // t_last + max_interval_us when at least `min_events` new left events arrived; with fewer (a quiet
-// scene, hover) the pose is held and the step is reported as `held`. A failed estimate is reported
-// as `failed:<reason>`, the pose following `failure_policy`. There is no initialisation and no reset:
+// scene, hover) the pose is held and the step is reported as `held`; and, with trigger.max_flow_px,
+// once the image is predicted to have moved that far. A failed estimate is reported
+// as `failed:<reason>` after a recovery attempt, the pose following `failure_policy` (bridge: the records
+// of failed frames are appended only once a later frame resolves them, interpolated, or the gap is
+// given up as lost; at most recovery.max_bridge_frames records wait). There is no initialisation and no reset:
 // the first trigger anchors the world frame (rectified left camera at that time, status `held`).
 //
 // Chunk independence: each camera's event maps are independent and a trigger at time t processes
@@ -19,6 +22,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -52,10 +56,23 @@ class StageClock {
 
 enum class EstimateKind { Ok, Held, Failed };
 
+// How the interval ending at an estimate got its motion (README "Failures"):
+//   none: measured at the first attempt (or held);
+//   recovered: measured at the recovery attempt (wider search and inlier gate);
+//   bridged: not measured, but a later frame was measured against the same reference across it: the
+//            pose is interpolated between the measured poses on both sides;
+//   lost: not measured; the pose follows the constant-velocity prediction (or the failure policy).
+enum class Recovery { None, Recovered, Bridged, Lost };
+inline constexpr config::EnumNames<Recovery, 4> kRecoveryNames{{{"none", Recovery::None},
+                                                                {"recovered", Recovery::Recovered},
+                                                                {"bridged", Recovery::Bridged},
+                                                                {"lost", Recovery::Lost}}};
+
 struct EstimateRecord {
   std::int64_t t_us = 0;
   EstimateKind kind = EstimateKind::Held;
-  std::string status;             // "ok", "held", "failed:<reason>"
+  std::string status;  // "ok", "held", "failed:<reason>"
+  Recovery recovery = Recovery::None;
   bool reference = false;         // this frame is the reference of the next estimates
   std::uint32_t left_events = 0;  // left events since the previous estimate
   std::uint32_t corners_left = 0;
@@ -99,9 +116,11 @@ class VisualOdometry {
   // those of them that would have become the reference (they kept the old one instead).
   [[nodiscard]] std::uint64_t frames_without_corners() const noexcept { return frames_without_corners_; }
   [[nodiscard]] std::uint64_t late_references() const noexcept { return late_references_; }
+  // Intervals by Recovery (indexed by the enum; none counts every other estimate).
+  [[nodiscard]] const std::array<std::uint64_t, 4>& recovery_counts() const noexcept { return recovery_counts_; }
 
  private:
-  enum class Trigger { Count, Interval, End };
+  enum class Trigger { Count, Interval, Flow, End };
   // What the motion step leaves for the keyframe decision.
   struct StepOutcome {
     bool promote = true;       // this frame becomes the next reference (unless it has no corners)
@@ -124,15 +143,27 @@ class VisualOdometry {
   // A motion was found: the pose follows it (none when standing still); keep the reference or not.
   [[nodiscard]] StepOutcome accept(const frontend::FrameResult& frame, const estimation::MotionEstimate& me,
                                    std::int64_t dt_us, EstimateRecord* rec);
+  // The recovery attempt of a failed estimate; nullopt when off or not possible.
+  [[nodiscard]] std::optional<StepOutcome> recover(const SE3& prior, std::int64_t dt_us, EstimateRecord* rec);
   // No motion: the pose follows failure_policy; the reference may be retained.
   [[nodiscard]] StepOutcome fail(const estimation::MotionEstimate& me, const SE3& prior, const SE3& step_prior,
                                  EstimateRecord* rec);
+  // Appends `rec` to `out`, or keeps it while it waits for a bridge; resolves a waiting gap.
+  void emit(EstimateRecord rec, std::vector<EstimateRecord>* out);
+  // The waiting records of a gap are lost: constant-velocity poses, appended to `out`.
+  void give_up_gap(std::vector<EstimateRecord>* out);
+  // A gap by velocity, at the first estimate after it (T_cur_ref: this frame relative to the failed
+  // frame, over dt_us): the failed frame's motion is the mean of the measured velocities before and
+  // after it; it becomes the failed frame's pose and the reference's.
+  void close_gap_by_velocity(const SE3& T_cur_ref, std::int64_t dt_us);
   // Keyframe decision: this frame becomes the reference, or the old one stays.
   void decide_reference(const StepOutcome& step, EstimateRecord* rec);
   // Completes the reference's stereo matching and records the frame's stereo match count.
   void count_stereo_matches(const frontend::FrameResult& frame, EstimateRecord* rec);
   // keyframe.corner_ahead_ratio: whether the left Arc* runs through the next interval.
   void schedule_left_corners(const EstimateRecord& rec, double median_flow, int steps_since_ref);
+  // trigger.max_flow_px: the next flow-capped interval from this frame's motion since the reference.
+  void schedule_flow_cap(const EstimateRecord& rec, double median_flow, std::int64_t ref_t_us);
 
   [[nodiscard]] std::int64_t clock_now() const;
   // Adds the time since the previous lap to `stage`.
@@ -165,6 +196,12 @@ class VisualOdometry {
   SE3 last_T_cur_prev_;
   std::int64_t last_motion_dt_us_ = 0;
   bool has_motion_ = false;
+  // trigger.max_flow_px: time of the reference frame, and the interval after which the image is
+  // predicted to have moved max_flow_px (max_interval_us when no motion is known).
+  std::int64_t ref_t_us_ = 0;
+  std::uint32_t reference_stereo_ = 0;  // stereo features of the reference frame
+  bool reference_held_ = true;          // the reference frame held the pose (anchor, quiet interval)
+  std::int64_t flow_interval_us_ = 0;
 
   std::array<std::int64_t, kNumStages> stage_ns_{};
   std::int64_t lap_ns_ = 0;  // clock at the end of the previous lap
@@ -173,6 +210,17 @@ class VisualOdometry {
   std::uint64_t frames_before_anchor_ = 0;
   std::uint64_t frames_without_corners_ = 0;
   std::uint64_t late_references_ = 0;
+  std::array<std::uint64_t, 4> recovery_counts_{};
+
+  // failure_policy bridge: the failed frames waiting for a measured frame (with predicted poses), and
+  // the pose and time of the frame before them. Kept reference: the frames share the reference that
+  // the next estimate is measured against. By velocity: one failed frame that became the reference (the
+  // old one was too poor to keep); the next estimate measures the motion after it.
+  std::vector<EstimateRecord> gap_;
+  bool gap_by_velocity_ = false;
+  SE3 T_world_gap_begin_;
+  std::int64_t gap_begin_us_ = 0;
+  std::int64_t interval_begin_us_ = 0;  // time of the frame before the current one
 };
 
 // Motion `T` over `dt_from_us`, rescaled to `dt_to_us` on the SE3 geodesic (constant velocity).

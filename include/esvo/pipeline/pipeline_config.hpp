@@ -9,21 +9,46 @@
 
 namespace esvo::pipeline {
 
-enum class FailurePolicy { Hold, ConstantVelocity };
-inline constexpr config::EnumNames<FailurePolicy, 2> kFailurePolicyNames{
-    {{"hold", FailurePolicy::Hold}, {"constant_velocity", FailurePolicy::ConstantVelocity}}};
+// What a failed estimate (after its recovery attempt) does to the pose:
+//   bridge: the frame keeps the reference, so the next estimate against it measures the motion across
+//           the failed interval; once one succeeds, the poses of the failed frames in between are
+//           interpolated on SE3 between the measured poses on both sides ("bridged"). After
+//           recovery.max_bridge_frames failures in a row the gap gets constant-velocity poses and the
+//           last failed frame becomes the reference ("lost").
+//   hold / constant_velocity: the pose is held / moved by the last motion; the failed frame becomes
+//           the reference (unless keyframe.retain_on_failure); every such interval is "lost".
+enum class FailurePolicy { Hold, ConstantVelocity, Bridge };
+inline constexpr config::EnumNames<FailurePolicy, 3> kFailurePolicyNames{
+    {{"hold", FailurePolicy::Hold},
+     {"constant_velocity", FailurePolicy::ConstantVelocity},
+     {"bridge", FailurePolicy::Bridge}}};
 
 struct TriggerConfig {
   int events_per_estimate = 10'000;        // N left events per estimate (paper: 10 000 MVSEC, 150 000 DSEC)
   std::int64_t max_interval_us = 100'000;  // also estimate when this much time passed ...
   int min_events = 1'000;                  // ... with at least this many new left events
+  // Flow cap (0 = off): also estimate once the image has moved about this far since the previous
+  // estimate, predicted from the last measured motion (median inlier flow per unit time), but not
+  // sooner than min_interval_us. N events cover a fixed image motion only while the scene's event
+  // density holds: in a sparse scene (few edges, low contrast) the max interval lets the image move
+  // farther than the temporal search reaches. These estimates need no min_events (the image moves).
+  double max_flow_px = 0.0;
+  std::int64_t min_interval_us = 10'000;
   bool operator==(const TriggerConfig&) const = default;
   // min_events <= events_per_estimate: a max-interval estimate sees fewer than events_per_estimate
   // new events, so with more required it would always hold the pose.
+  // min_interval_us <= max_interval_us: the flow cap lies between the two.
   [[nodiscard]] std::vector<ConfigIssue> check() const {
-    if (min_events <= events_per_estimate) return {};
-    return {config::violated("/min_events", min_events,
-                             fmt::format("min_events <= events_per_estimate ({})", events_per_estimate))};
+    std::vector<ConfigIssue> issues;
+    if (min_events > events_per_estimate) {
+      issues.push_back(config::violated("/min_events", min_events,
+                                        fmt::format("min_events <= events_per_estimate ({})", events_per_estimate)));
+    }
+    if (min_interval_us > max_interval_us) {
+      issues.push_back(config::violated("/min_interval_us", min_interval_us,
+                                        fmt::format("min_interval_us <= max_interval_us ({})", max_interval_us)));
+    }
+    return issues;
   }
 };
 
@@ -37,6 +62,10 @@ struct KeyframeConfig {
   int max_frames = 10;
   int min_inliers = 8;
   bool retain_on_failure = false;  // a failed estimate keeps the reference (the next one covers the gap)
+  // failure_policy bridge: only a reference with this many stereo features, not made in a quiet
+  // interval (a hover: from a few hundred events), is kept across a failure; a poorer one is the
+  // likely cause, and the failed frame replaces it.
+  int min_kept_stereo = 100;
   // Median inlier flow since the reference below this [px]: the camera is taken as standing still
   // (the estimate is replaced by no motion; hover). 0 disables it.
   double still_flow_px = 0.3;
@@ -59,10 +88,24 @@ struct KeyframeConfig {
   }
 };
 
+// A failed estimate is tried once more before the failure policy applies: the temporal search radius
+// is widened around the constant-velocity prediction (fast motion leaves the features farther from
+// it) and RANSAC runs with a wider inlier gate and fewer required inliers (sparse or blurred frames
+// have fewer, noisier tracks). A frame that succeeds then is "recovered".
+struct RecoveryConfig {
+  bool enabled = true;
+  double search_radius_scale = 2.0;  // temporal.search_radius_px times this
+  double inlier_threshold_px = 2.0;  // RANSAC inlier gate of the retry
+  int min_inliers = 10;              // inliers the retry needs
+  int max_bridge_frames = 5;         // failure_policy bridge: consecutive failed frames before a gap is lost
+  bool operator==(const RecoveryConfig&) const = default;
+};
+
 struct PipelineConfig {
   TriggerConfig trigger;
   KeyframeConfig keyframe;
-  FailurePolicy failure_policy = FailurePolicy::Hold;
+  RecoveryConfig recovery;
+  FailurePolicy failure_policy = FailurePolicy::Bridge;
   // The world is anchored at the first frame with at least this many stereo matches (0: the first
   // frame). Earlier frames are no estimates: nothing can be measured against them. 200: the first
   // frames, while the event maps fill, have a few dozen and make a poor first reference (a 1.5 s
@@ -82,6 +125,11 @@ void visit_fields(V& v, TriggerConfig& c) {
   v.field("max_interval_us", c.max_interval_us, "maximum time between estimates [µs]",
           config::greater_than<std::int64_t>(0));
   v.field("min_events", c.min_events, "minimum new left events for a max-interval estimate", config::at_least(0));
+  v.field("max_flow_px", c.max_flow_px,
+          "also estimate once the predicted image flow since the previous estimate reaches this [px]; 0 = off",
+          config::at_least(0.0));
+  v.field("min_interval_us", c.min_interval_us, "the flow cap never triggers sooner than this [µs]",
+          config::at_least<std::int64_t>(1));
 }
 template <class V>
 void visit_fields(V& v, KeyframeConfig& c) {
@@ -91,6 +139,9 @@ void visit_fields(V& v, KeyframeConfig& c) {
   v.field("min_inliers", c.min_inliers, "new reference when fewer inliers remain", config::at_least(0));
   v.field("still_flow_px", c.still_flow_px, "median inlier flow below this [px]: no motion (hover); 0 = off",
           config::at_least(0.0));
+  v.field("min_kept_stereo", c.min_kept_stereo,
+          "failure_policy bridge: the reference is kept across a failure only with this many stereo features",
+          config::at_least(0));
   v.field("retain_on_failure", c.retain_on_failure,
           "after a failed estimate keep the reference (the next estimate then spans the failed interval)");
   v.field("corner_ahead_ratio", c.corner_ahead_ratio,
@@ -99,11 +150,24 @@ void visit_fields(V& v, KeyframeConfig& c) {
           config::in_range(0.0, 1.0));
 }
 template <class V>
+void visit_fields(V& v, RecoveryConfig& c) {
+  v.field("enabled", c.enabled, "retry a failed estimate with a wider search and inlier gate");
+  v.field("search_radius_scale", c.search_radius_scale, "retry: temporal search radius times this",
+          config::in_range(1.0, 8.0));
+  v.field("inlier_threshold_px", c.inlier_threshold_px, "retry: RANSAC inlier threshold [px]",
+          config::greater_than(0.0));
+  v.field("min_inliers", c.min_inliers, "retry: inliers needed", config::at_least(3));
+  v.field("max_bridge_frames", c.max_bridge_frames,
+          "failure_policy bridge: failed frames in a row before the gap is lost (constant-velocity poses)",
+          config::in_range(1, 1000));
+}
+template <class V>
 void visit_fields(V& v, PipelineConfig& c) {
   v.object("trigger", c.trigger, "adaptive estimate trigger");
   v.object("keyframe", c.keyframe, "keyframe-style tracking against an older reference frame");
+  v.object("recovery", c.recovery, "second attempt of a failed estimate");
   v.enumeration("failure_policy", c.failure_policy, kFailurePolicyNames,
-                "pose after a failed estimate: hold, or constant_velocity");
+                "after a failed estimate: bridge (measure across it, interpolate), hold, or constant_velocity");
   v.field("anchor_min_stereo", c.anchor_min_stereo,
           "anchor the world at the first frame with at least this many stereo matches (0: the first frame)",
           config::at_least(0));
