@@ -7,6 +7,7 @@
 #include "esvo/estimation/motion_estimator.hpp"
 #include "esvo/frontend/stereo_frontend.hpp"
 #include "esvo/geometry/stereo_features.hpp"
+#include "esvo/pipeline/frame_observer.hpp"
 
 namespace esvo::pipeline {
 
@@ -121,6 +122,7 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
   // Constant-velocity prediction of this frame relative to the previous one and to the reference.
   const SE3 step_prior = has_motion_ ? scale_motion(last_T_cur_prev_, last_motion_dt_us_, dt_us) : SE3();
   const SE3 prior = step_prior * T_last_ref_;
+  if (observer_ != nullptr) begin_observation();
   const frontend::FrameResult frame = match(t_us, prior, &rec);
   const bool first = !anchored_;
   if (first && !anchor()) return;
@@ -134,6 +136,7 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
   schedule_left_corners(rec, step.median_flow, steps_since_ref);
   ++estimate_index_;
   rec.T_world_rect = T_world_rect_;
+  if (snapshot_) end_observation(frame, prior, rec);
   out->push_back(std::move(rec));
 }
 
@@ -185,6 +188,7 @@ VisualOdometry::StepOutcome VisualOdometry::estimate(const frontend::FrameResult
   rec->samples = me.ransac.chosen_samples;
   rec->rmse_px = me.rmse_px;
   rec->gn_iterations = me.gn_iterations;
+  if (snapshot_) observe_motion(me);
   return me.status == estimation::EstimateStatus::Ok ? accept(frame, me, dt_us, rec) : fail(me, prior, step_prior, rec);
 }
 

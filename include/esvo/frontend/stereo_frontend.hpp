@@ -83,6 +83,7 @@ class StereoFrontend {
 
   // Introspection (tests, diagnostics).
   [[nodiscard]] const ArcStarDetector& maps(CameraId camera) const noexcept { return cam(camera).maps; }
+  [[nodiscard]] const RectifiedTimeSurface& surface(CameraId camera) const noexcept { return cam(camera).surface; }
   // The reference frame's stereo features (matched first if deferred).
   [[nodiscard]] const std::vector<StereoFeature>& previous_features() {
     finish_reference();

@@ -40,6 +40,9 @@ struct MotionEstimate;
 
 namespace esvo::pipeline {
 
+class FrameObserver;
+struct FrameSnapshot;
+
 enum class Stage { EventMapsArcStar = 0, Matching = 1, Pose = 2 };
 inline constexpr std::size_t kNumStages = 3;
 
@@ -100,6 +103,9 @@ class VisualOdometry {
   [[nodiscard]] std::uint64_t frames_without_corners() const noexcept { return frames_without_corners_; }
   [[nodiscard]] std::uint64_t late_references() const noexcept { return late_references_; }
 
+  // Optional look at chosen estimates (frame_observer.hpp); nullptr (the default): none. Not owned.
+  void set_frame_observer(FrameObserver* observer) noexcept { observer_ = observer; }
+
  private:
   enum class Trigger { Count, Interval, End };
   // What the motion step leaves for the keyframe decision.
@@ -133,6 +139,12 @@ class VisualOdometry {
   void count_stereo_matches(const frontend::FrameResult& frame, EstimateRecord* rec);
   // keyframe.corner_ahead_ratio: whether the left Arc* runs through the next interval.
   void schedule_left_corners(const EstimateRecord& rec, double median_flow, int steps_since_ref);
+
+  // The frame observer's snapshot of this estimate, if it may want it: the reference before match()
+  // replaces it, the motion found, then the rest at the end of the estimate (frame_observer.cpp).
+  void begin_observation();
+  void observe_motion(const estimation::MotionEstimate& me);
+  void end_observation(const frontend::FrameResult& frame, const SE3& prior, const EstimateRecord& rec);
 
   [[nodiscard]] std::int64_t clock_now() const;
   // Adds the time since the previous lap to `stage`.
@@ -173,6 +185,9 @@ class VisualOdometry {
   std::uint64_t frames_before_anchor_ = 0;
   std::uint64_t frames_without_corners_ = 0;
   std::uint64_t late_references_ = 0;
+
+  FrameObserver* observer_ = nullptr;
+  std::unique_ptr<FrameSnapshot> snapshot_;  // while an estimate is observed
 };
 
 // Motion `T` over `dt_from_us`, rescaled to `dt_to_us` on the SE3 geodesic (constant velocity).
