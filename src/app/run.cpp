@@ -162,7 +162,8 @@ Evaluation evaluate_run(const config::RunConfig& config, const io::OpenedSequenc
 
 }  // namespace
 
-RunSummary run_sequence(const config::RunConfig& config, const fs::path& output_dir, ProgressSink* progress) {
+RunSummary run_sequence(const config::RunConfig& config, const fs::path& output_dir, ProgressSink* progress,
+                        const DebugFrameSpec* debug_frames) {
   const std::string resolved = config::to_json_string(config);
   const io::OpenedSequence seq = io::open_sequence(config.input);
   const io::SequenceInfo info = seq.source->info();
@@ -173,6 +174,11 @@ RunSummary run_sequence(const config::RunConfig& config, const fs::path& output_
   pipeline::VisualOdometry vo(seq.rig, rectification_lut(seq.left_map, seq.rig.left, seq.rig.R_rect_left, seq.rig),
                               rectification_lut(seq.right_map, seq.rig.right, seq.rig.R_rect_right, seq.rig),
                               config.frontend, config.estimation, config.pipeline, config.random_seed, &clock);
+  std::optional<DebugFrameWriter> frame_writer;
+  if (debug_frames != nullptr) {
+    frame_writer.emplace(*debug_frames, output_dir / "debug_frames");
+    vo.set_frame_observer(&*frame_writer);
+  }
   EstimateLog log(seq.rig, config.output.write_estimates ? output_dir / "estimates.jsonl" : fs::path());
   const double wall_s = run_odometry(seq, config.input.read_chunk_us, &vo, &log, progress);
   const fs::path trajectory_path = output_dir / "trajectory.tum";
@@ -210,6 +216,7 @@ RunSummary run_sequence(const config::RunConfig& config, const fs::path& output_
 
   summary.realtime_factor = realtime_factor(seq.window, wall_s);
   summary.events_per_s = events_per_second(vo.events_processed(), wall_s);
+  if (frame_writer) summary.debug_frames = frame_writer->written();
   if (evaluation.error) throw *evaluation.error;
   return summary;
 }

@@ -25,6 +25,7 @@ struct RunOptions {
   std::vector<std::string> overrides;
   std::optional<std::uint64_t> seed;
   bool force = false;
+  std::optional<std::string> debug_frames;
 };
 
 // Refuses a non-empty output directory unless --force; creates it otherwise. Returns whether it
@@ -67,6 +68,10 @@ Action setup_run(CLI::App& app, const GlobalOptions& global) {
   app.add_option("--set", opt->overrides, "Override a config field: /json/pointer=value (repeatable)");
   app.add_option("--seed", opt->seed, "Random seed; overrides /random_seed");
   app.add_flag("--force", opt->force, "Write into a non-empty output directory");
+  app.add_option(
+      "--debug-frames", opt->debug_frames,
+      "Also write a PNG of each chosen estimate into <output>/debug_frames/: estimate indices (0-based "
+      "lines of estimates.jsonl) and ranges, and/or `failed`, comma-separated (e.g. 12,40-45 or failed,100)");
   return [opt, &global] {
     std::vector<std::string> overrides = opt->overrides;
     config::RunConfig cfg = config::load_run_config(opt->config, overrides);
@@ -76,12 +81,14 @@ Action setup_run(CLI::App& app, const GlobalOptions& global) {
     if (!opt->ref_extrinsic.empty()) cfg.input.ref_extrinsic = opt->ref_extrinsic;
     if (opt->no_eval) cfg.evaluation.enabled = false;
     if (opt->seed) cfg.random_seed = *opt->seed;
+    std::optional<app::DebugFrameSpec> debug_frames;
+    if (opt->debug_frames) debug_frames = app::parse_debug_frame_spec(*opt->debug_frames);
     const bool created = prepare_output_dir(opt->output, opt->force);
 
     ProgressBar bar("run", "ev", global.quiet);
     app::RunSummary summary;
     try {
-      summary = app::run_sequence(cfg, opt->output, &bar);
+      summary = app::run_sequence(cfg, opt->output, &bar, debug_frames ? &*debug_frames : nullptr);
     } catch (...) {
       // A run that fails before writing anything (e.g. a missing input) leaves no empty directory
       // behind it; outputs are written atomically, so nothing else can be half there.
@@ -96,6 +103,10 @@ Action setup_run(CLI::App& app, const GlobalOptions& global) {
                                summary.held, summary.failed);
       std::cout << fmt::format("{:<34} {:.2f} M events/s, {:.2f}x real time\n", "throughput",
                                summary.events_per_s / 1e6, summary.realtime_factor);
+      if (debug_frames) {
+        std::cout << fmt::format("{:<34} {} in {}\n", "debug frames", summary.debug_frames,
+                                 (fs::path(opt->output) / "debug_frames").string());
+      }
       if (summary.evaluated) {
         std::cout << fmt::format("{:<34} {:.3f}\n", "relative translation error [%]", summary.paper_t_pct);
         std::cout << fmt::format("{:<34} {:.4f}\n", "relative rotation error [deg/m]", summary.paper_r_deg_per_m);

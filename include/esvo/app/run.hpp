@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 
+#include "esvo/app/debug_frames.hpp"
 #include "esvo/common/progress.hpp"
 #include "esvo/config/run_config.hpp"
 
@@ -23,11 +24,13 @@ struct RunSummary {
   double path_ratio = 0.0;       // estimate / reference path length
   double realtime_factor = 0.0;  // wall clock: sequence duration / run time
   double events_per_s = 0.0;
+  std::uint64_t debug_frames = 0;  // PNGs written into <output>/debug_frames (run --debug-frames)
   [[nodiscard]] bool has_valid_pose() const noexcept { return ok > 0; }
 };
 
+// `debug_frames` (optional): also a picture of each chosen estimate in <output_dir>/debug_frames/.
 // Throws ConfigError / IoError / DataError for bad configuration or input.
 [[nodiscard]] RunSummary run_sequence(const config::RunConfig& config, const std::filesystem::path& output_dir,
-                                      ProgressSink* progress);
+                                      ProgressSink* progress, const DebugFrameSpec* debug_frames = nullptr);
 
 }  // namespace esvo::app
