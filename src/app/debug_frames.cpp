@@ -97,6 +97,11 @@ const cv::Scalar kInlier(60, 220, 60);      // green: measured flow of an inlier
 const cv::Scalar kOutlier(50, 50, 255);     // red: measured flow of an outlier quad
 const cv::Scalar kSample(255, 60, 255);     // magenta: the chosen RANSAC sample
 
+constexpr std::size_t kMaxLinesAcross = 60;
+std::size_t line_stride(std::size_t n) noexcept {
+  return std::max<std::size_t>(1, (n + kMaxLinesAcross - 1) / kMaxLinesAcross);
+}
+
 int scale_for(int rect_width) noexcept { return std::max(1, kTargetWidth / std::max(1, rect_width)); }
 
 // Draws in the coordinates of one image panel: rectified pixel (u, v) -> its scaled pixel centre.
@@ -159,10 +164,15 @@ void header(cv::Mat& img, const pipeline::FrameSnapshot& s) {
        8, 64);
 }
 
-void legend(cv::Mat& img, int y) {
-  const std::pair<cv::Scalar, const char*> items[] = {
-      {kReference, "reference stereo"},   {kPredicted, "predicted flow (prior)"}, {kEstimated, "estimated flow"},
-      {kInlier, "measured flow, inlier"}, {kOutlier, "measured flow, outlier"},   {kSample, "RANSAC sample"}};
+void legend(cv::Mat& img, int y, std::size_t every) {
+  const std::string reference =
+      every > 1 ? fmt::format("reference stereo (1 in {} lines across)", every) : std::string("reference stereo");
+  const std::pair<cv::Scalar, std::string> items[] = {{kReference, reference},
+                                                      {kPredicted, "predicted flow (prior)"},
+                                                      {kEstimated, "estimated flow"},
+                                                      {kInlier, "measured flow, inlier"},
+                                                      {kOutlier, "measured flow, outlier"},
+                                                      {kSample, "RANSAC sample"}};
   int x = 8;
   for (const auto& [colour, label] : items) {
     cv::rectangle(img, cv::Rect(x, y - 10, 14, 10), colour, cv::FILLED);
@@ -192,10 +202,14 @@ std::vector<unsigned char> render_debug_frame_png(const pipeline::FrameSnapshot&
     surface_to(s.surface_right, scale, img(cv::Rect(right.x0, right.y0, w * scale, h * scale)));
   }
 
-  // Stereo matches of the reference as lines across, translucent so that the surfaces stay readable.
+  // Stereo matches of the reference as lines across, translucent and at most kMaxLinesAcross of them
+  // (every k-th), so that the surfaces stay readable.
+  const std::size_t every = line_stride(s.reference.size());
   cv::Mat across = img.clone();
-  for (const pipeline::StereoPair& f : s.reference) line(across, left.at(f.left), right.at(f.right), kReference);
-  cv::addWeighted(across, 0.3, img, 0.7, 0.0, img);
+  for (std::size_t i = 0; i < s.reference.size(); i += every) {
+    line(across, left.at(s.reference[i].left), right.at(s.reference[i].right), kReference);
+  }
+  cv::addWeighted(across, 0.4, img, 0.6, 0.0, img);
   // Each reference feature and where the prior predicted it (the centre of the temporal search).
   for (const pipeline::StereoPair& f : s.reference) {
     dot(img, left.at(f.left), 2, kReference);
@@ -212,14 +226,15 @@ std::vector<unsigned char> render_debug_frame_png(const pipeline::FrameSnapshot&
   for (std::size_t i = 0; i < s.quads.size(); ++i) {
     const QuadMatch& q = s.quads[i];
     const cv::Scalar& colour = inlier[i] ? kInlier : kOutlier;
+    line(img, left.at(q.prev_left), left.at(q.cur_left), colour, 3);
+    dot(img, left.at(q.cur_left), 2, colour);
+    dot(img, right.at(q.cur_right), 2, colour);
+    // On top, thin: where the estimate puts the point (inside the measured line where it agrees).
     if (s.T_cur_ref_estimate) {
       if (const auto p = pipeline::project_reference({q.prev_left, q.prev_right}, s.camera, *s.T_cur_ref_estimate)) {
         line(img, left.at(q.prev_left), left.at(*p), kEstimated);
       }
     }
-    line(img, left.at(q.prev_left), left.at(q.cur_left), colour, 2);
-    dot(img, left.at(q.cur_left), 2, colour);
-    dot(img, right.at(q.cur_right), 2, colour);
   }
   for (const auto& sample : s.record.samples) {
     for (const std::uint32_t i : sample) {
@@ -229,7 +244,7 @@ std::vector<unsigned char> render_debug_frame_png(const pipeline::FrameSnapshot&
     }
   }
   header(img, s);
-  legend(img, size.height - 8);
+  legend(img, size.height - 8, every);
 
   std::vector<unsigned char> png;
   if (!cv::imencode(".png", img, png)) throw Error("debug frame: PNG encoding failed");
