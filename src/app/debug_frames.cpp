@@ -83,7 +83,7 @@ DebugFrameSpec parse_debug_frame_spec(std::string_view text) {
 namespace {
 
 constexpr int kGap = 8;            // between the two images
-constexpr int kHeader = 70;        // three text lines
+constexpr int kHeader = 94;        // four text lines
 constexpr int kFooter = 26;        // the legend
 constexpr int kShift = 4;          // sub-pixel bits of the drawing calls
 constexpr int kTargetWidth = 700;  // each image is scaled up by an integer factor to about this width
@@ -153,15 +153,18 @@ void header(cv::Mat& img, const pipeline::FrameSnapshot& s) {
        8, 20);
   const std::string rmse = r.inliers > 0 && std::isfinite(r.rmse_px) ? fmt::format("{:.3f} px", r.rmse_px) : "-";
   text(img,
-       fmt::format("left events {}   corners L/R {}/{}   reference features {}   stereo {}   temporal {}   "
-                   "circular {}   hypotheses {}   inliers {}   rmse {}   GN {}",
+       fmt::format("left events {}   corners L/R {}/{}   reference features {}   stereo {}   temporal {}   circular {}",
                    r.left_events, r.corners_left, r.corners_right, s.reference.size(), r.stereo_matches,
-                   r.temporal_matches, r.circular_matches, r.ransac_hypotheses, r.inliers, rmse, r.gn_iterations),
+                   r.temporal_matches, r.circular_matches),
        8, 42);
+  text(img,
+       fmt::format("RANSAC hypotheses {}   inliers {}   rmse {}   Gauss-Newton iterations {}", r.ransac_hypotheses,
+                   r.inliers, rmse, r.gn_iterations),
+       8, 64);
   text(img,
        fmt::format("T_cur_ref prior: {}   estimate: {}", motion_text(s.T_cur_ref_prior),
                    s.T_cur_ref_estimate ? motion_text(*s.T_cur_ref_estimate) : std::string("none")),
-       8, 64);
+       8, 86);
 }
 
 void legend(cv::Mat& img, int y, std::size_t every) {
