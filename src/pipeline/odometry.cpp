@@ -8,6 +8,7 @@
 #include "esvo/estimation/motion_estimator.hpp"
 #include "esvo/frontend/stereo_frontend.hpp"
 #include "esvo/geometry/stereo_features.hpp"
+#include "esvo/pipeline/frame_observer.hpp"
 
 namespace esvo::pipeline {
 
@@ -130,6 +131,7 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
   // Constant-velocity prediction of this frame relative to the previous one and to the reference.
   const SE3 step_prior = has_motion_ ? scale_motion(last_T_cur_prev_, last_motion_dt_us_, dt_us) : SE3();
   const SE3 prior = step_prior * T_last_ref_;
+  if (observer_ != nullptr) begin_observation();
   const frontend::FrameResult frame = match(t_us, prior, &rec);
   const bool first = !anchored_;
   if (first && !anchor()) return;
@@ -150,6 +152,8 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
   schedule_flow_cap(rec, step.median_flow, ref_t_us);
   ++estimate_index_;
   rec.T_world_rect = T_world_rect_;
+  if (snapshot_) end_observation(recovered_frame_ ? *recovered_frame_ : frame, prior, rec);
+  recovered_frame_.reset();
   emit(std::move(rec), out);
 }
 
@@ -263,6 +267,7 @@ VisualOdometry::StepOutcome VisualOdometry::estimate(const frontend::FrameResult
   rec->samples = me.ransac.chosen_samples;
   rec->rmse_px = me.rmse_px;
   rec->gn_iterations = me.gn_iterations;
+  if (snapshot_) observe_motion(me);
   if (me.ok()) return accept(frame, me, dt_us, rec);
   if (std::optional<StepOutcome> recovered = recover(prior, dt_us, rec)) return *recovered;
   return fail(me, prior, step_prior, rec);
@@ -289,7 +294,9 @@ std::optional<VisualOdometry::StepOutcome> VisualOdometry::recover(const SE3& pr
   rec->rmse_px = me.rmse_px;
   rec->gn_iterations = me.gn_iterations;
   rec->recovery = Recovery::Recovered;
-  return accept(*frame, me, dt_us, rec);
+  if (snapshot_) observe_motion(me);
+  recovered_frame_ = std::make_unique<frontend::FrameResult>(*frame);
+  return accept(*recovered_frame_, me, dt_us, rec);
 }
 
 VisualOdometry::StepOutcome VisualOdometry::accept(const frontend::FrameResult& frame,

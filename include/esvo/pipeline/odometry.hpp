@@ -44,6 +44,9 @@ struct MotionEstimate;
 
 namespace esvo::pipeline {
 
+class FrameObserver;
+struct FrameSnapshot;
+
 enum class Stage { EventMapsArcStar = 0, Matching = 1, Pose = 2 };
 inline constexpr std::size_t kNumStages = 3;
 
@@ -119,6 +122,9 @@ class VisualOdometry {
   // Intervals by Recovery (indexed by the enum; none counts every other estimate).
   [[nodiscard]] const std::array<std::uint64_t, 4>& recovery_counts() const noexcept { return recovery_counts_; }
 
+  // Optional look at chosen estimates (frame_observer.hpp); nullptr (the default): none. Not owned.
+  void set_frame_observer(FrameObserver* observer) noexcept { observer_ = observer; }
+
  private:
   enum class Trigger { Count, Interval, Flow, End };
   // What the motion step leaves for the keyframe decision.
@@ -164,6 +170,12 @@ class VisualOdometry {
   void schedule_left_corners(const EstimateRecord& rec, double median_flow, int steps_since_ref);
   // trigger.max_flow_px: the next flow-capped interval from this frame's motion since the reference.
   void schedule_flow_cap(const EstimateRecord& rec, double median_flow, std::int64_t ref_t_us);
+
+  // The frame observer's snapshot of this estimate, if it may want it: the reference before match()
+  // replaces it, the motion found, then the rest at the end of the estimate (frame_observer.cpp).
+  void begin_observation();
+  void observe_motion(const estimation::MotionEstimate& me);
+  void end_observation(const frontend::FrameResult& frame, const SE3& prior, const EstimateRecord& rec);
 
   [[nodiscard]] std::int64_t clock_now() const;
   // Adds the time since the previous lap to `stage`.
@@ -221,6 +233,11 @@ class VisualOdometry {
   SE3 T_world_gap_begin_;
   std::int64_t gap_begin_us_ = 0;
   std::int64_t interval_begin_us_ = 0;  // time of the frame before the current one
+
+  FrameObserver* observer_ = nullptr;
+  std::unique_ptr<FrameSnapshot> snapshot_;  // while an estimate is observed
+  // The frame of a successful recovery attempt (what the observer is shown), until the estimate ends.
+  std::unique_ptr<frontend::FrameResult> recovered_frame_;
 };
 
 // Motion `T` over `dt_from_us`, rescaled to `dt_to_us` on the SE3 geodesic (constant velocity).
