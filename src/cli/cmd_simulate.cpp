@@ -52,7 +52,7 @@ Action setup_simulate(CLI::App& app, const GlobalOptions& global) {
   return [opt, g] {
     sim::GenerateRequest req;
     req.preset = opt->preset;
-    req.options = sim::preset_options(opt->preset, opt->duration_s);
+    req.options = sim::preset_options(opt->preset, opt->duration_s, opt->seed);
     if (!opt->options_file.empty()) {
       const std::string text = io::read_file(opt->options_file);
       config::Json j;

@@ -1,5 +1,6 @@
 #include "esvo/sim/generate.hpp"
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include "esvo/common/error.hpp"
@@ -42,6 +43,13 @@ GenerateSummary generate_sequence(const GenerateRequest& req, ProgressSink* prog
                  "time: absolute seconds of the sequence clock (" + format_name(req.format) + ")",
                  "preset: " + req.preset + ", seed: " + std::to_string(req.seed)});
   summary.path_length_m = path_length_m(gt_poses);
+  // Peaks of the camera's speed and angular rate over the ground-truth times (analytic twist).
+  double peak_speed = 0.0, peak_rate = 0.0;
+  for (std::int64_t t : gt_t) {
+    const Vec6 xi = sim.trajectory().twist(t);
+    peak_speed = std::max(peak_speed, xi.head<3>().norm());
+    peak_rate = std::max(peak_rate, xi.tail<3>().norm());
+  }
   summary.gt_poses = gt_poses.size();
   for (const TimeWindow& w : sim.trajectory().hover_intervals()) {
     summary.hover_intervals_us.push_back({w.begin_us + summary.time_origin_us, w.end_us + summary.time_origin_us});
@@ -72,6 +80,9 @@ GenerateSummary generate_sequence(const GenerateRequest& req, ProgressSink* prog
                        {"rate_hz", req.options.gt_rate_hz},
                        {"path_length_m", summary.path_length_m},
                        {"frame", "T_world_cam of the raw left event camera"}};
+  j["motion"] = {{"mean_speed_mps", summary.path_length_m / dur_s},
+                 {"peak_speed_mps", peak_speed},
+                 {"peak_angular_rate_degps", peak_rate * 180.0 / 3.14159265358979323846}};
   OrderedJson hovers = OrderedJson::array();
   for (const TimeWindow& w : summary.hover_intervals_us) hovers.push_back({w.begin_us, w.end_us});
   j["hover_intervals_us"] = hovers;

@@ -4,42 +4,157 @@
 #include <cmath>
 
 #include "esvo/common/error.hpp"
+#include "esvo/common/rng.hpp"
 
 namespace esvo::sim {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// The MVSEC-like preset before its event-rate calibration (0.4-0.5 M events/s per camera).
+SimOptions mvsec_v1(double duration_s) {
+  SimOptions o;
+  o.duration_s = duration_s;
+  o.scene.kind = SceneKind::Room;
+  o.trajectory.kind = TrajectoryKind::Drone;
+  o.trajectory.num_hovers = std::max(1, static_cast<int>(std::floor(duration_s / 15.0)));
+  o.rig.kind = RigKind::Mvsec;
+  o.scene.texture_fill = 0.5;
+  o.scene.texture_contrast = 0.3;
+  o.events.threshold_pos = 0.3;
+  o.events.threshold_neg = 0.3;
+  return o;
+}
+
+SimOptions dsec_driving(double duration_s) {
+  SimOptions o;
+  o.duration_s = duration_s;
+  o.scene.kind = SceneKind::Street;
+  o.scene.texture_cell_m = 1.0;
+  o.scene.texture_fill = 0.5;
+  o.scene.texture_contrast = 0.3;
+  o.scene.hood_angle_rad = 0.3;
+  o.trajectory.kind = TrajectoryKind::Car;
+  o.trajectory.speed_mps = 10.0;
+  o.trajectory.speed_variation = 0.5;
+  o.trajectory.tilt_rad = 0.01;
+  o.rig.kind = RigKind::Dsec;
+  o.events.threshold_pos = 0.3;
+  o.events.threshold_neg = 0.3;
+  o.events.num_hot_pixels = 8;
+  return o;
+}
+
+// MVSEC indoor_flying-like, calibrated to the real event rate (~0.2-0.26 M events/s per camera over
+// 20 s; README, simulator section): v1 with higher contrast thresholds.
+SimOptions mvsec_calibrated(double duration_s) {
+  SimOptions o = mvsec_v1(duration_s);
+  o.events.threshold_pos = 0.45;
+  o.events.threshold_neg = 0.45;
+  return o;
+}
+
+// Log-uniform in [lo, hi].
+double log_uniform(Rng& rng, double lo, double hi) { return std::exp(rng.uniform(std::log(lo), std::log(hi))); }
+
+// A rotation vector of uniform random direction and a length uniform in [0, max_deg] degrees.
+std::vector<double> small_rotation_deg(Rng& rng, double max_deg) {
+  const double z = rng.uniform(-1.0, 1.0);
+  const double phi = rng.uniform(0.0, 2.0 * kPi);
+  const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+  const double a = rng.uniform(0.0, max_deg);
+  return {a * r * std::cos(phi), a * r * std::sin(phi), a * z};
+}
+
+// Shared by both varied presets: sensor non-idealities and the rig's rotation. The contrast threshold
+// is c (drawn in [threshold_lo, threshold_hi]) times sqrt(speed / reference speed), so that faster
+// sequences do not leave the event-rate range (the rate grows about linearly with the image motion).
+void vary_events_and_rig(Rng& rng, SimOptions* o, double threshold_lo, double threshold_hi, double speed_ratio) {
+  const double c = rng.uniform(threshold_lo, threshold_hi) * std::sqrt(speed_ratio);
+  o->events.threshold_pos = c * rng.uniform(0.95, 1.05);
+  o->events.threshold_neg = c * rng.uniform(0.95, 1.05);
+  o->events.threshold_sigma = rng.uniform(0.02, 0.05);
+  o->events.right_threshold_scale = rng.uniform(0.85, 1.15);
+  o->events.noise_rate_hz = log_uniform(rng, 0.05, 1.0);
+  o->events.num_hot_pixels = static_cast<int>(rng.uniform_index(51));
+  o->rig.right_rotation_deg = small_rotation_deg(rng, 0.5);
+}
+
+// MVSEC-like sequence whose options are drawn from `seed` (ranges: README, simulator section).
+SimOptions mvsec_varied(double duration_s, std::uint64_t seed) {
+  SimOptions o = mvsec_calibrated(duration_s);
+  Rng rng = Rng::derive(seed, "sim/variation");
+  o.scene.room_width_m = rng.uniform(5.0, 9.0);
+  o.scene.room_length_m = rng.uniform(6.5, 11.0);
+  o.scene.room_height_m = rng.uniform(2.6, 4.0);
+  o.scene.num_boxes = 4 + static_cast<int>(rng.uniform_index(13));
+  o.scene.texture_cell_m = rng.uniform(0.6, 1.4);
+  o.scene.texture_fill = rng.uniform(0.3, 0.6);
+  o.scene.texture_contrast = rng.uniform(0.2, 0.35);
+  const double speed = rng.uniform(0.3, 1.0);
+  o.trajectory.speed_mps = speed;
+  // The drone's yaw follows the same time warp as its position, so its peak rate is about
+  // yaw_rate_radps * speed / (0.5 m/s * room scale); drawn for a peak of 15-60 deg/s.
+  const double room_scale = std::sqrt(o.scene.room_width_m * o.scene.room_length_m / 63.0);
+  const double peak_yaw_radps = rng.uniform(15.0, 60.0) * kPi / 180.0;
+  o.trajectory.yaw_rate_radps = peak_yaw_radps * 0.5 * room_scale / speed;
+  o.trajectory.tilt_rad = rng.uniform(0.02, 0.08);
+  o.trajectory.hover_duration_s = rng.uniform(1.5, 2.5);
+  o.rig.lens = rng.uniform01() < 0.5 ? RigLens::Equidistant : RigLens::RadTan;
+  vary_events_and_rig(rng, &o, 0.32, 0.46, speed / 0.5);
+  return o;
+}
+
+// DSEC-like sequence whose options are drawn from `seed`.
+SimOptions dsec_varied(double duration_s, std::uint64_t seed) {
+  SimOptions o = dsec_driving(duration_s);
+  Rng rng = Rng::derive(seed, "sim/variation");
+  o.scene.street_half_width_m = rng.uniform(5.0, 10.0);
+  o.scene.setback_spread_m = rng.uniform(3.0, 12.0);
+  o.scene.gap_probability = rng.uniform(0.15, 0.45);
+  o.scene.texture_cell_m = rng.uniform(0.7, 1.4);
+  o.scene.texture_fill = rng.uniform(0.35, 0.6);
+  o.scene.texture_contrast = rng.uniform(0.2, 0.35);
+  o.scene.turn_angle_rad = rng.uniform(0.6, 1.6);
+  o.scene.turn_spacing_m = rng.uniform(60.0, 160.0);
+  // Mean speed and variation with a peak of at most 20 m/s; the turn radius gives a peak yaw rate of
+  // about 1.875 v_peak / radius, drawn up to 30 deg/s.
+  const double speed = rng.uniform(5.0, 16.0);
+  const double variation = std::min(rng.uniform(0.1, 0.4), 20.0 / speed - 1.0);
+  o.trajectory.speed_mps = speed;
+  o.trajectory.speed_variation = variation;
+  const double peak_yaw_radps = rng.uniform(10.0, 30.0) * kPi / 180.0;
+  o.scene.turn_radius_min_m = std::max(5.0, 1.875 * speed * (1.0 + variation) / peak_yaw_radps);
+  o.scene.turn_radius_spread_m = 0.5 * o.scene.turn_radius_min_m;
+  o.trajectory.tilt_rad = rng.uniform(0.005, 0.02);
+  vary_events_and_rig(rng, &o, 0.22, 0.34, speed / 10.0);
+  return o;
+}
+
+}  // namespace
 
 const std::vector<std::string>& preset_names() {
-  static const std::vector<std::string> kNames = {"mvsec_indoor_flying", "dsec_driving", "tiny_mvsec",
-                                                  "tiny_dsec",           "unit_edge",    "unit_square"};
+  static const std::vector<std::string> kNames = {"mvsec_indoor_flying", "mvsec_indoor_flying_v1",
+                                                  "mvsec_varied",        "dsec_driving",
+                                                  "dsec_varied",         "tiny_mvsec",
+                                                  "tiny_dsec",           "unit_edge",
+                                                  "unit_square"};
   return kNames;
 }
 
-SimOptions preset_options(const std::string& name, double duration_s) {
+SimOptions preset_options(const std::string& name, double duration_s, std::uint64_t seed) {
   SimOptions o;
   o.duration_s = duration_s;
   if (name == "mvsec_indoor_flying") {
-    o.scene.kind = SceneKind::Room;
-    o.trajectory.kind = TrajectoryKind::Drone;
-    o.trajectory.num_hovers = std::max(1, static_cast<int>(std::floor(duration_s / 15.0)));
-    o.rig.kind = RigKind::Mvsec;
-    // Calibrated to a few hundred thousand events/s per camera (MVSEC indoor_flying-like).
-    o.scene.texture_fill = 0.5;
-    o.scene.texture_contrast = 0.3;
-    o.events.threshold_pos = 0.3;
-    o.events.threshold_neg = 0.3;
+    o = mvsec_calibrated(duration_s);
+  } else if (name == "mvsec_indoor_flying_v1") {
+    o = mvsec_v1(duration_s);
+  } else if (name == "mvsec_varied") {
+    o = mvsec_varied(duration_s, seed);
+  } else if (name == "dsec_varied") {
+    o = dsec_varied(duration_s, seed);
   } else if (name == "dsec_driving") {
-    o.scene.kind = SceneKind::Street;
-    o.scene.texture_cell_m = 1.0;
-    o.scene.texture_fill = 0.5;
-    o.scene.texture_contrast = 0.3;
-    o.scene.hood_angle_rad = 0.3;
-    o.trajectory.kind = TrajectoryKind::Car;
-    o.trajectory.speed_mps = 10.0;
-    o.trajectory.speed_variation = 0.5;
-    o.trajectory.tilt_rad = 0.01;
-    o.rig.kind = RigKind::Dsec;
-    o.events.threshold_pos = 0.3;
-    o.events.threshold_neg = 0.3;
-    o.events.num_hot_pixels = 8;
+    o = dsec_driving(duration_s);
   } else if (name == "tiny_mvsec") {
     o.scene.kind = SceneKind::Room;
     o.scene.num_boxes = 5;

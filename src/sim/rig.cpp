@@ -123,9 +123,16 @@ RigCalibration pinhole_rig(const RigOptions& o) {
   return c;
 }
 
-}  // namespace
+// The MVSEC DAVIS pair with radtan lenses: the real intrinsics, radial coefficients least-squares fitted
+// to each real equidistant lens over the sensor's field of view (distorted radius within ~7 px at the
+// corners, monotonic well beyond them), small made-up tangential terms.
+void use_mvsec_radtan_lenses(StereoRig* r) {
+  r->left = CameraModel(r->left.size(), r->left.intrinsics(), DistortionModel::RadTan, {-0.2732, 0.0428, 2e-4, -3e-4});
+  r->right =
+      CameraModel(r->right.size(), r->right.intrinsics(), DistortionModel::RadTan, {-0.2741, 0.0431, -1e-4, 2e-4});
+}
 
-RigCalibration make_rig(const RigOptions& options) {
+RigCalibration base_rig(const RigOptions& options) {
   switch (options.kind) {
     case RigKind::Mvsec:
       return mvsec_rig();
@@ -139,6 +146,31 @@ RigCalibration make_rig(const RigOptions& options) {
       return pinhole_rig(options);
   }
   return mvsec_rig();
+}
+
+}  // namespace
+
+RigCalibration make_rig(const RigOptions& options) {
+  if (options.kind == RigKind::Pinhole && options.lens != RigLens::Dataset) {
+    throw ConfigError("sim options", {{"/rig/lens", "the pinhole rig has no lens model to choose (use \"dataset\")"}});
+  }
+  if (options.kind == RigKind::Dsec && options.lens == RigLens::Equidistant) {
+    throw ConfigError("sim options", {{"/rig/lens", "= \"equidistant\": the DSEC layout stores radtan cameras only"}});
+  }
+  if (options.right_rotation_deg.size() != 3) {
+    throw ConfigError("sim options", {{"/rig/right_rotation_deg", "expected three numbers (x, y, z degrees)"}});
+  }
+  RigCalibration c = base_rig(options);
+  if (options.kind == RigKind::Mvsec && options.lens == RigLens::RadTan) use_mvsec_radtan_lenses(&c.rig);
+  const Vec3 rot_deg(options.right_rotation_deg[0], options.right_rotation_deg[1], options.right_rotation_deg[2]);
+  if (rot_deg != Vec3::Zero()) {
+    // The right camera turns about its own centre: p_right' = R_extra p_right. The rectification of the
+    // dataset no longer fits, so the pair is rectified anew with the dataset's K_rect and size.
+    constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+    const SE3 T_right_left = SE3(SO3::exp(kDegToRad * rot_deg), Vec3::Zero()) * c.rig.T_right_left;
+    c.rig = make_rectified_rig(c.rig.left, c.rig.right, T_right_left, c.rig.K_rect, c.rig.rect_size);
+  }
+  return c;
 }
 
 }  // namespace esvo::sim

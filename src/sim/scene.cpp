@@ -69,13 +69,14 @@ inline double level_sum(std::uint64_t level_seed, double cell, double fill, doub
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
-StreetPath::StreetPath(double length_m, double turn_angle_rad, double turn_spacing_m, std::uint64_t seed)
+StreetPath::StreetPath(double length_m, double turn_angle_rad, double turn_spacing_m, double radius_min_m,
+                       double radius_spread_m, std::uint64_t seed)
     : length_m_(length_m) {
   Rng rng = Rng::derive(seed, "sim/scene/street_path");
   double s = 0.5 * turn_spacing_m * (0.6 + 0.8 * rng.uniform01());
   while (s < length_m) {
     const double angle = (rng.uniform01() < 0.5 ? -1.0 : 1.0) * turn_angle_rad * (0.5 + rng.uniform01());
-    const double len = std::max(15.0, std::abs(angle) * (20.0 + 25.0 * rng.uniform01()));  // radius 20-45 m
+    const double len = std::max(15.0, std::abs(angle) * (radius_min_m + radius_spread_m * rng.uniform01()));
     turns_.push_back({s, len, angle});
     s += len + turn_spacing_m * (0.5 + rng.uniform01());
   }
@@ -195,7 +196,8 @@ Scene::Scene(const SceneOptions& options, std::uint64_t seed) : options_(options
       build_room(rng);
       break;
     case SceneKind::Street:
-      street_ = StreetPath(options.street_length_m, options.turn_angle_rad, options.turn_spacing_m, seed);
+      street_ = StreetPath(options.street_length_m, options.turn_angle_rad, options.turn_spacing_m,
+                           options.turn_radius_min_m, options.turn_radius_spread_m, seed);
       build_street(rng);
       break;
     case SceneKind::Edge:

@@ -30,7 +30,11 @@ SE3 Simulator::right_pose(std::int64_t t_us) const { return trajectory_->pose(t_
 SimStats Simulator::run(EventSink& sink, ProgressSink* progress) {
   const EventModelOptions& eo = options_.events;
   EventCamera left(rig_.rig.left, eo, seed_, 0);
-  EventCamera right(rig_.rig.right, eo, seed_, 1);
+  EventModelOptions right_eo = eo;
+  right_eo.threshold_pos *= eo.right_threshold_scale;
+  right_eo.threshold_neg *= eo.right_threshold_scale;
+  right_eo.threshold_sigma *= eo.right_threshold_scale;
+  EventCamera right(rig_.rig.right, right_eo, seed_, 1);
   const Mat6 Ad_rl = rig_.rig.T_right_left.adjoint();
   auto twist_right = [&](const Vec6& xi_left) -> Vec6 { return Ad_rl * xi_left; };
 

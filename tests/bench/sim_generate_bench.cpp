@@ -25,7 +25,7 @@ class CountingSink final : public esvo::sim::EventSink {
 void BM_Simulate(benchmark::State& state, const std::string& preset, double duration_s) {
   std::uint64_t events = 0, pixels = 0;
   for (auto _ : state) {
-    esvo::sim::Simulator sim(esvo::sim::preset_options(preset, duration_s), 1);
+    esvo::sim::Simulator sim(esvo::sim::preset_options(preset, duration_s, 1), 1);
     CountingSink sink;
     const auto stats = sim.run(sink);
     events += sink.n;
@@ -46,7 +46,7 @@ void BM_Full(benchmark::State& state, const std::string& preset) {
     fs::create_directories(dir);
     esvo::sim::GenerateRequest req;
     req.preset = preset;
-    req.options = esvo::sim::preset_options(preset, 10.0);
+    req.options = esvo::sim::preset_options(preset, 10.0, 1);
     req.seed = 1;
     req.format = esvo::sim::preset_format(preset);
     req.name = preset;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -182,6 +183,25 @@ TEST(RunPipeline, DsecLayoutRuns) {
   const Json m = Json::parse(test::slurp(tmp / "out/metrics.json"));
   EXPECT_EQ(m["input"]["kind"], "dsec");
   EXPECT_GT(m["counts"]["ok"].get<int>(), 0);
+}
+
+// A right camera turned by ~0.5 deg about its centre is in the written calibration, so the reader's
+// rectification absorbs it: the run tracks as on the unrotated rig (same seed, same scene and motion).
+TEST(RunPipeline, RotatedRightCameraIsRectifiedAway) {
+  test::TempDir tmp;
+  { std::ofstream(tmp / "rot.json") << R"({"rig": {"right_rotation_deg": [0.2, 0.4, -0.2]}})"; }
+  const auto sim =
+      test::run_cli({"simulate", "--preset", "tiny_mvsec", "--duration", "2", "--seed", "7", "--format", "mvsec",
+                     "--options", (tmp / "rot.json").string(), "--output", (tmp / "seq").string(), "--quiet"});
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  ASSERT_EQ(run(tmp / "seq", tmp / "rot").exit_code, 0);
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "plain").exit_code, 0);
+  const Json rot = Json::parse(test::slurp(tmp / "rot/metrics.json"));
+  const Json plain = Json::parse(test::slurp(tmp / "plain/metrics.json"));
+  EXPECT_GE(rot["counts"]["ok"].get<double>(), 0.8 * plain["counts"]["ok"].get<double>());
+  EXPECT_GE(rot["counts"]["stereo_matches"].get<double>(), 0.8 * plain["counts"]["stereo_matches"].get<double>());
+  EXPECT_LT(rot["evaluation"]["ate"]["trans_rmse_m"].get<double>(),
+            2.0 * plain["evaluation"]["ate"]["trans_rmse_m"].get<double>() + 0.01);
 }
 
 TEST(RunPipeline, NoEvalSkipsTheEvaluation) {

@@ -33,7 +33,7 @@ fs::path ensure_sim_sequence(const std::string& preset, double duration_s, std::
   try {
     sim::GenerateRequest req;
     req.preset = preset;
-    req.options = sim::preset_options(preset, duration_s);
+    req.options = sim::preset_options(preset, duration_s, seed);
     req.seed = seed;
     req.format = sim::parse_format(format);
     req.name = preset;

@@ -18,7 +18,7 @@ namespace {
 // Every event must be a brightening (+1) at a pixel whose centre is within (box half-width 0.5 px +
 // render-step motion) of the edge at the event time, and every pixel the edge sweeps must fire.
 TEST(SimEvents, MovingEdgeGivesEventsAtPredictedPixelsAndTimes) {
-  SimOptions o = preset_options("unit_edge", 1.0);
+  SimOptions o = preset_options("unit_edge", 1.0, 0);
   const double v = 0.5, Z = o.scene.plane_depth_m;
   o.trajectory.velocity_mps = {v, 0.0, 0.0};
   Simulator sim(o, 7);
@@ -67,7 +67,7 @@ double point_line_distance(const Vec2& p, const Vec2& a, const Vec2& b) {
 // events: the nearest event is within 1 px, events near the corner lie on the two projected edges,
 // and none lies beyond the corner.
 TEST(SimEvents, ProjectedCornersLandOnTheirEvents) {
-  SimOptions o = preset_options("unit_square", 1.0);
+  SimOptions o = preset_options("unit_square", 1.0, 0);
   o.trajectory.velocity_mps = {0.3, -0.1, 0.2};
   o.trajectory.angular_velocity_radps = {0.05, 0.1, 0.2};
   o.events.max_motion_px = 0.2;
@@ -127,7 +127,7 @@ TEST(SimEvents, ProjectedCornersLandOnTheirEvents) {
 
 // A static camera sees only background noise (Poisson, noise_rate_hz per pixel) and hot pixels.
 TEST(SimEvents, StaticSceneGivesOnlyNoiseAtTheConfiguredRates) {
-  SimOptions o = preset_options("unit_edge", 1.0);
+  SimOptions o = preset_options("unit_edge", 1.0, 0);
   o.trajectory.velocity_mps = {0.0, 0.0, 0.0};
   o.events.noise_rate_hz = 2.0;
   o.events.num_hot_pixels = 3;
@@ -148,7 +148,7 @@ TEST(SimEvents, StaticSceneGivesOnlyNoiseAtTheConfiguredRates) {
 }
 
 TEST(SimTrajectory, TestMotionsAreExact) {
-  SimOptions o = preset_options("unit_edge", 1.0);
+  SimOptions o = preset_options("unit_edge", 1.0, 0);
   o.trajectory.kind = TrajectoryKind::Translation;
   o.trajectory.velocity_mps = {0.1, -0.2, 0.3};
   o.trajectory.angular_velocity_radps = {0.5, 0.5, 0.5};  // ignored by translation
@@ -164,7 +164,7 @@ TEST(SimTrajectory, TestMotionsAreExact) {
 }
 
 TEST(SimTrajectory, SeedChangesSceneAndTrajectoryDeterministically) {
-  const SimOptions o = preset_options("mvsec_indoor_flying", 10.0);
+  const SimOptions o = preset_options("mvsec_indoor_flying", 10.0, 0);
   Simulator a(o, 1), b(o, 1), c(o, 2);
   EXPECT_EQ(a.trajectory().pose(3'000'000).matrix(), b.trajectory().pose(3'000'000).matrix());
   EXPECT_GT((a.trajectory().pose(3'000'000).translation() - c.trajectory().pose(3'000'000).translation()).norm(), 1e-3);
@@ -174,7 +174,7 @@ TEST(SimTrajectory, SeedChangesSceneAndTrajectoryDeterministically) {
 }
 
 TEST(SimTrajectory, DroneFliesAtIndoorSpeedsAndHovers) {
-  const SimOptions o = preset_options("mvsec_indoor_flying", 20.0);
+  const SimOptions o = preset_options("mvsec_indoor_flying", 20.0, 0);
   Simulator sim(o, 4);
   const auto& hovers = sim.trajectory().hover_intervals();
   ASSERT_GE(hovers.size(), 1U);
@@ -210,7 +210,7 @@ TEST(SimTrajectory, DroneFliesAtIndoorSpeedsAndHovers) {
 }
 
 TEST(SimTrajectory, CarDrivesAt5To15MetresPerSecondWithTurns) {
-  const SimOptions o = preset_options("dsec_driving", 60.0);
+  const SimOptions o = preset_options("dsec_driving", 60.0, 0);
   Simulator sim(o, 4);
   double yaw_change = 0.0;
   Vec3 prev_fwd = sim.trajectory().pose(0).rotation_matrix().col(2);
@@ -251,12 +251,12 @@ double median_depth(const Simulator& sim, int steps, double* out_of_range_fracti
 
 TEST(SimScene, RoomDepthsAreMvsecLikeAndStreetDepthsDsecLike) {
   double outside = 0.0;
-  Simulator room(preset_options("mvsec_indoor_flying", 20.0), 2);
+  Simulator room(preset_options("mvsec_indoor_flying", 20.0, 0), 2);
   const double m_room = median_depth(room, 20, &outside, 0.3, 8.0);
   EXPECT_GT(m_room, 1.0);
   EXPECT_LT(m_room, 6.0);
   EXPECT_LT(outside, 0.02);
-  Simulator street(preset_options("dsec_driving", 20.0), 2);
+  Simulator street(preset_options("dsec_driving", 20.0, 0), 2);
   const double m_street = median_depth(street, 20, &outside, 1.5, 150.0);
   EXPECT_GT(m_street, 3.0);
   EXPECT_LT(m_street, 60.0);

@@ -16,7 +16,7 @@ TEST(SimOptions, EveryMemberIsVisited) {
 
 TEST(SimOptions, PresetsRoundTripThroughJson) {
   for (const std::string& name : preset_names()) {
-    const SimOptions o = preset_options(name, 3.0);
+    const SimOptions o = preset_options(name, 3.0, 7);
     const config::Json j = config::Json::parse(config::struct_to_json(o).dump());
     EXPECT_EQ(config::parse_struct<SimOptions>(j, name), o) << name;
   }
@@ -32,7 +32,7 @@ TEST(SimOptions, InvalidValuesAndUnknownPresetsAreConfigErrors) {
     EXPECT_EQ(e.issues()[0].pointer, "/scene/kind");
     EXPECT_EQ(e.issues()[1].pointer, "/events/threshold_pos");
   }
-  EXPECT_THROW((void)preset_options("no_such_preset", 1.0), ConfigError);
+  EXPECT_THROW((void)preset_options("no_such_preset", 1.0, 0), ConfigError);
 }
 
 }  // namespace

@@ -72,7 +72,7 @@ GenerateSummary generate(const std::string& preset, double duration_s, std::uint
                          const fs::path& dir, bool with_noise = false) {
   GenerateRequest req;
   req.preset = preset;
-  req.options = preset_options(preset, duration_s);
+  req.options = preset_options(preset, duration_s, seed);
   if (with_noise) {
     req.options.events.noise_rate_hz = 1.0;
     req.options.events.num_hot_pixels = 3;

@@ -5,7 +5,8 @@
 // sim.json (keys stable): schema_version, tool {version, git}, preset, name, format, seed, duration_s,
 // time {origin_us, begin_us, end_us}, options {scene, trajectory, rig, events, duration_s, gt_rate_hz},
 // counts {left, right}, event_rate_hz {left, right}, render {steps, max_step_us},
-// ground_truth {file, poses, rate_hz, path_length_m, frame}, hover_intervals_us [[t0, t1], ...] (absolute).
+// ground_truth {file, poses, rate_hz, path_length_m, frame}, motion {mean_speed_mps, peak_speed_mps,
+// peak_angular_rate_degps} (over the ground-truth times), hover_intervals_us [[t0, t1], ...] (absolute).
 
 #include <cstdint>
 #include <filesystem>

@@ -45,6 +45,10 @@ struct SceneOptions {
   double hood_angle_rad = 0.0;       // street: rays this far below the optical axis see the car's hood (0: none)
   double turn_angle_rad = 1.2;       // typical turn angle of the street
   double turn_spacing_m = 120.0;     // mean distance between turns
+  // Turn radius (turn length / |angle|), uniform in [min, min + spread]; the car's peak yaw rate in a
+  // turn is about 1.875 v / radius (the heading follows a C2 smooth step).
+  double turn_radius_min_m = 20.0;
+  double turn_radius_spread_m = 25.0;
   // textures: random rectangles at three scales per surface (cell sizes texture_cell_m * {1, 1/3, 1/9})
   double texture_cell_m = 0.9;
   double texture_fill = 0.7;       // probability that a texture cell holds a rectangle
@@ -76,6 +80,10 @@ void visit_fields(V& v, SceneOptions& s) {
       config::in_range(0.0, 1.4));
   v.field("turn_angle_rad", s.turn_angle_rad, "street: typical turn angle [rad]", config::in_range(0.0, 3.0));
   v.field("turn_spacing_m", s.turn_spacing_m, "street: mean distance between turns [m]", config::greater_than(5.0));
+  v.field("turn_radius_min_m", s.turn_radius_min_m,
+          "street: smallest turn radius [m] (peak car yaw rate ~ 1.875 speed / radius)", config::in_range(5.0, 1000.0));
+  v.field("turn_radius_spread_m", s.turn_radius_spread_m, "street: turn radius spread above the smallest [m]",
+          config::in_range(0.0, 1000.0));
   v.field("texture_cell_m", s.texture_cell_m, "largest texture cell size [m]", config::greater_than(0.005));
   v.field("texture_fill", s.texture_fill, "probability that a texture cell holds a rectangle",
           config::in_range(0.0, 1.0));
@@ -138,12 +146,25 @@ enum class RigKind { Mvsec, Dsec, Pinhole };
 inline constexpr config::EnumNames<RigKind, 3> kRigKindNames{
     {{"mvsec", RigKind::Mvsec}, {"dsec", RigKind::Dsec}, {"pinhole", RigKind::Pinhole}}};
 
+enum class RigLens { Dataset, Equidistant, RadTan };
+inline constexpr config::EnumNames<RigLens, 3> kRigLensNames{
+    {{"dataset", RigLens::Dataset}, {"equidistant", RigLens::Equidistant}, {"radtan", RigLens::RadTan}}};
+
 // mvsec: the real MVSEC indoor_flying DAVIS pair (346x260, equidistant, 0.1 m baseline).
 // dsec: the real DSEC zurich_city_04 event pair (640x480, radtan, 0.6 m baseline).
 // pinhole (tests): undistorted cameras of the given size and focal length, right camera at
 //        +baseline_m along x, rectified with make_rectified_rig.
+// lens (mvsec, dsec): dataset = the real calibration's model (MVSEC equidistant, DSEC radtan);
+//        radtan on the MVSEC rig = the same intrinsics with radtan coefficients fitted to the real
+//        equidistant lens (field of view alike, within ~7 px at the corners); equidistant on the DSEC
+//        rig is rejected (its layout stores radtan only).
+// right_rotation_deg: an extra rotation (x, y, z rotation vector, degrees) of the raw right camera
+//        about its own centre. It is part of the written calibration, and the rig is rectified anew
+//        (make_rectified_rig with the dataset's K_rect), so a reader's rectification absorbs it.
 struct RigOptions {
   RigKind kind = RigKind::Mvsec;
+  RigLens lens = RigLens::Dataset;
+  std::vector<double> right_rotation_deg{0.0, 0.0, 0.0};
   int width_px = 120;
   int height_px = 90;
   double focal_px = 100.0;
@@ -154,6 +175,18 @@ struct RigOptions {
 template <class V>
 void visit_fields(V& v, RigOptions& r) {
   v.enumeration("kind", r.kind, kRigKindNames, "stereo rig: mvsec, dsec (real calibrations) or pinhole");
+  v.enumeration("lens", r.lens, kRigLensNames,
+                "mvsec/dsec lens model: dataset (the real one), equidistant (mvsec only), radtan");
+  v.field("right_rotation_deg", r.right_rotation_deg,
+          "extra rotation of the raw right camera (rotation vector x, y, z in degrees)",
+          config::Constraint<std::vector<double>>{[](const std::vector<double>& rot) {
+                                                    if (rot.size() != 3) return false;
+                                                    for (double x : rot) {
+                                                      if (!(x >= -5.0 && x <= 5.0)) return false;
+                                                    }
+                                                    return true;
+                                                  },
+                                                  "three numbers, each in [-5, 5]"});
   v.field("width_px", r.width_px, "pinhole: sensor width", config::in_range(8, 4096));
   v.field("height_px", r.height_px, "pinhole: sensor height", config::in_range(8, 4096));
   v.field("focal_px", r.focal_px, "pinhole: focal length [px]", config::greater_than(1.0));
@@ -176,7 +209,8 @@ struct EventModelOptions {
   double noise_rate_hz = 0.1;  // per pixel
   int num_hot_pixels = 4;
   double hot_pixel_rate_hz = 50.0;
-  double max_motion_px = 0.5;  // adaptive render step: max image motion between renders
+  double right_threshold_scale = 1.0;  // right camera: thresholds (and their sigma) times this
+  double max_motion_px = 0.5;          // adaptive render step: max image motion between renders
   std::int64_t min_step_us = 20;
   std::int64_t max_step_us = 5'000;
   bool operator==(const EventModelOptions&) const = default;
@@ -192,6 +226,9 @@ void visit_fields(V& v, EventModelOptions& e) {
   v.field("noise_rate_hz", e.noise_rate_hz, "background noise rate per pixel [Hz]", config::at_least(0.0));
   v.field("num_hot_pixels", e.num_hot_pixels, "hot pixels per camera", config::in_range(0, 10000));
   v.field("hot_pixel_rate_hz", e.hot_pixel_rate_hz, "event rate of a hot pixel [Hz]", config::at_least(0.0));
+  v.field("right_threshold_scale", e.right_threshold_scale,
+          "right camera's contrast thresholds and their sigma relative to the left's (mismatch)",
+          config::in_range(0.5, 2.0));
   v.field("max_motion_px", e.max_motion_px, "max image motion between render steps [px]", config::in_range(0.01, 5.0));
   v.field("min_step_us", e.min_step_us, "smallest render step [µs]", config::at_least<std::int64_t>(1));
   v.field("max_step_us", e.max_step_us, "largest render step [µs]", config::at_least<std::int64_t>(1));

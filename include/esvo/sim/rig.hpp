@@ -28,7 +28,8 @@ struct RigCalibration {
   [[nodiscard]] double frame_baseline_m() const noexcept { return T_21.translation().norm(); }
 };
 
-// Throws ConfigError for invalid pinhole parameters.
+// The rig of `options` (kind, lens, extra right-camera rotation; see RigOptions). Throws ConfigError
+// for invalid pinhole parameters, a lens the rig cannot have, or a rotation that is not three numbers.
 [[nodiscard]] RigCalibration make_rig(const RigOptions& options);
 
 }  // namespace esvo::sim

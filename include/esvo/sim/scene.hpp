@@ -52,7 +52,10 @@ struct Quad {
 class StreetPath {
  public:
   StreetPath() = default;
-  StreetPath(double length_m, double turn_angle_rad, double turn_spacing_m, std::uint64_t seed);
+  // Turns of random sign and angle (0.5-1.5 turn_angle_rad), radius uniform in [radius_min_m,
+  // radius_min_m + radius_spread_m] (turn length at least 15 m), spaced 0.5-1.5 turn_spacing_m apart.
+  StreetPath(double length_m, double turn_angle_rad, double turn_spacing_m, double radius_min_m, double radius_spread_m,
+             std::uint64_t seed);
   [[nodiscard]] double length_m() const noexcept { return length_m_; }
   [[nodiscard]] double heading(double s) const noexcept;
   [[nodiscard]] Vec2 position(double s) const noexcept;
