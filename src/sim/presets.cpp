@@ -67,10 +67,11 @@ std::vector<double> small_rotation_deg(Rng& rng, double max_deg) {
 }
 
 // Shared by both varied presets: sensor non-idealities and the rig's rotation. The contrast threshold
-// is c (drawn in [threshold_lo, threshold_hi]) times sqrt(speed / reference speed), so that faster
-// sequences do not leave the event-rate range (the rate grows about linearly with the image motion).
-void vary_events_and_rig(Rng& rng, SimOptions* o, double threshold_lo, double threshold_hi, double speed_ratio) {
-  const double c = rng.uniform(threshold_lo, threshold_hi) * std::sqrt(speed_ratio);
+// is c (drawn in [threshold_lo, threshold_hi]) times sqrt(motion_ratio), the image motion relative to
+// the base preset's, so that faster sequences do not leave the event-rate range (the rate grows about
+// linearly with the image motion).
+void vary_events_and_rig(Rng& rng, SimOptions* o, double threshold_lo, double threshold_hi, double motion_ratio) {
+  const double c = rng.uniform(threshold_lo, threshold_hi) * std::sqrt(motion_ratio);
   o->events.threshold_pos = c * rng.uniform(0.95, 1.05);
   o->events.threshold_neg = c * rng.uniform(0.95, 1.05);
   o->events.threshold_sigma = rng.uniform(0.02, 0.05);
@@ -91,17 +92,21 @@ SimOptions mvsec_varied(double duration_s, std::uint64_t seed) {
   o.scene.texture_cell_m = rng.uniform(0.6, 1.4);
   o.scene.texture_fill = rng.uniform(0.3, 0.6);
   o.scene.texture_contrast = rng.uniform(0.2, 0.35);
-  const double speed = rng.uniform(0.3, 1.0);
+  // Mean speed 0.3-1.3 m/s: the flight's peaks are ~1.5 times its mean, so up to ~2 m/s.
+  const double speed = rng.uniform(0.3, 1.3);
   o.trajectory.speed_mps = speed;
   // The drone's yaw follows the same time warp as its position, so its peak rate is about
-  // yaw_rate_radps * speed / (0.5 m/s * room scale); drawn for a peak of 15-60 deg/s.
+  // 0.8 yaw_rate_radps * speed / (0.5 m/s * room scale); drawn for a peak of 15-60 deg/s.
   const double room_scale = std::sqrt(o.scene.room_width_m * o.scene.room_length_m / 63.0);
   const double peak_yaw_radps = rng.uniform(15.0, 60.0) * kPi / 180.0;
-  o.trajectory.yaw_rate_radps = peak_yaw_radps * 0.5 * room_scale / speed;
+  o.trajectory.yaw_rate_radps = 1.2 * peak_yaw_radps * 0.5 * room_scale / speed;
   o.trajectory.tilt_rad = rng.uniform(0.02, 0.08);
   o.trajectory.hover_duration_s = rng.uniform(1.5, 2.5);
   o.rig.lens = rng.uniform01() < 0.5 ? RigLens::Equidistant : RigLens::RadTan;
-  vary_events_and_rig(rng, &o, 0.32, 0.46, speed / 0.5);
+  // Image motion ~ speed / 2.5 m (the room's typical depth) + 0.6 yaw peak [rad/s]; the calibrated
+  // preset: 0.5 m/s and a ~20 deg/s peak.
+  const double motion_ratio = (speed / 2.5 + 0.6 * peak_yaw_radps) / (0.5 / 2.5 + 0.6 * 20.0 * kPi / 180.0);
+  vary_events_and_rig(rng, &o, 0.32, 0.46, motion_ratio);
   return o;
 }
 
@@ -116,16 +121,16 @@ SimOptions dsec_varied(double duration_s, std::uint64_t seed) {
   o.scene.texture_fill = rng.uniform(0.35, 0.6);
   o.scene.texture_contrast = rng.uniform(0.2, 0.35);
   o.scene.turn_angle_rad = rng.uniform(0.6, 1.6);
-  o.scene.turn_spacing_m = rng.uniform(60.0, 160.0);
+  o.scene.turn_spacing_m = rng.uniform(40.0, 100.0);
   // Mean speed and variation with a peak of at most 20 m/s; the turn radius gives a peak yaw rate of
-  // about 1.875 v_peak / radius, drawn up to 30 deg/s.
-  const double speed = rng.uniform(5.0, 16.0);
+  // about 1.875 v / radius, drawn as 15-30 deg/s at the speed halfway between the mean and the peak.
+  const double speed = rng.uniform(6.0, 18.0);
   const double variation = std::min(rng.uniform(0.1, 0.4), 20.0 / speed - 1.0);
   o.trajectory.speed_mps = speed;
   o.trajectory.speed_variation = variation;
-  const double peak_yaw_radps = rng.uniform(10.0, 30.0) * kPi / 180.0;
-  o.scene.turn_radius_min_m = std::max(5.0, 1.875 * speed * (1.0 + variation) / peak_yaw_radps);
-  o.scene.turn_radius_spread_m = 0.5 * o.scene.turn_radius_min_m;
+  const double peak_yaw_radps = rng.uniform(15.0, 30.0) * kPi / 180.0;
+  o.scene.turn_radius_min_m = std::max(5.0, 1.875 * speed * (1.0 + 0.5 * variation) / peak_yaw_radps);
+  o.scene.turn_radius_spread_m = 0.2 * o.scene.turn_radius_min_m;
   o.trajectory.tilt_rad = rng.uniform(0.005, 0.02);
   vary_events_and_rig(rng, &o, 0.22, 0.34, speed / 10.0);
   return o;

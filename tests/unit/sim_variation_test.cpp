@@ -4,6 +4,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <iostream>
 
 #include "esvo/common/error.hpp"
 #include "esvo/sim/generate.hpp"
@@ -136,7 +137,7 @@ TEST(SimPresets, VariedPresetsAreDrawnFromTheSeedWithinTheirRanges) {
     EXPECT_EQ(m, preset_options("mvsec_varied", 20.0, seed));
     EXPECT_GE(m.trajectory.num_hovers, 1);
     EXPECT_GE(m.trajectory.speed_mps, 0.3);
-    EXPECT_LE(m.trajectory.speed_mps, 1.0);
+    EXPECT_LE(m.trajectory.speed_mps, 1.3);
     EXPECT_GE(m.events.noise_rate_hz, 0.05);
     EXPECT_LE(m.events.noise_rate_hz, 1.0);
     EXPECT_LE(m.events.num_hot_pixels, 50);
@@ -148,8 +149,8 @@ TEST(SimPresets, VariedPresetsAreDrawnFromTheSeedWithinTheirRanges) {
     const SimOptions d = preset_options("dsec_varied", 10.0, seed);
     EXPECT_GE(d.trajectory.speed_mps, 5.0);
     EXPECT_LE(d.trajectory.speed_mps * (1.0 + d.trajectory.speed_variation), 20.0 + 1e-9);
-    // Peak yaw rate bound 1.875 v_peak / radius within 30 deg/s.
-    EXPECT_LE(1.875 * d.trajectory.speed_mps * (1.0 + d.trajectory.speed_variation) / d.scene.turn_radius_min_m,
+    // Turn yaw rate 1.875 v / radius within 30 deg/s at the speed between the mean and the peak.
+    EXPECT_LE(1.875 * d.trajectory.speed_mps * (1.0 + 0.5 * d.trajectory.speed_variation) / d.scene.turn_radius_min_m,
               30.0 * kPi / 180.0 + 1e-9);
   }
   EXPECT_NE(preset_options("mvsec_varied", 20.0, 1), preset_options("mvsec_varied", 20.0, 2));
@@ -161,6 +162,45 @@ TEST(SimPresets, VariedPresetsAreDrawnFromTheSeedWithinTheirRanges) {
   }
   EXPECT_GT(radtan, 0);
   EXPECT_LT(radtan, 20);
+}
+
+// Peak speed [m/s] and angular rate [deg/s] of a trajectory, sampled every 10 ms.
+std::pair<double, double> motion_peaks(const SimOptions& o) {
+  Simulator sim(o, 1);
+  double v = 0.0, w = 0.0;
+  for (std::int64_t t = 0; t <= sim.duration_us(); t += 10'000) {
+    const Vec6 xi = sim.trajectory().twist(t);
+    v = std::max(v, xi.head<3>().norm());
+    w = std::max(w, xi.tail<3>().norm() * 180.0 / kPi);
+  }
+  return {v, w};
+}
+
+TEST(SimPresets, VariedMotionPeaksReachButStayNearTheIssuesSpeeds) {
+  // The MVSEC-like family reaches ~2 m/s and ~60 deg/s (twice the presets' speeds) without exceeding
+  // them by much; the DSEC-like one 20 m/s and 30 deg/s turns.
+  double v_max = 0.0, w_max = 0.0;
+  for (std::uint64_t seed = 4001; seed <= 4020; ++seed) {
+    const auto [v, w] = motion_peaks(preset_options("mvsec_varied", 20.0, seed));
+    v_max = std::max(v_max, v);
+    w_max = std::max(w_max, w);
+  }
+  EXPECT_GT(v_max, 1.5);
+  EXPECT_LT(v_max, 2.6);
+  EXPECT_GT(w_max, 40.0);
+  EXPECT_LT(w_max, 70.0);
+  double dv_max = 0.0, dw_max = 0.0;
+  for (std::uint64_t seed = 4101; seed <= 4110; ++seed) {
+    const auto [v, w] = motion_peaks(preset_options("dsec_varied", 10.0, seed));
+    dv_max = std::max(dv_max, v);
+    dw_max = std::max(dw_max, w);
+  }
+  EXPECT_GT(dv_max, 14.0);
+  EXPECT_LT(dv_max, 21.0);
+  EXPECT_GT(dw_max, 18.0);
+  EXPECT_LT(dw_max, 36.0);
+  std::cout << "mvsec_varied 4001-4020 peaks: " << v_max << " m/s, " << w_max
+            << " deg/s; dsec_varied 4101-4110: " << dv_max << " m/s, " << dw_max << " deg/s\n";
 }
 
 TEST(SimPresets, TheV1PresetKeepsThePreCalibrationOptions) {
