@@ -1,0 +1,90 @@
+#include "esvo/common/thread_pool.hpp"
+
+namespace esvo {
+
+int resolve_thread_count(int requested) noexcept {
+  if (requested > 0) return requested;
+  const unsigned cores = std::thread::hardware_concurrency();
+  return cores > 0 ? static_cast<int>(cores) : 1;
+}
+
+ThreadPool::ThreadPool(int threads) {
+  const int extra = threads > 1 ? threads - 1 : 0;
+  workers_.reserve(static_cast<std::size_t>(extra));
+  for (int w = 1; w <= extra; ++w) workers_.emplace_back([this, w] { loop(w); });
+}
+
+ThreadPool::~ThreadPool() {
+  {
+    const std::lock_guard lock(mutex_);
+    stop_ = true;
+  }
+  wake_.notify_all();
+  for (std::thread& t : workers_) t.join();
+}
+
+void ThreadPool::fail(std::size_t i, std::exception_ptr e) {
+  const std::lock_guard lock(mutex_);
+  if (!error_ || i < failed_index_) {
+    error_ = std::move(e);
+    failed_index_ = i;
+  }
+  failed_.store(true, std::memory_order_relaxed);
+}
+
+void ThreadPool::work(int worker) {
+  for (;;) {
+    if (failed_.load(std::memory_order_relaxed)) return;
+    const std::size_t i = next_.fetch_add(1, std::memory_order_relaxed);
+    if (i >= n_) return;
+    try {
+      body_(ctx_, i, worker);
+    } catch (...) {
+      fail(i, std::current_exception());
+    }
+  }
+}
+
+void ThreadPool::loop(int worker) {
+  std::uint64_t seen = 0;
+  for (;;) {
+    {
+      std::unique_lock lock(mutex_);
+      wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
+      if (stop_) return;
+      seen = generation_;
+    }
+    work(worker);
+    {
+      const std::lock_guard lock(mutex_);
+      --busy_;
+    }
+    done_.notify_one();
+  }
+}
+
+void ThreadPool::run(std::size_t n, Body body, void* ctx) {
+  {
+    const std::lock_guard lock(mutex_);
+    body_ = body;
+    ctx_ = ctx;
+    n_ = n;
+    next_.store(0, std::memory_order_relaxed);
+    failed_.store(false, std::memory_order_relaxed);
+    error_ = nullptr;
+    busy_ = static_cast<int>(workers_.size());
+    ++generation_;
+  }
+  wake_.notify_all();
+  work(0);
+  std::exception_ptr error;
+  {
+    std::unique_lock lock(mutex_);
+    done_.wait(lock, [&] { return busy_ == 0; });
+    error = std::move(error_);
+    error_ = nullptr;
+  }
+  if (error) std::rethrow_exception(error);
+}
+
+}  // namespace esvo
