@@ -5,7 +5,20 @@ project(esvo VERSION 0.1.0 LANGUAGES C CXX)
 # Options
 option(ESVO_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(ESVO_BUILD_BENCH "Build the Google Benchmark programs" ON)
-option(ESVO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# ESVO_SANITIZE: OFF, address (AddressSanitizer + UndefinedBehaviorSanitizer; ON means the same) or
+# thread (ThreadSanitizer).
+set(ESVO_SANITIZE OFF CACHE STRING "Sanitizer build: OFF, address (= ON: ASan + UBSan) or thread (TSan)")
+set_property(CACHE ESVO_SANITIZE PROPERTY STRINGS OFF ON address thread)
+string(TOLOWER "${ESVO_SANITIZE}" _esvo_sanitize)
+if(_esvo_sanitize STREQUAL "on" OR _esvo_sanitize STREQUAL "true" OR _esvo_sanitize STREQUAL "1")
+  set(_esvo_sanitize address)
+elseif(_esvo_sanitize STREQUAL "false" OR _esvo_sanitize STREQUAL "0" OR _esvo_sanitize STREQUAL "")
+  set(_esvo_sanitize off)
+endif()
+if(NOT _esvo_sanitize MATCHES "^(off|address|thread)$")
+  message(FATAL_ERROR "ESVO_SANITIZE must be OFF, ON, address or thread (got '${ESVO_SANITIZE}')")
+endif()
+set(ESVO_SANITIZER ${_esvo_sanitize})
 option(ESVO_WERROR "Treat warnings as errors" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -49,9 +62,12 @@ set(ESVO_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wno-arra
 if(ESVO_WERROR)
   list(APPEND ESVO_WARNINGS -Werror)
 endif()
-if(ESVO_SANITIZE)
+if(ESVO_SANITIZER STREQUAL "address")
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+elseif(ESVO_SANITIZER STREQUAL "thread")
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 
 # ---------------------------------------------------------------------------------------------

@@ -19,8 +19,10 @@ function(esvo_test_target name label)
                         HDF5::HDF5 ZLIB::ZLIB ${OpenCV_LIBS})
   add_dependencies(${name} esvo-cli)
   set(_env "")
-  if(ESVO_SANITIZE)
+  if(ESVO_SANITIZER STREQUAL "address")
     set(_env ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:fast_unwind_on_malloc=0")
+  elseif(ESVO_SANITIZER STREQUAL "thread")
+    set(_env ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1")
   endif()
   # `*Child.*` tests are the child halves of tests that start the binary again in a crafted
   # environment; they are not tests of their own.
