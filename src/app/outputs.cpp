@@ -104,7 +104,7 @@ OrderedJson metrics_json(const RunMetrics& r) {
   OrderedJson m;
   m["schema_version"] = 1;
   m["tool"] = {{"version", std::string(version())}, {"git", std::string(git_describe())}};
-  m["config_hash"] = config_hash(r.resolved_config);
+  m["config_hash"] = config_hash(r.hashed_config);
   m["seed"] = r.seed;
   m["input"] = {{"kind", std::string(config::enum_name(io::kDatasetKindNames, r.kind))},
                 {"path", r.path},
@@ -135,6 +135,7 @@ OrderedJson metrics_json(const RunMetrics& r) {
                       : 0.0;
   };
   m["timing"] = {{"total_s", r.wall_s},
+                 {"threads", r.threads},
                  {"per_stage_ns_per_event",
                   {{"event_maps_arcstar", per_event(pipeline::Stage::EventMapsArcStar)},
                    {"matching", per_event(pipeline::Stage::Matching)},

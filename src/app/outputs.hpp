@@ -31,7 +31,9 @@ struct EstimateTally {
 
 // Everything metrics.json reports about a run, gathered by run_sequence.
 struct RunMetrics {
-  std::string resolved_config;  // config.resolved.json's text; metrics.json carries its hash
+  std::string resolved_config;  // config.resolved.json's text
+  std::string hashed_config;    // what config_hash hashes: the resolved config with pipeline.threads at its default
+  int threads = 1;              // threads the run used (timing section)
   std::uint64_t seed = 0;
   io::DatasetKind kind = io::DatasetKind::Auto;
   std::string path, name;

@@ -2,11 +2,17 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
+#include <exception>
+#include <mutex>
 #include <optional>
+#include <thread>
+#include <utility>
 #include <vector>
 
 #include "esvo/common/error.hpp"
 #include "esvo/common/logging.hpp"
+#include "esvo/common/thread_pool.hpp"
 #include "esvo/common/time.hpp"
 #include "esvo/config/run_config_json.hpp"
 #include "esvo/eval/evaluate.hpp"
@@ -82,17 +88,102 @@ class EstimateLog {
   std::vector<SE3> poses_raw_;
 };
 
-// Streams the sequence through the odometry in reader chunks; returns the wall time [s].
-double run_odometry(const io::OpenedSequence& seq, std::int64_t chunk_us, pipeline::VisualOdometry* vo,
+// Reads the cursor's next chunk on a thread of its own while the caller processes the current one.
+// While it lives, every call into the source (HDF5: not thread-safe in Debian's build) is made on
+// that thread, one at a time. The chunks are the cursor's, in its order: results cannot change.
+class ChunkPrefetcher {
+ public:
+  explicit ChunkPrefetcher(io::ChunkCursor& cursor) : cursor_(cursor), thread_([this] { read_ahead(); }) {}
+  ~ChunkPrefetcher() {
+    {
+      const std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    changed_.notify_all();
+    thread_.join();
+  }
+  ChunkPrefetcher(const ChunkPrefetcher&) = delete;
+  ChunkPrefetcher& operator=(const ChunkPrefetcher&) = delete;
+
+  // The next chunk into `out` (its old buffers are reused for the one after) and the cursor's
+  // fraction done after it; false at the end. Rethrows the reader's exception.
+  bool next(StereoEventChunk* out, double* fraction) {
+    std::unique_lock lock(mutex_);
+    changed_.wait(lock, [this] { return full_; });
+    if (error_) std::rethrow_exception(error_);
+    if (!more_) return false;
+    std::swap(*out, slot_);
+    *fraction = fraction_;
+    full_ = false;
+    lock.unlock();
+    changed_.notify_all();
+    return true;
+  }
+
+ private:
+  void read_ahead() {
+    for (;;) {
+      {
+        std::unique_lock lock(mutex_);
+        changed_.wait(lock, [this] { return stop_ || !full_; });
+        if (stop_) return;
+      }
+      // slot_ is this thread's until full_ is set.
+      bool more = false;
+      double fraction = 1.0;
+      std::exception_ptr error;
+      try {
+        more = cursor_.next(&slot_);
+        fraction = cursor_.fraction_done();
+      } catch (...) {
+        error = std::current_exception();
+      }
+      {
+        const std::lock_guard lock(mutex_);
+        full_ = true;
+        more_ = more;
+        fraction_ = fraction;
+        error_ = error;
+      }
+      changed_.notify_all();
+      if (!more || error) return;
+    }
+  }
+
+  io::ChunkCursor& cursor_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  StereoEventChunk slot_;
+  bool full_ = false;
+  bool more_ = false;
+  bool stop_ = false;
+  double fraction_ = 0.0;
+  std::exception_ptr error_;
+  std::thread thread_;  // last: started once the members above exist
+};
+
+// Streams the sequence through the odometry in reader chunks (read ahead on a thread of their own
+// with `prefetch`); returns the wall time [s].
+double run_odometry(const io::OpenedSequence& seq, std::int64_t chunk_us, bool prefetch, pipeline::VisualOdometry* vo,
                     EstimateLog* log, ProgressSink* progress) {
   std::vector<pipeline::EstimateRecord> records;
   const auto wall_start = std::chrono::steady_clock::now();
   io::ChunkCursor cursor(*seq.source, chunk_us, seq.window);
   StereoEventChunk chunk;
-  while (cursor.next(&chunk)) {
-    vo->process(chunk, &records);
-    log->add(&records);
-    if (progress != nullptr) progress->update(cursor.fraction_done(), vo->events_processed());
+  if (prefetch) {
+    ChunkPrefetcher reader(cursor);
+    double fraction = 0.0;
+    while (reader.next(&chunk, &fraction)) {
+      vo->process(chunk, &records);
+      log->add(&records);
+      if (progress != nullptr) progress->update(fraction, vo->events_processed());
+    }
+  } else {
+    while (cursor.next(&chunk)) {
+      vo->process(chunk, &records);
+      log->add(&records);
+      if (progress != nullptr) progress->update(cursor.fraction_done(), vo->events_processed());
+    }
   }
   vo->finish(seq.window.end_us, &records);
   log->add(&records);
@@ -174,7 +265,8 @@ RunSummary run_sequence(const config::RunConfig& config, const fs::path& output_
                               rectification_lut(seq.right_map, seq.rig.right, seq.rig.R_rect_right, seq.rig),
                               config.frontend, config.estimation, config.pipeline, config.random_seed, &clock);
   EstimateLog log(seq.rig, config.output.write_estimates ? output_dir / "estimates.jsonl" : fs::path());
-  const double wall_s = run_odometry(seq, config.input.read_chunk_us, &vo, &log, progress);
+  const bool prefetch = resolve_thread_count(config.pipeline.threads) > 1;
+  const double wall_s = run_odometry(seq, config.input.read_chunk_us, prefetch, &vo, &log, progress);
   const fs::path trajectory_path = output_dir / "trajectory.tum";
   log.write(trajectory_path, seq.kind);
 
@@ -188,6 +280,11 @@ RunSummary run_sequence(const config::RunConfig& config, const fs::path& output_
 
   RunMetrics metrics;
   metrics.resolved_config = resolved;
+  // The thread count never changes a result: the hash is that of the config with it at its default.
+  config::RunConfig hashed = config;
+  hashed.pipeline.threads = pipeline::PipelineConfig{}.threads;
+  metrics.hashed_config = config::to_json_string(hashed);
+  metrics.threads = resolve_thread_count(config.pipeline.threads);
   metrics.seed = config.random_seed;
   metrics.kind = seq.kind;
   metrics.path = seq.files.dir.string();

@@ -24,6 +24,7 @@ struct RunOptions {
   bool no_eval = false;
   std::vector<std::string> overrides;
   std::optional<std::uint64_t> seed;
+  std::optional<int> threads;
   bool force = false;
 };
 
@@ -66,6 +67,9 @@ Action setup_run(CLI::App& app, const GlobalOptions& global) {
   app.add_flag("--no-eval", opt->no_eval, "Do not evaluate, even when a reference is found");
   app.add_option("--set", opt->overrides, "Override a config field: /json/pointer=value (repeatable)");
   app.add_option("--seed", opt->seed, "Random seed; overrides /random_seed");
+  app.add_option("--threads", opt->threads,
+                 "Threads (0: the machine's cores, 1: single-threaded; same outputs); overrides /pipeline/threads")
+      ->check(CLI::Range(0, 256));
   app.add_flag("--force", opt->force, "Write into a non-empty output directory");
   return [opt, &global] {
     std::vector<std::string> overrides = opt->overrides;
@@ -76,6 +80,7 @@ Action setup_run(CLI::App& app, const GlobalOptions& global) {
     if (!opt->ref_extrinsic.empty()) cfg.input.ref_extrinsic = opt->ref_extrinsic;
     if (opt->no_eval) cfg.evaluation.enabled = false;
     if (opt->seed) cfg.random_seed = *opt->seed;
+    if (opt->threads) cfg.pipeline.threads = *opt->threads;
     const bool created = prepare_output_dir(opt->output, opt->force);
 
     ProgressBar bar("run", "ev", global.quiet);

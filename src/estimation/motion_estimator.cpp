@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "esvo/common/thread_pool.hpp"
 #include "esvo/estimation/hypothesis_lanes.hpp"
 #include "esvo/estimation/inlier_count.hpp"
 #include "esvo/estimation/pose_solver.hpp"
@@ -81,9 +82,12 @@ struct RansacBest {
 // each sample), then scored in draw order exactly as one at a time. With the adaptive stop a chunk
 // may draw samples the sequential loop would not have: the rng is then rewound to its state after
 // the last hypothesis used (smaller chunks then bound the solves wasted on unused draws).
+// With a pool, a chunk's hypotheses are solved and their inliers counted (exactly: no early exit,
+// which only ever decides "cannot beat the best") in parallel groups of kHypothesisLanes; the
+// scoring below then reads those counts in draw order, so the winner and the count are the same.
 RansacBest run_ransac(const std::vector<StereoPoint>& points, const StereoPointsSoA& soa,
                       const RectifiedStereoCamera& camera, const RansacConfig& config, const SE3& prior,
-                      double threshold_sq, Rng& rng, RansacReport* report) {
+                      double threshold_sq, Rng& rng, RansacReport* report, ThreadPool* pool) {
   const auto n = static_cast<std::uint32_t>(points.size());
   RansacBest best;
   best.T = prior;
@@ -94,6 +98,8 @@ RansacBest run_ransac(const std::vector<StereoPoint>& points, const StereoPoints
   std::vector<std::array<const StereoPoint*, 3>> batch(chunk);
   std::vector<Rng> rng_after(chunk, rng);
   std::vector<SolverResult> hyps(chunk);
+  const bool parallel = pool != nullptr && pool->size() > 1;
+  std::vector<std::uint32_t> counted(parallel ? chunk : 0);
   int k = 0;
   while (k < config.iterations && static_cast<double>(k) < needed) {
     const std::size_t count = std::min(chunk, static_cast<std::size_t>(config.iterations - k));
@@ -102,8 +108,23 @@ RansacBest run_ransac(const std::vector<StereoPoint>& points, const StereoPoints
       batch[j] = {&points[s[0]], &points[s[1]], &points[s[2]]};
       rng_after[j] = rng;
     }
-    solve_pose3_lanes(std::span(batch.data(), count), camera, prior, config.hypothesis_max_iterations,
-                      config.hypothesis_convergence_step, hyps.data());
+    if (parallel) {
+      pool->parallel_for((count + kHypothesisLanes - 1) / kHypothesisLanes, [&](std::size_t g, int) {
+        const std::size_t lo = g * kHypothesisLanes;
+        const std::size_t m = std::min(kHypothesisLanes, count - lo);
+        solve_pose3_lanes(std::span(batch.data() + lo, m), camera, prior, config.hypothesis_max_iterations,
+                          config.hypothesis_convergence_step, hyps.data() + lo);
+        for (std::size_t j = lo; j < lo + m; ++j) {
+          const SolverResult& hyp = hyps[j];
+          counted[j] = hyp.ok() ? count_inliers(soa, camera, hyp.T_cur_prev.rotation_matrix(),
+                                                hyp.T_cur_prev.translation(), threshold_sq, 0)
+                                : 0;
+        }
+      });
+    } else {
+      solve_pose3_lanes(std::span(batch.data(), count), camera, prior, config.hypothesis_max_iterations,
+                        config.hypothesis_convergence_step, hyps.data());
+    }
     for (std::size_t j = 0; j < count; ++j, ++k) {
       if (!(static_cast<double>(k) < needed)) {  // adaptive stop inside the chunk (j > 0 here)
         rng = rng_after[j - 1];
@@ -114,8 +135,9 @@ RansacBest run_ransac(const std::vector<StereoPoint>& points, const StereoPoints
       if (!hyp.ok()) continue;
       ++report->valid_hypotheses;
       const std::uint32_t inl =
-          count_inliers(soa, camera, hyp.T_cur_prev.rotation_matrix(), hyp.T_cur_prev.translation(), threshold_sq,
-                        best.found ? best.inliers : 0);
+          parallel ? counted[j]
+                   : count_inliers(soa, camera, hyp.T_cur_prev.rotation_matrix(), hyp.T_cur_prev.translation(),
+                                   threshold_sq, best.found ? best.inliers : 0);
       if (best.found && inl <= best.inliers) continue;
       const std::array<std::uint32_t, 3>& s = drawn[j];
       best.found = true;
@@ -152,7 +174,8 @@ EstimateStatus refine_on_inliers(const std::vector<StereoPoint>& points, const S
 }  // namespace
 
 MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const RectifiedStereoCamera& camera,
-                               const EstimationConfig& config, Rng& rng, const SE3& prior_T_cur_prev) {
+                               const EstimationConfig& config, Rng& rng, const SE3& prior_T_cur_prev,
+                               ThreadPool* pool) {
   MotionEstimate est;
   const SE3 prior = is_finite(prior_T_cur_prev) ? prior_T_cur_prev : SE3();
   est.T_cur_prev = prior;
@@ -170,7 +193,7 @@ MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const Rectif
   StereoPointsSoA soa;
   soa.assign(points);
   const double threshold_sq = config.ransac.inlier_threshold_px * config.ransac.inlier_threshold_px;
-  const RansacBest best = run_ransac(points, soa, camera, config.ransac, prior, threshold_sq, rng, &est.ransac);
+  const RansacBest best = run_ransac(points, soa, camera, config.ransac, prior, threshold_sq, rng, &est.ransac, pool);
   if (!best.found) {
     est.status = EstimateStatus::SolverFailed;
     return est;

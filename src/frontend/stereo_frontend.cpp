@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "esvo/common/check.hpp"
+#include "esvo/common/thread_pool.hpp"
 
 namespace esvo::frontend {
 
@@ -13,8 +14,8 @@ StereoFrontend::StereoFrontend(const StereoRig& rig, RectificationLut left_lut, 
                                const FrontendConfig& config)
     : config_(config),
       rect_cam_(RectifiedStereoCamera::from_rig(rig)),
-      left_{ArcStarDetector(rig.left.size(), config.arc_star.filter_us), std::move(left_lut), {}, {}},
-      right_{ArcStarDetector(rig.right.size(), config.arc_star.filter_us), std::move(right_lut), {}, {}} {
+      left_{ArcStarDetector(rig.left.size(), config.arc_star.filter_us), std::move(left_lut), {}, {}, 0},
+      right_{ArcStarDetector(rig.right.size(), config.arc_star.filter_us), std::move(right_lut), {}, {}, 0} {
   ESVO_CHECK(left_.lut.raw_size() == rig.left.size()) << "left rectification table does not fit the sensor";
   ESVO_CHECK(right_.lut.raw_size() == rig.right.size()) << "right rectification table does not fit the sensor";
   ESVO_CHECK(left_.lut.rect_size() == right_.lut.rect_size()) << "left/right rectified sizes differ";
@@ -29,8 +30,37 @@ StereoFrontend::StereoFrontend(const StereoRig& rig, RectificationLut left_lut, 
 }
 
 void StereoFrontend::process(CameraId camera, const EventChunk& chunk, std::size_t begin, std::size_t end) {
-  ESVO_CHECK(begin <= end && end <= chunk.size()) << begin << ".." << end << " of " << chunk.size();
   finish_reference();  // before the maps change
+  process_camera(camera, chunk, begin, end);
+}
+
+void StereoFrontend::set_thread_pool(ThreadPool* pool) {
+  pool_ = pool;
+  worker_scratch_.assign(pool != nullptr ? static_cast<std::size_t>(pool->size()) : 0, {});
+}
+
+bool StereoFrontend::parallel() const noexcept { return pool_ != nullptr && pool_->size() > 1; }
+
+void StereoFrontend::process_both(const EventChunk& left, std::size_t left_begin, std::size_t left_end,
+                                  const EventChunk& right, std::size_t right_begin, std::size_t right_end) {
+  if (left_begin == left_end && right_begin == right_end) return;
+  finish_reference();  // before the maps change
+  if (!parallel() || left_begin == left_end || right_begin == right_end) {
+    if (left_end > left_begin) process_camera(CameraId::Left, left, left_begin, left_end);
+    if (right_end > right_begin) process_camera(CameraId::Right, right, right_begin, right_end);
+    return;
+  }
+  pool_->parallel_for(2, [&](std::size_t i, int) {
+    if (i == 0) {
+      process_camera(CameraId::Left, left, left_begin, left_end);
+    } else {
+      process_camera(CameraId::Right, right, right_begin, right_end);
+    }
+  });
+}
+
+void StereoFrontend::process_camera(CameraId camera, const EventChunk& chunk, std::size_t begin, std::size_t end) {
+  ESVO_CHECK(begin <= end && end <= chunk.size()) << begin << ".." << end << " of " << chunk.size();
   Camera& c = cam(camera);
   if ((camera == CameraId::Right && config_.stereo.mode == StereoMode::DenseRow) ||
       (camera == CameraId::Left && !detect_left_)) {
@@ -46,7 +76,7 @@ void StereoFrontend::process(CameraId camera, const EventChunk& chunk, std::size
       // Drop the oldest half at once (amortised O(1), deterministic).
       const std::size_t drop = (c.corners.size() + 1) / 2;
       c.corners.erase(c.corners.begin(), c.corners.begin() + static_cast<std::ptrdiff_t>(drop));
-      dropped_corners_ += drop;
+      c.dropped += drop;
     }
     c.corners.push_back({chunk.t_us[i], chunk.x[i], chunk.y[i]});
   });
@@ -87,6 +117,19 @@ std::uint32_t StereoFrontend::finish_reference() {
     reference_pending_ = false;
     // The frame's features, selected now (at the maps and time of its make_frame: process() calls
     // this before the maps change), then their stereo matches.
+    if (parallel()) {
+      // The left features while the right surface's memo is made for the row searches.
+      pool_->parallel_for(2, [&](std::size_t i, int) {
+        if (i == 0) {
+          select_features(left_, pending_lo_, reference_t_us_, /*bucketing=*/true, &left_features_);
+        } else {
+          right_.surface.prepare_frame(right_.maps, reference_t_us_);
+        }
+      });
+      match_rows_parallel(left_features_, reference_t_us_, &prev_);
+      forget_corners_before(pending_keep_from_);
+      return static_cast<std::uint32_t>(prev_.size());
+    }
     select_features(left_, pending_lo_, reference_t_us_, /*bucketing=*/true, &left_features_);
     prev_.clear();
     for (std::size_t i = 0; i < left_features_.size(); ++i) {
@@ -147,7 +190,11 @@ FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T
   }
 
   cur_.clear();
-  if (!lazy) {
+  if (!lazy && parallel()) {
+    if (config_.stereo.mode == StereoMode::DenseRow) right_.surface.prepare_frame(right_.maps, t_us);
+    match_rows_parallel(left_features_, t_us, &cur_);
+    result.stats.stereo_matches = static_cast<std::uint32_t>(cur_.size());
+  } else if (!lazy) {
     for (std::size_t i = 0; i < left_features_.size(); ++i) {
       const auto idx = static_cast<std::uint32_t>(i);
       std::optional<StereoFeature> m =
@@ -166,6 +213,8 @@ FrameResult StereoFrontend::make_frame(std::int64_t t_us, const SE3* predicted_T
       CircularResult circ = circular_match(prev_, predicted, left_features_, cur_, config_.temporal, config_.circular);
       result.stats.temporal_matches = circ.temporal_matches;
       result.quads = std::move(circ.quads);
+    } else if (parallel()) {
+      track_dense_parallel(predicted, t_us, &result);
     } else {
       track_dense(predicted, t_us, &result);
     }
@@ -267,6 +316,116 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
     selector_.accept(f.pos);
     const QuadMatch q = quad_of(prev_[j], f.pos, stereo->right, static_cast<std::uint32_t>(j));
     result->quads.push_back(q);
+  }
+}
+
+void StereoFrontend::match_rows_parallel(const std::vector<FeaturePoint>& features, std::int64_t t_us,
+                                         std::vector<StereoFeature>* out) {
+  stereo_slots_.assign(features.size(), std::nullopt);
+  const bool dense = config_.stereo.mode == StereoMode::DenseRow;
+  pool_->parallel_for(features.size(), [&](std::size_t i, int worker) {
+    const auto idx = static_cast<std::uint32_t>(i);
+    stereo_slots_[i] = dense ? match_dense_row(features[i], idx, right_.surface, right_.maps, t_us, disparity_,
+                                               config_.stereo, &worker_scratch_[static_cast<std::size_t>(worker)])
+                             : match_corner_row(features[i], idx, right_features_, disparity_, config_.stereo);
+  });
+  out->clear();
+  for (const std::optional<StereoFeature>& m : stereo_slots_) {
+    if (m) out->push_back(*m);
+  }
+}
+
+namespace {
+
+DenseWindowOptions dense_window_options(const TemporalMatchConfig& temporal) {
+  DenseWindowOptions window;
+  window.radius_px = static_cast<int>(std::ceil(temporal.search_radius_px));
+  window.near_radius_px = static_cast<int>(std::ceil(temporal.near_radius_px));
+  window.min_zncc = temporal.min_zncc;
+  window.subpixel = temporal.subpixel;
+  window.method = temporal.subpixel_method;
+  window.stride = temporal.search_stride;
+  window.lk_max_iterations = temporal.lk_max_iterations;
+  window.lk_min_step_px = temporal.lk_min_step_px;
+  return window;
+}
+
+}  // namespace
+
+void StereoFrontend::track_one(std::size_t j, const PredictedFeature& predicted, std::int64_t t_us,
+                               DenseRowScratch* scratch, DenseTrack* out) const {
+  // The searches of track_dense's loop body for feature j, in the same order and with the same
+  // early exits, except the dedup (track_dense_parallel applies it in feature order).
+  const DenseWindowOptions window = dense_window_options(config_.temporal);
+  const bool ssd = config_.temporal.score == TemporalScore::Ssd;
+  *out = DenseTrack{};
+  if (!predicted.valid) return;
+  FeaturePoint& f = out->f;
+  const auto left = match_dense_window(prev_[j].desc_left, predicted.left, left_.surface, left_.maps, t_us, window,
+                                       scratch, &f.desc, ssd ? &prev_[j].raw_left : nullptr, &f.raw);
+  if (!left) return;
+  out->left = true;
+  f.pos = *left;
+  f.uc = static_cast<int>(std::lround(left->x()));
+  f.vc = static_cast<int>(std::lround(left->y()));
+  auto track_right = [&] {
+    return match_dense_window(prev_[j].desc_right, predicted.right, right_.surface, right_.maps, t_us, window, scratch,
+                              nullptr, ssd ? &prev_[j].raw_right : nullptr, nullptr);
+  };
+  auto match_stereo = [&](const DisparityRange& range) {
+    return config_.stereo.mode == StereoMode::DenseRow
+               ? match_dense_row(f, 0, right_.surface, right_.maps, t_us, range, config_.stereo, scratch)
+               : match_corner_row(f, 0, right_features_, range, config_.stereo);
+  };
+  if (config_.circular.local_disparity_px > 0.0) {
+    out->right = track_right();
+    if (!out->right) return;
+    DisparityRange range = disparity_;
+    const double d_track = f.pos.x() - out->right->x();
+    range.min_px = std::max(range.min_px, d_track - config_.circular.local_disparity_px);
+    range.max_px = std::min(range.max_px, d_track + config_.circular.local_disparity_px);
+    if (range.min_px > range.max_px) {
+      out->range_empty = true;
+      return;
+    }
+    out->stereo = match_stereo(range);
+  } else {
+    out->stereo = match_stereo(disparity_);
+    if (!out->stereo) return;
+    out->right = track_right();
+  }
+}
+
+void StereoFrontend::track_dense_parallel(const std::vector<PredictedFeature>& predicted, std::int64_t t_us,
+                                          FrameResult* result) {
+  // Both surfaces' memos first (concurrently), so that the searches below only read them.
+  pool_->parallel_for(2, [&](std::size_t i, int) {
+    const Camera& c = i == 0 ? left_ : right_;
+    c.surface.prepare_frame(c.maps, t_us);
+  });
+  tracks_.resize(prev_.size());
+  pool_->parallel_for(prev_.size(), [&](std::size_t j, int worker) {
+    track_one(j, predicted[j], t_us, &worker_scratch_[static_cast<std::size_t>(worker)], &tracks_[j]);
+  });
+  // track_dense's bookkeeping in feature order: the counts, the dedup (the first, lowest j, wins), the loop.
+  const bool local = config_.circular.local_disparity_px > 0.0;
+  selector_.clear();
+  for (std::size_t j = 0; j < prev_.size(); ++j) {
+    const DenseTrack& t = tracks_[j];
+    if (!t.left) continue;
+    ++result->stats.temporal_matches;
+    if (!selector_.admits(t.f.pos, /*bucketing=*/false)) continue;
+    if (local) {
+      if (!t.right || t.range_empty) continue;
+      if (t.stereo) ++result->stats.tracked_stereo_matches;
+    } else {
+      if (!t.stereo) continue;
+      ++result->stats.tracked_stereo_matches;
+      if (!t.right) continue;
+    }
+    if (!t.stereo || !loop_closes(loop_error_sq(t.stereo->right, *t.right), config_.circular)) continue;
+    selector_.accept(t.f.pos);
+    result->quads.push_back(quad_of(prev_[j], t.f.pos, t.stereo->right, static_cast<std::uint32_t>(j)));
   }
 }
 

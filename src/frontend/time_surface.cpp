@@ -375,6 +375,13 @@ SurfaceView RectifiedTimeSurface::windows(const ArcStarDetector& maps, std::int6
   return view();
 }
 
+void RectifiedTimeSurface::prepare_frame(const ArcStarDetector& maps, std::int64_t t_us) const {
+  begin_frame(maps, t_us);
+  for (int ty = 0; ty < tiles_y_; ++ty) {
+    for (int tx = 0; tx < tiles_x_; ++tx) ensure_windows(tx, ty);
+  }
+}
+
 void RectifiedTimeSurface::sample(const ArcStarDetector& maps, std::int64_t t_us, int u0, int v0, int cols, int rows,
                                   float* out) const noexcept {
   if (cache_maps_ != &maps || cache_generation_ != maps.generation() || cache_t_ != t_us || stamp_now_ == 0) {

@@ -44,6 +44,11 @@ VisualOdometry::VisualOdometry(const StereoRig& rig, RectificationLut left_lut, 
           std::make_unique<frontend::StereoFrontend>(rig, std::move(left_lut), std::move(right_lut), frontend_config)) {
   ESVO_CHECK(config_.trigger.events_per_estimate >= 1) << "events_per_estimate must be >= 1";
   ESVO_CHECK(config_.trigger.max_interval_us > 0) << "max_interval_us must be > 0";
+  const int threads = resolve_thread_count(config_.threads);
+  if (threads > 1) {
+    pool_ = std::make_unique<ThreadPool>(threads);
+    frontend_->set_thread_pool(pool_.get());
+  }
 }
 
 VisualOdometry::~VisualOdometry() = default;
@@ -58,8 +63,7 @@ void VisualOdometry::feed(const StereoEventChunk& chunk, std::int64_t until_us) 
   };
   const std::size_t left_end = end_of(chunk.left, left_pos_);
   const std::size_t right_end = end_of(chunk.right, right_pos_);
-  if (left_end > left_pos_) frontend_->process(CameraId::Left, chunk.left, left_pos_, left_end);
-  if (right_end > right_pos_) frontend_->process(CameraId::Right, chunk.right, right_pos_, right_end);
+  frontend_->process_both(chunk.left, left_pos_, left_end, chunk.right, right_pos_, right_end);
   left_since_estimate_ += left_end - left_pos_;
   events_left_ += left_end - left_pos_;
   events_right_ += right_end - right_pos_;
@@ -178,8 +182,8 @@ VisualOdometry::StepOutcome VisualOdometry::hold(EstimateRecord* rec) {
 VisualOdometry::StepOutcome VisualOdometry::estimate(const frontend::FrameResult& frame, const SE3& prior,
                                                      const SE3& step_prior, std::int64_t dt_us, EstimateRecord* rec) {
   Rng rng = Rng::derive(seed_, "ransac", estimate_index_);
-  const estimation::MotionEstimate me =
-      estimation::estimate_motion(frame.quads, RectifiedStereoCamera::from_rig(rig_), estimation_config_, rng, prior);
+  const estimation::MotionEstimate me = estimation::estimate_motion(frame.quads, RectifiedStereoCamera::from_rig(rig_),
+                                                                    estimation_config_, rng, prior, pool_.get());
   rec->ransac_hypotheses = me.ransac.hypotheses;
   rec->inliers = static_cast<std::uint32_t>(me.inlier_indices.size());
   rec->samples = me.ransac.chosen_samples;

@@ -128,6 +128,52 @@ TEST(RunPipeline, ReaderChunkSizeDoesNotChangeResults) {
   expect_same_outputs(tmp / "c7", tmp / "c50");
 }
 
+// /pipeline/threads: the cameras' event maps, the per-feature searches and the reader's prefetch run
+// concurrently, and the outputs are those of the single-threaded run byte for byte (the config hash
+// too: the thread count is not part of it). Also with another chunk size, on both layouts, and on
+// the non-deferred paths (corner stereo, corner temporal matching, the local disparity window).
+TEST(RunPipeline, ThreadCountDoesNotChangeResults) {
+  test::TempDir tmp;
+  const auto same_bytes = [](const fs::path& a, const fs::path& b) {
+    EXPECT_EQ(test::slurp(a / "trajectory.tum"), test::slurp(b / "trajectory.tum")) << b;
+    EXPECT_EQ(test::slurp(a / "estimates.jsonl"), test::slurp(b / "estimates.jsonl")) << b;
+    Json ma = Json::parse(test::slurp(a / "metrics.json"));
+    Json mb = Json::parse(test::slurp(b / "metrics.json"));
+    EXPECT_EQ(mb["timing"]["threads"], 4);
+    for (const char* k : {"throughput", "timing", "provenance"}) {
+      ma.erase(k);
+      mb.erase(k);
+    }
+    EXPECT_EQ(ma, mb) << b;
+  };
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "m1", {"--threads", "1"}).exit_code, 0);
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "m4", {"--threads", "4"}).exit_code, 0);
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "m4c", {"--threads", "4", "--set", "/input/read_chunk_us=7000"}).exit_code, 0);
+  same_bytes(tmp / "m1", tmp / "m4");
+  same_bytes(tmp / "m1", tmp / "m4c");
+  EXPECT_GT(Json::parse(test::slurp(tmp / "m1/metrics.json"))["counts"]["ok"].get<int>(), 0);
+
+  const fs::path dsec = test::ensure_sim_sequence("tiny_dsec", 1.0, 7, "dsec");
+  ASSERT_EQ(run(dsec, tmp / "d1", {"--threads", "1"}, kDsecConfig).exit_code, 0);
+  ASSERT_EQ(run(dsec, tmp / "d4", {"--threads", "4"}, kDsecConfig).exit_code, 0);
+  same_bytes(tmp / "d1", tmp / "d4");
+
+  const std::vector<std::string> variants[] = {
+      {"--set", "/frontend/temporal/mode=corners"},
+      {"--set", "/frontend/stereo/mode=corners", "--set", "/frontend/temporal/mode=corners"},
+      {"--set", "/frontend/circular/local_disparity_px=2"}};
+  int n = 0;
+  for (const std::vector<std::string>& v : variants) {
+    const std::string name = "v" + std::to_string(n++);
+    std::vector<std::string> one = v, four = v;
+    one.insert(one.end(), {"--threads", "1"});
+    four.insert(four.end(), {"--threads", "4"});
+    ASSERT_EQ(run(mvsec_sequence(), tmp / (name + "_1"), one).exit_code, 0) << name;
+    ASSERT_EQ(run(mvsec_sequence(), tmp / (name + "_4"), four).exit_code, 0) << name;
+    same_bytes(tmp / (name + "_1"), tmp / (name + "_4"));
+  }
+}
+
 TEST(RunPipeline, RerunFromResolvedConfigReproduces) {
   test::TempDir tmp;
   ASSERT_EQ(run(mvsec_sequence(), tmp / "a", {"--seed", "3"}).exit_code, 0);

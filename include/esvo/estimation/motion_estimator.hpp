@@ -38,6 +38,10 @@
 #include "esvo/geometry/se3.hpp"
 #include "esvo/geometry/stereo_features.hpp"
 
+namespace esvo {
+class ThreadPool;
+}  // namespace esvo
+
 namespace esvo::estimation {
 
 enum class EstimateStatus : std::uint8_t { Ok, TooFewMatches, TooFewInliers, SolverFailed };
@@ -65,7 +69,9 @@ struct MotionEstimate {
   [[nodiscard]] bool ok() const noexcept { return status == EstimateStatus::Ok; }
 };
 
+// `pool` (optional): the hypotheses are solved and scored on it; the result is the same without.
 [[nodiscard]] MotionEstimate estimate_motion(const std::vector<QuadMatch>& quads, const RectifiedStereoCamera& camera,
-                                             const EstimationConfig& config, Rng& rng, const SE3& prior_T_cur_prev);
+                                             const EstimationConfig& config, Rng& rng, const SE3& prior_T_cur_prev,
+                                             ThreadPool* pool = nullptr);
 
 }  // namespace esvo::estimation

@@ -7,6 +7,7 @@
 // stereo features.
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "esvo/common/types.hpp"
@@ -16,6 +17,10 @@
 #include "esvo/frontend/time_surface.hpp"
 #include "esvo/geometry/stereo_features.hpp"
 #include "esvo/geometry/stereo_rig.hpp"
+
+namespace esvo {
+class ThreadPool;
+}  // namespace esvo
 
 namespace esvo::frontend {
 
@@ -48,6 +53,16 @@ class StereoFrontend {
   // Arc*, keeps the corners; the right camera in stereo.mode dense_row: the maps only). Throws DataError for an event
   // outside the sensor.
   void process(CameraId camera, const EventChunk& chunk, std::size_t begin, std::size_t end);
+  // process() of both cameras' ranges, the two concurrently with a thread pool (the cameras' maps,
+  // Arc* and corners are independent). The left camera's error is the one thrown if both fail.
+  void process_both(const EventChunk& left, std::size_t left_begin, std::size_t left_end, const EventChunk& right,
+                    std::size_t right_begin, std::size_t right_end);
+
+  // With a pool of more than one thread (owned by the caller, outliving the frontend's use of it),
+  // process_both() runs the cameras concurrently, and the frames' per-feature searches run in
+  // parallel (each feature's searches are pure functions of the frame's maps; the results are
+  // gathered in feature order, so every output equals the sequential one). nullptr: sequential.
+  void set_thread_pool(ThreadPool* pool);
 
   // Builds the frame at estimate time t_us (all events with t < t_us have been processed): selects
   // the features (corners in [previous frame, t_us) or [t_us - corner_window, t_us), newest first,
@@ -91,7 +106,7 @@ class StereoFrontend {
   // The left features of the last frame that selected them (with deferred references: the last
   // finished reference).
   [[nodiscard]] const std::vector<FeaturePoint>& current_left_features() const noexcept { return left_features_; }
-  [[nodiscard]] std::uint64_t dropped_corners() const noexcept { return dropped_corners_; }
+  [[nodiscard]] std::uint64_t dropped_corners() const noexcept { return left_.dropped + right_.dropped; }
   [[nodiscard]] std::size_t buffered_corners(CameraId camera) const noexcept { return cam(camera).corners.size(); }
   [[nodiscard]] const RectifiedStereoCamera& rectified_camera() const noexcept { return rect_cam_; }
 
@@ -105,11 +120,31 @@ class StereoFrontend {
     RectificationLut lut;
     RectifiedTimeSurface surface;
     std::vector<Corner> corners;  // time order
+    std::uint64_t dropped = 0;    // corners dropped from the full buffer
+  };
+  // One previous feature's searches in track_dense (the parallel path): what the sequential loop
+  // would compute for it, before the dedup of the tracked positions (applied afterwards, in order).
+  struct DenseTrack {
+    bool left = false;  // L(t) found (f holds it)
+    FeaturePoint f;
+    std::optional<Vec2> right;
+    std::optional<StereoFeature> stereo;
+    bool range_empty = false;  // the local disparity window left nothing to search
   };
   [[nodiscard]] Camera& cam(CameraId id) noexcept { return id == CameraId::Left ? left_ : right_; }
   [[nodiscard]] const Camera& cam(CameraId id) const noexcept { return id == CameraId::Left ? left_ : right_; }
   // Features of one camera from its corners in [lo, t_us), newest first.
   void track_dense(const std::vector<PredictedFeature>& predicted, std::int64_t t_us, FrameResult* result);
+  // track_dense with the per-feature searches on the pool.
+  void track_dense_parallel(const std::vector<PredictedFeature>& predicted, std::int64_t t_us, FrameResult* result);
+  // The searches of track_dense for previous feature j (DenseTrack).
+  void track_one(std::size_t j, const PredictedFeature& predicted, std::int64_t t_us, DenseRowScratch* scratch,
+                 DenseTrack* out) const;
+  // The stereo matches of `features` at t_us (index order) into `out`, the searches on the pool.
+  void match_rows_parallel(const std::vector<FeaturePoint>& features, std::int64_t t_us,
+                           std::vector<StereoFeature>* out);
+  void process_camera(CameraId camera, const EventChunk& chunk, std::size_t begin, std::size_t end);
+  [[nodiscard]] bool parallel() const noexcept;
   std::uint32_t select_features(Camera& c, std::int64_t lo, std::int64_t t_us, bool bucketing,
                                 std::vector<FeaturePoint>* out);
   // The corners of one camera in [lo, t_us) (what select_features returns, without selecting).
@@ -137,8 +172,11 @@ class StereoFrontend {
   bool can_retain_ = false;  // the last make_frame replaced a reference (which cur_ now holds, if not deferred)
   bool have_frame_ = false;
   std::int64_t last_frame_us_ = 0;
-  std::uint64_t dropped_corners_ = 0;
   bool detect_left_ = true;
+  ThreadPool* pool_ = nullptr;
+  std::vector<DenseRowScratch> worker_scratch_;  // per pool thread
+  std::vector<DenseTrack> tracks_;
+  std::vector<std::optional<StereoFeature>> stereo_slots_;
 };
 
 }  // namespace esvo::frontend

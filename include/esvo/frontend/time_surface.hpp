@@ -143,6 +143,9 @@ class RectifiedTimeSurface {
                                    int v_hi) const;
   [[nodiscard]] SurfaceView windows(const ArcStarDetector& maps, std::int64_t t_us, int u_lo, int v_lo, int u_hi,
                                     int v_hi) const;
+  // windows() of the whole image: afterwards values() and windows() with the same maps (unchanged)
+  // and time only read the memo, so several threads may call them (and the matchers) at once.
+  void prepare_frame(const ArcStarDetector& maps, std::int64_t t_us) const;
 
  private:
   SensorSize rect_size_;

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "esvo/common/rng.hpp"
+#include "esvo/common/thread_pool.hpp"
 #include "esvo/common/types.hpp"
 #include "esvo/estimation/estimation_config.hpp"
 #include "esvo/frontend/frontend_config.hpp"
@@ -143,6 +144,7 @@ class VisualOdometry {
   PipelineConfig config_;
   std::uint64_t seed_;
   StageClock* clock_;
+  std::unique_ptr<ThreadPool> pool_;  // pipeline.threads > 1 (resolved): the frontend's parallel work
   std::unique_ptr<frontend::StereoFrontend> frontend_;
 
   // Stream position inside the current chunk.

@@ -68,6 +68,8 @@ struct PipelineConfig {
   // frames, while the event maps fill, have a few dozen and make a poor first reference (a 1.5 s
   // simulated DSEC clip anchored on 41: t % 6.5, against 2.8 with 200).
   int anchor_min_stereo = 200;
+  // Threads of one run (0: the machine's cores; 1: all in the calling thread). No result depends on it.
+  int threads = 0;
   bool operator==(const PipelineConfig&) const = default;
   [[nodiscard]] std::vector<ConfigIssue> check() const {
     std::vector<ConfigIssue> issues = config::prefixed("/trigger", trigger.check());
@@ -107,6 +109,9 @@ void visit_fields(V& v, PipelineConfig& c) {
   v.field("anchor_min_stereo", c.anchor_min_stereo,
           "anchor the world at the first frame with at least this many stereo matches (0: the first frame)",
           config::at_least(0));
+  v.field("threads", c.threads,
+          "threads of the run: 0 = the machine's cores, 1 = single-threaded; outputs are identical for every count",
+          config::in_range(0, 256));
 }
 
 }  // namespace esvo::pipeline
