@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <thread>
@@ -72,6 +73,23 @@ TEST(RunBatch, ThreeSequencesInParallelWriteTheTable) {
   // Rerun: nothing is redone.
   ASSERT_EQ(sh(b.cmd("-j 2")), 0);
   EXPECT_EQ(count_lines_starting(b.log, "sim_b"), 1);
+}
+
+// Each job gets `run --threads`: the given count, or the cores shared out between the -j jobs.
+TEST(RunBatch, SharesTheCoresBetweenJobsAndThreads) {
+  Batch b;
+  ASSERT_EQ(sh(b.cmd("-j 1 --threads 3")), 0);
+  EXPECT_THAT(test::slurp(b.log), HasSubstr("sim_b  threads=3"));
+  Batch c;
+  ASSERT_EQ(sh(c.cmd("-j 2")), 0);
+  const std::string log = test::slurp(c.log);
+  const auto at = log.find("threads=");
+  ASSERT_NE(at, std::string::npos) << log;
+  const int threads = std::stoi(log.substr(at + 8));
+  EXPECT_GE(threads, 1);
+  const int cores = std::max(2, static_cast<int>(std::thread::hardware_concurrency()));
+  EXPECT_LE(2 * threads, cores) << "-j 2 x --threads " << threads << " on " << cores << " cores";
+  EXPECT_NE(sh(c.cmd("--threads 0")), 0);
 }
 
 // Datasets on shared storage are linked into a folder: the links are followed, and what is left out
