@@ -130,11 +130,12 @@ TEST(RunPipeline, ReaderChunkSizeDoesNotChangeResults) {
 
 // /pipeline/threads: the cameras' event maps, the per-feature searches and the reader's prefetch run
 // concurrently, and the outputs are those of the single-threaded run byte for byte (the config hash
-// too: the thread count is not part of it). Also with another chunk size, on both layouts, and on
-// the non-deferred paths (corner stereo, corner temporal matching, the local disparity window).
+// too: the thread count is not part of it). Also with another chunk size (whose config hash differs),
+// on both layouts, and, on a clipped window, on the non-deferred paths (corner stereo, corner temporal
+// matching, the local disparity window).
 TEST(RunPipeline, ThreadCountDoesNotChangeResults) {
   test::TempDir tmp;
-  const auto same_bytes = [](const fs::path& a, const fs::path& b) {
+  const auto same_bytes = [](const fs::path& a, const fs::path& b, bool same_config = true) {
     EXPECT_EQ(test::slurp(a / "trajectory.tum"), test::slurp(b / "trajectory.tum")) << b;
     EXPECT_EQ(test::slurp(a / "estimates.jsonl"), test::slurp(b / "estimates.jsonl")) << b;
     Json ma = Json::parse(test::slurp(a / "metrics.json"));
@@ -144,13 +145,17 @@ TEST(RunPipeline, ThreadCountDoesNotChangeResults) {
       ma.erase(k);
       mb.erase(k);
     }
+    if (!same_config) {
+      ma.erase("config_hash");
+      mb.erase("config_hash");
+    }
     EXPECT_EQ(ma, mb) << b;
   };
   ASSERT_EQ(run(mvsec_sequence(), tmp / "m1", {"--threads", "1"}).exit_code, 0);
   ASSERT_EQ(run(mvsec_sequence(), tmp / "m4", {"--threads", "4"}).exit_code, 0);
   ASSERT_EQ(run(mvsec_sequence(), tmp / "m4c", {"--threads", "4", "--set", "/input/read_chunk_us=7000"}).exit_code, 0);
   same_bytes(tmp / "m1", tmp / "m4");
-  same_bytes(tmp / "m1", tmp / "m4c");
+  same_bytes(tmp / "m1", tmp / "m4c", /*same_config=*/false);
   EXPECT_GT(Json::parse(test::slurp(tmp / "m1/metrics.json"))["counts"]["ok"].get<int>(), 0);
 
   const fs::path dsec = test::ensure_sim_sequence("tiny_dsec", 1.0, 7, "dsec");
@@ -165,7 +170,9 @@ TEST(RunPipeline, ThreadCountDoesNotChangeResults) {
   int n = 0;
   for (const std::vector<std::string>& v : variants) {
     const std::string name = "v" + std::to_string(n++);
-    std::vector<std::string> one = v, four = v;
+    std::vector<std::string> one = v;
+    one.insert(one.end(), {"--set", "/input/window/duration_s=1"});
+    std::vector<std::string> four = one;
     one.insert(one.end(), {"--threads", "1"});
     four.insert(four.end(), {"--threads", "4"});
     ASSERT_EQ(run(mvsec_sequence(), tmp / (name + "_1"), one).exit_code, 0) << name;
