@@ -1,5 +1,7 @@
 #include "esvo/common/thread_pool.hpp"
 
+#include <algorithm>
+
 namespace esvo {
 
 int resolve_thread_count(int requested) noexcept {
@@ -50,9 +52,11 @@ void ThreadPool::loop(int worker) {
   for (;;) {
     {
       std::unique_lock lock(mutex_);
-      wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
+      // A job wants at most as many pool threads as it has indices beyond the caller's.
+      wake_.wait(lock, [&] { return stop_ || (generation_ != seen && joined_ < wanted_); });
       if (stop_) return;
       seen = generation_;
+      ++joined_;
     }
     work(worker);
     {
@@ -72,10 +76,16 @@ void ThreadPool::run(std::size_t n, Body body, void* ctx) {
     next_.store(0, std::memory_order_relaxed);
     failed_.store(false, std::memory_order_relaxed);
     error_ = nullptr;
-    busy_ = static_cast<int>(workers_.size());
+    wanted_ = static_cast<int>(std::min(n - 1, workers_.size()));
+    joined_ = 0;
+    busy_ = wanted_;
     ++generation_;
   }
-  wake_.notify_all();
+  if (wanted_ == static_cast<int>(workers_.size())) {
+    wake_.notify_all();
+  } else {
+    for (int k = 0; k < wanted_; ++k) wake_.notify_one();
+  }
   work(0);
   std::exception_ptr error;
   {

@@ -63,7 +63,9 @@ class ThreadPool {
   std::condition_variable done_;  // a pool thread finished its part of the job
   std::uint64_t generation_ = 0;  // job counter, guarded by mutex_
   bool stop_ = false;
-  int busy_ = 0;  // pool threads still inside the current job
+  int wanted_ = 0;  // pool threads the current job takes (min(n - 1, pool threads))
+  int joined_ = 0;  // pool threads that took part in it so far
+  int busy_ = 0;    // pool threads still inside the current job
   // The current job (written by run() under mutex_ before the threads are woken).
   Body body_ = nullptr;
   void* ctx_ = nullptr;
