@@ -169,7 +169,8 @@ TEST(RunPipeline, ThreadCountDoesNotChangeResults) {
       {"--set", "/frontend/circular/local_disparity_px=2"}};
   int n = 0;
   for (const std::vector<std::string>& v : variants) {
-    const std::string name = "v" + std::to_string(n++);
+    std::string name = "v";
+    name += std::to_string(n++);
     std::vector<std::string> one = v;
     one.insert(one.end(), {"--set", "/input/window/duration_s=1"});
     std::vector<std::string> four = one;
