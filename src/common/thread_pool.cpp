@@ -90,6 +90,10 @@ void ThreadPool::run(std::size_t n, Body body, void* ctx) {
   std::exception_ptr error;
   {
     std::unique_lock lock(mutex_);
+    // Every index is claimed: pool threads that have not joined yet (not woken or not scheduled)
+    // have nothing left to do, so the job is closed to them; only those inside it are waited for.
+    busy_ -= wanted_ - joined_;
+    wanted_ = joined_;
     done_.wait(lock, [&] { return busy_ == 0; });
     error = std::move(error_);
     error_ = nullptr;

@@ -63,7 +63,8 @@ class ThreadPool {
   std::condition_variable done_;  // a pool thread finished its part of the job
   std::uint64_t generation_ = 0;  // job counter, guarded by mutex_
   bool stop_ = false;
-  int wanted_ = 0;  // pool threads the current job takes (min(n - 1, pool threads))
+  int wanted_ = 0;  // pool threads the current job takes (min(n - 1, pool threads); closed to joined_ once
+                    // the caller has run out of indices)
   int joined_ = 0;  // pool threads that took part in it so far
   int busy_ = 0;    // pool threads still inside the current job
   // The current job (written by run() under mutex_ before the threads are woken).
