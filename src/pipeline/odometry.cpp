@@ -110,7 +110,7 @@ void VisualOdometry::finish(std::int64_t end_us, std::vector<EstimateRecord>* ou
   }
   // Nothing after the stream can measure across a gap still open.
   if (!gap_.empty()) {
-    T_world_rect_ = gap_.back().T_world_rect;
+    T_world_rect_ = T_world_gap_begin_;
     give_up_gap(out);
   }
 }
@@ -143,8 +143,8 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
   const int steps_since_ref = frames_since_ref_ + 1;  // intervals between the reference and this frame
   const std::int64_t ref_t_us = ref_t_us_;
   if (quiet && !gap_.empty()) {
-    // A quiet interval ends a gap (nothing measures across it): its frames keep their predicted poses.
-    T_world_rect_ = gap_.back().T_world_rect;
+    // A quiet interval ends a gap (nothing measures across it).
+    T_world_rect_ = T_world_gap_begin_;
     give_up_gap(out);
   }
   // The first frame anchors the world; a quiet interval holds the pose. Neither attempts a motion.
@@ -215,7 +215,10 @@ void VisualOdometry::close_gap_by_velocity(const SE3& T_cur_ref, std::int64_t dt
 }
 
 void VisualOdometry::give_up_gap(std::vector<EstimateRecord>* out) {
+  // The pose is held over a lost gap: extrapolating the last motion through a run of failures drifts
+  // without bound (a hover whose noise events make failed estimates: 64 cm on a simulated flight).
   for (EstimateRecord& g : gap_) {
+    g.T_world_rect = T_world_gap_begin_;
     g.recovery = Recovery::Lost;
     ++recovery_counts_[static_cast<std::size_t>(Recovery::Lost)];
     out->push_back(std::move(g));
@@ -354,10 +357,10 @@ VisualOdometry::StepOutcome VisualOdometry::fail(const estimation::MotionEstimat
       step.promote = false;
       return step;
     }
-    // ... else the prediction becomes this frame's pose and it becomes the reference: with a poor
-    // reference, its motion is bridged by velocity once the next frame is measured against it; after
-    // max_bridge_frames, the gap is lost.
-    T_world_rect_ = T_world_ref_ * prior.inverse();
+    // ... else this frame becomes the reference, its pose held for now: with a poor reference, its
+    // motion is bridged by velocity once the next frame is measured against it; after
+    // max_bridge_frames, the gap is lost (held).
+    T_world_rect_ = T_world_gap_begin_;
     if (!kept_gap) rec->recovery = Recovery::Bridged;
     return step;
   }

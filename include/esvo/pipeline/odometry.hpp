@@ -65,7 +65,7 @@ enum class EstimateKind { Ok, Held, Failed };
 //   recovered: measured at the recovery attempt (wider search and inlier gate);
 //   bridged: not measured, but a later frame was measured against the same reference across it: the
 //            pose is interpolated between the measured poses on both sides;
-//   lost: not measured; the pose follows the constant-velocity prediction (or the failure policy).
+//   lost: not measured; the pose is held (bridge) or follows failure_policy.
 enum class Recovery { None, Recovered, Bridged, Lost };
 inline constexpr config::EnumNames<Recovery, 4> kRecoveryNames{{{"none", Recovery::None},
                                                                 {"recovered", Recovery::Recovered},
@@ -157,7 +157,7 @@ class VisualOdometry {
                                  EstimateRecord* rec);
   // Appends `rec` to `out`, or keeps it while it waits for a bridge; resolves a waiting gap.
   void emit(EstimateRecord rec, std::vector<EstimateRecord>* out);
-  // The waiting records of a gap are lost: constant-velocity poses, appended to `out`.
+  // The waiting records of a gap are lost: the pose held, appended to `out`.
   void give_up_gap(std::vector<EstimateRecord>* out);
   // A gap by velocity, at the first estimate after it (T_cur_ref: this frame relative to the failed
   // frame, over dt_us): the failed frame's motion is the mean of the measured velocities before and

@@ -13,7 +13,7 @@ namespace esvo::pipeline {
 //   bridge: the frame keeps the reference, so the next estimate against it measures the motion across
 //           the failed interval; once one succeeds, the poses of the failed frames in between are
 //           interpolated on SE3 between the measured poses on both sides ("bridged"). After
-//           recovery.max_bridge_frames failures in a row the gap gets constant-velocity poses and the
+//           recovery.max_bridge_frames failures in a row the gap holds the pose and the
 //           last failed frame becomes the reference ("lost").
 //   hold / constant_velocity: the pose is held / moved by the last motion; the failed frame becomes
 //           the reference (unless keyframe.retain_on_failure); every such interval is "lost".
@@ -160,7 +160,7 @@ void visit_fields(V& v, RecoveryConfig& c) {
           config::greater_than(0.0));
   v.field("min_inliers", c.min_inliers, "retry: inliers needed", config::at_least(3));
   v.field("max_bridge_frames", c.max_bridge_frames,
-          "failure_policy bridge: failed frames in a row before the gap is lost (constant-velocity poses)",
+          "failure_policy bridge: failed frames in a row before the gap is lost (the pose is held)",
           config::in_range(1, 1000));
 }
 template <class V>
