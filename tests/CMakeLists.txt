@@ -22,7 +22,8 @@ function(esvo_test_target name label)
   if(ESVO_SANITIZER STREQUAL "address")
     set(_env ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:fast_unwind_on_malloc=0")
   elseif(ESVO_SANITIZER STREQUAL "thread")
-    set(_env ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1")
+    set(_env ENVIRONMENT
+             "TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp")
   endif()
   # `*Child.*` tests are the child halves of tests that start the binary again in a crafted
   # environment; they are not tests of their own.
