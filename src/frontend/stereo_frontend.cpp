@@ -330,16 +330,33 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
   }
 }
 
+template <class Row, class Fn>
+void StereoFrontend::for_each_by_row(std::size_t n, Row&& row, Fn&& fn) {
+  by_row_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double r = row(i);
+    by_row_[i] = {std::isfinite(r) ? r : 0.0, static_cast<std::uint32_t>(i)};  // a strict weak order for sort
+  }
+  std::sort(by_row_.begin(), by_row_.end());
+  // A few blocks per thread, so that a thread that finishes early takes the next one.
+  const std::size_t blocks = std::min(n, static_cast<std::size_t>(4 * pool_->size()));
+  pool_->parallel_for(blocks, [&](std::size_t b, int worker) {
+    for (std::size_t k = n * b / blocks; k < n * (b + 1) / blocks; ++k) fn(by_row_[k].second, worker);
+  });
+}
+
 void StereoFrontend::match_rows_parallel(const std::vector<FeaturePoint>& features, std::int64_t t_us,
                                          std::vector<StereoFeature>* out) {
   stereo_slots_.assign(features.size(), std::nullopt);
   const bool dense = config_.stereo.mode == StereoMode::DenseRow;
-  pool_->parallel_for(features.size(), [&](std::size_t i, int worker) {
-    const auto idx = static_cast<std::uint32_t>(i);
-    stereo_slots_[i] = dense ? match_dense_row(features[i], idx, right_.surface, right_.maps, t_us, disparity_,
-                                               config_.stereo, &worker_scratch_[static_cast<std::size_t>(worker)])
-                             : match_corner_row(features[i], idx, right_features_, disparity_, config_.stereo);
-  });
+  for_each_by_row(
+      features.size(), [&](std::size_t i) { return features[i].pos.y(); },
+      [&](std::size_t i, int worker) {
+        const auto idx = static_cast<std::uint32_t>(i);
+        stereo_slots_[i] = dense ? match_dense_row(features[i], idx, right_.surface, right_.maps, t_us, disparity_,
+                                                   config_.stereo, &worker_scratch_[static_cast<std::size_t>(worker)])
+                                 : match_corner_row(features[i], idx, right_features_, disparity_, config_.stereo);
+      });
   out->clear();
   for (const std::optional<StereoFeature>& m : stereo_slots_) {
     if (m) out->push_back(*m);
@@ -415,9 +432,11 @@ void StereoFrontend::track_dense_parallel(const std::vector<PredictedFeature>& p
     c.surface.prepare_frame(c.maps, t_us);
   });
   tracks_.resize(prev_.size());
-  pool_->parallel_for(prev_.size(), [&](std::size_t j, int worker) {
-    track_one(j, predicted[j], t_us, &worker_scratch_[static_cast<std::size_t>(worker)], &tracks_[j]);
-  });
+  for_each_by_row(
+      prev_.size(), [&](std::size_t j) { return predicted[j].left.y(); },
+      [&](std::size_t j, int worker) {
+        track_one(j, predicted[j], t_us, &worker_scratch_[static_cast<std::size_t>(worker)], &tracks_[j]);
+      });
   // track_dense's bookkeeping in feature order: the counts, the dedup (the first, lowest j, wins), the loop.
   const bool local = config_.circular.local_disparity_px > 0.0;
   selector_.clear();

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "esvo/common/types.hpp"
@@ -150,6 +151,12 @@ class StereoFrontend {
   // The searches of track_dense for previous feature j (DenseTrack).
   void track_one(std::size_t j, const PredictedFeature& predicted, std::int64_t t_us, DenseRowScratch* scratch,
                  DenseTrack* out) const;
+  // fn(i, worker) for every i in [0, n) on the pool, in blocks of items adjacent in image row (row(i)):
+  // each block is one thread's, so a thread reads few rows of the surfaces' memos (handing items out
+  // one by one made every core read every row: 7-9 % more CPU time at 2 threads on the MVSEC- and
+  // DSEC-like sequences). Blocks are handed out as threads free up. fn writes per-index results only.
+  template <class Row, class Fn>
+  void for_each_by_row(std::size_t n, Row&& row, Fn&& fn);  // defined in stereo_frontend.cpp
   // The stereo matches of `features` at t_us (index order) into `out`, the searches on the pool.
   void match_rows_parallel(const std::vector<FeaturePoint>& features, std::int64_t t_us,
                            std::vector<StereoFeature>* out);
@@ -187,6 +194,7 @@ class StereoFrontend {
   std::vector<DenseRowScratch> worker_scratch_;  // per pool thread
   std::vector<DenseTrack> tracks_;
   std::vector<std::optional<StereoFeature>> stereo_slots_;
+  std::vector<std::pair<double, std::uint32_t>> by_row_;  // for_each_by_row()
 };
 
 }  // namespace esvo::frontend
