@@ -32,7 +32,11 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 # ---------------------------------------------------------------------------------------------
 # Dependencies: Debian 12 packages only (tools/setup.sh installs them)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# imgcodecs only for the tests (they decode the debug-frame PNGs with it): the library writes PNGs
+# itself (src/app/png.hpp says why) and links only these.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+set(ESVO_OPENCV_LIBS opencv_core opencv_imgproc opencv_calib3d)
+find_package(ZLIB REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -87,7 +91,7 @@ target_compile_definitions(esvo PUBLIC JSON_DIAGNOSTICS=1
                            ESVO_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(esvo
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt
-  PRIVATE ${OpenCV_LIBS} HDF5::HDF5 yaml-cpp Threads::Threads)
+  PRIVATE ${ESVO_OPENCV_LIBS} HDF5::HDF5 ZLIB::ZLIB yaml-cpp Threads::Threads)
 target_include_directories(esvo SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # ---------------------------------------------------------------------------------------------

@@ -3,7 +3,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-find_package(ZLIB REQUIRED)  # tests/support/test_data.cpp unpacks the gzip-compressed tables of tests/data/
+# ZLIB (found by the top level): tests/support/test_data.cpp unpacks the gzip-compressed tables of tests/data/.
 set(ESVO_TEST_DATA_DIR "${PROJECT_BINARY_DIR}/testdata" CACHE PATH "Cache of generated test sequences")
 
 function(esvo_test_target name label)

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <numbers>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
 #include <string>
@@ -15,6 +14,7 @@
 #include "esvo/common/error.hpp"
 #include "esvo/common/time.hpp"
 #include "esvo/io/atomic_file.hpp"
+#include "png.hpp"
 
 namespace esvo::app {
 namespace fs = std::filesystem;
@@ -249,9 +249,7 @@ std::vector<unsigned char> render_debug_frame_png(const pipeline::FrameSnapshot&
   header(img, s);
   legend(img, size.height - 8, every);
 
-  std::vector<unsigned char> png;
-  if (!cv::imencode(".png", img, png)) throw Error("debug frame: PNG encoding failed");
-  return png;
+  return encode_png_bgr(img.ptr<std::uint8_t>(0), img.cols, img.rows, img.step[0]);
 }
 
 // ---------------------------------------------------------------------------------------------
