@@ -19,6 +19,7 @@
 #include "esvo/pipeline/frame_observer.hpp"
 #include "esvo/pipeline/odometry.hpp"
 #include "support/cli_runner.hpp"
+#include "support/run_outputs.hpp"
 #include "support/sim_sequences.hpp"
 #include "support/temp_dir.hpp"
 
@@ -43,13 +44,6 @@ test::CliResult run(const fs::path& out, std::vector<std::string> extra) {
   return test::run_cli(args);
 }
 
-std::vector<Json> estimates(const fs::path& dir) {
-  std::vector<Json> lines;
-  std::istringstream in(test::slurp(dir / "estimates.jsonl"));
-  for (std::string line; std::getline(in, line);) lines.push_back(Json::parse(line));
-  return lines;
-}
-
 TEST(RunDebugFrames, WritesAPictureOfEachChosenEstimateAndChangesNoOutput) {
   test::TempDir tmp;
   std::vector<std::string> with = kSomeFail;
@@ -71,7 +65,7 @@ TEST(RunDebugFrames, WritesAPictureOfEachChosenEstimateAndChangesNoOutput) {
   EXPECT_EQ(a, b);
 
   // One PNG per chosen estimate: index 3 and every failed one, named by the 6-digit index.
-  const std::vector<Json> lines = estimates(tmp / "with");
+  const std::vector<Json> lines = test::estimate_lines(tmp / "with");
   std::set<std::string> expected;
   for (std::size_t i = 0; i < lines.size(); ++i) {
     if (i == 3 || lines[i]["status"].get<std::string>().starts_with("failed")) {

@@ -13,6 +13,7 @@
 #include "esvo/geometry/se3.hpp"
 #include "esvo/io/trajectory_io.hpp"
 #include "support/cli_runner.hpp"
+#include "support/run_outputs.hpp"
 #include "support/sim_sequences.hpp"
 #include "support/temp_dir.hpp"
 
@@ -52,12 +53,7 @@ void expect_same_outputs(const fs::path& a, const fs::path& b) {
 // not written as estimates.
 TEST(RunPipeline, WorldAnchorWaitsForEnoughStereoMatches) {
   test::TempDir tmp;
-  const auto first = [](const fs::path& dir) {
-    std::istringstream lines(test::slurp(dir / "estimates.jsonl"));
-    std::string line;
-    std::getline(lines, line);
-    return Json::parse(line);
-  };
+  const auto first = [](const fs::path& dir) { return test::estimate_lines(dir).at(0); };
   ASSERT_EQ(run(mvsec_sequence(), tmp / "a0", {"--set", "/pipeline/anchor_min_stereo=0"}).exit_code, 0);
   const Json m0 = Json::parse(test::slurp(tmp / "a0/metrics.json"));
   EXPECT_EQ(m0["counts"]["frames_before_anchor"].get<int>(), 0);
@@ -101,11 +97,8 @@ TEST(RunPipeline, MvsecWritesExactlyTheDocumentedFiles) {
   EXPECT_GE(m["evaluation"]["hover"]["max_drift_m"].get<double>(), 0.0);
   for (const char* k : {"throughput", "timing", "provenance"}) EXPECT_TRUE(m.contains(k)) << k;
   // One estimates.jsonl line per estimate, each a JSON object with the documented keys.
-  std::istringstream lines(test::slurp(tmp / "out/estimates.jsonl"));
-  std::string line;
   int n = 0;
-  while (std::getline(lines, line)) {
-    const Json e = Json::parse(line);
+  for (const Json& e : test::estimate_lines(tmp / "out")) {
     for (const char* k :
          {"t_us", "status", "reference", "corners_left", "corners_right", "stereo_matches", "temporal_matches",
           "circular_matches", "ransac_hypotheses", "inliers", "samples", "rmse_px", "gn_iterations"}) {
@@ -217,26 +210,16 @@ TEST(RunPipeline, CornersAheadOnlyChangeTrackingFramesCorners) {
   const auto late = m["counts"]["late_references"].get<int>();
   EXPECT_GT(without, m["counts"]["estimates"].get<int>() / 5) << "Arc* was hardly ever skipped";
   EXPECT_EQ(Json::parse(test::slurp(tmp / "all/metrics.json"))["counts"]["frames_without_corners"].get<int>(), 0);
-  std::istringstream lines(test::slurp(tmp / "ahead/estimates.jsonl"));
-  std::string line;
   int zero_corner_frames = 0;
-  while (std::getline(lines, line)) {
-    const Json e = Json::parse(line);
+  for (const Json& e : test::estimate_lines(tmp / "ahead")) {
     if (e["corners_left"].get<int>() != 0) continue;
     ++zero_corner_frames;
-    EXPECT_FALSE(e["reference"].get<bool>()) << line;
+    EXPECT_FALSE(e["reference"].get<bool>()) << e.dump();
   }
   EXPECT_EQ(zero_corner_frames, without);
   if (late == 0) {
     EXPECT_EQ(test::slurp(tmp / "ahead/trajectory.tum"), test::slurp(tmp / "all/trajectory.tum"));
   }
-}
-
-std::vector<Json> estimate_lines(const fs::path& dir) {
-  std::vector<Json> lines;
-  std::istringstream in(test::slurp(dir / "estimates.jsonl"));
-  for (std::string line; std::getline(in, line);) lines.push_back(Json::parse(line));
-  return lines;
 }
 
 // Failure path (README "Failures"): with an inlier requirement that many first attempts miss,
@@ -253,7 +236,7 @@ TEST(RunPipeline, FailedFramesAreRecoveredOrBridgedBetweenMeasuredPoses) {
   no_retry.insert(no_retry.end(), {"--set", "/pipeline/recovery/enabled=false"});
   ASSERT_EQ(run(mvsec_sequence(), tmp / "b", no_retry).exit_code, 0);
 
-  const std::vector<Json> recovered_run = estimate_lines(tmp / "r");
+  const std::vector<Json> recovered_run = test::estimate_lines(tmp / "r");
   int recovered = 0;
   for (const Json& e : recovered_run) {
     if (e["recovery"] != "recovered") continue;
@@ -264,7 +247,7 @@ TEST(RunPipeline, FailedFramesAreRecoveredOrBridgedBetweenMeasuredPoses) {
   EXPECT_GT(recovered, 0);
   EXPECT_EQ(Json::parse(test::slurp(tmp / "r/metrics.json"))["counts"]["intervals_recovered"].get<int>(), recovered);
 
-  const std::vector<Json> lines = estimate_lines(tmp / "b");
+  const std::vector<Json> lines = test::estimate_lines(tmp / "b");
   const io::Trajectory traj = io::read_tum(tmp / "b/trajectory.tum");
   ASSERT_EQ(traj.size(), lines.size());
   std::map<std::string, int> counted;
