@@ -162,12 +162,12 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
 }
 
 void VisualOdometry::emit(EstimateRecord rec, std::vector<EstimateRecord>* out) {
-  if (gap_by_velocity_ && !gap_.empty()) {
+  if (gap_kind_ == GapKind::ByVelocity) {
     if (rec.kind == EstimateKind::Ok) {
       // accept() has closed it (close_gap_by_velocity).
       ++recovery_counts_[static_cast<std::size_t>(Recovery::Bridged)];
       out->push_back(std::move(gap_.front()));
-      gap_.clear();
+      clear_gap();
     } else {
       give_up_gap(out);
     }
@@ -175,7 +175,7 @@ void VisualOdometry::emit(EstimateRecord rec, std::vector<EstimateRecord>* out) 
   if (rec.recovery == Recovery::Bridged) {
     // A failed frame waits for a measured frame, with its predicted pose (the reference's pose moved by
     // the constant-velocity prediction) should the gap be lost. fail() has set the gap's beginning.
-    gap_by_velocity_ = rec.reference;
+    gap_kind_ = rec.reference ? GapKind::ByVelocity : GapKind::KeptReference;
     rec.T_world_rect = rec.reference ? T_world_rect_ : T_world_ref_ * T_last_ref_.inverse();
     gap_.push_back(std::move(rec));
     return;
@@ -192,7 +192,7 @@ void VisualOdometry::emit(EstimateRecord rec, std::vector<EstimateRecord>* out) 
         ++recovery_counts_[static_cast<std::size_t>(Recovery::Bridged)];
         out->push_back(std::move(g));
       }
-      gap_.clear();
+      clear_gap();
       last_T_cur_prev_ = T_begin_end.inverse();
       last_motion_dt_us_ = rec.t_us - gap_begin_us_;
     } else {
@@ -223,7 +223,7 @@ void VisualOdometry::give_up_gap(std::vector<EstimateRecord>* out) {
     ++recovery_counts_[static_cast<std::size_t>(Recovery::Lost)];
     out->push_back(std::move(g));
   }
-  gap_.clear();
+  clear_gap();
 }
 
 void VisualOdometry::lap(Stage stage) {
@@ -301,8 +301,9 @@ std::optional<VisualOdometry::StepOutcome> VisualOdometry::recover(const SE3& pr
   rec->rmse_px = me.rmse_px;
   rec->gn_iterations = me.gn_iterations;
   rec->recovery = Recovery::Recovered;
-  if (snapshot_) observe_motion(me);
-  recovered_frame_ = std::make_unique<frontend::FrameResult>(*frame);
+  if (!snapshot_) return accept(*frame, me, dt_us, rec);
+  observe_motion(me);
+  recovered_frame_ = std::make_unique<frontend::FrameResult>(*frame);  // what the observer is shown
   return accept(*recovered_frame_, me, dt_us, rec);
 }
 
@@ -314,7 +315,7 @@ VisualOdometry::StepOutcome VisualOdometry::accept(const frontend::FrameResult& 
   step.median_flow = median_inlier_flow(frame.quads, me.inlier_indices);
   // Standing still (hover): no measurable image motion since the reference -> exactly none.
   const SE3 T_cur_ref = step.median_flow < kf.still_flow_px ? SE3() : me.T_cur_prev;
-  if (gap_by_velocity_ && !gap_.empty()) close_gap_by_velocity(T_cur_ref, dt_us);
+  if (gap_kind_ == GapKind::ByVelocity) close_gap_by_velocity(T_cur_ref, dt_us);
   T_world_rect_ = T_world_ref_ * T_cur_ref.inverse();
   last_T_cur_prev_ = T_cur_ref * T_last_ref_.inverse();
   last_motion_dt_us_ = dt_us;
@@ -341,7 +342,7 @@ VisualOdometry::StepOutcome VisualOdometry::fail(const estimation::MotionEstimat
     // The reference stays, so that the next estimate against it measures across this interval
     // (emit() then interpolates this frame's pose) ...
     const RecoveryConfig& rc = config_.recovery;
-    const bool kept_gap = !gap_.empty() && !gap_by_velocity_;
+    const bool kept_gap = gap_kind_ == GapKind::KeptReference;
     if (!kept_gap) {
       // A new gap begins after the previous frame (a gap by velocity still open is given up by emit()).
       T_world_gap_begin_ = T_world_rect_;

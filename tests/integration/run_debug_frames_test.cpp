@@ -10,7 +10,6 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
-#include <sstream>
 
 #include "esvo/app/debug_frames.hpp"
 #include "esvo/config/run_config_json.hpp"

@@ -229,9 +229,14 @@ class VisualOdometry {
   // failure_policy bridge: the failed frames waiting for a measured frame (with predicted poses), and
   // the pose and time of the frame before them. Kept reference: the frames share the reference that
   // the next estimate is measured against. By velocity: one failed frame that became the reference (the
-  // old one was too poor to keep); the next estimate measures the motion after it.
+  // old one was too poor to keep); the next estimate measures the motion after it. None: no gap.
+  enum class GapKind : std::uint8_t { None, KeptReference, ByVelocity };
   std::vector<EstimateRecord> gap_;
-  bool gap_by_velocity_ = false;
+  GapKind gap_kind_ = GapKind::None;  // None exactly when gap_ is empty
+  void clear_gap() {
+    gap_.clear();
+    gap_kind_ = GapKind::None;
+  }
   SE3 T_world_gap_begin_;
   std::int64_t gap_begin_us_ = 0;
   std::int64_t interval_begin_us_ = 0;  // time of the frame before the current one
