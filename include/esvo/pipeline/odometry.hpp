@@ -243,7 +243,8 @@ class VisualOdometry {
 
   FrameObserver* observer_ = nullptr;
   std::unique_ptr<FrameSnapshot> snapshot_;  // while an estimate is observed
-  // The frame of a successful recovery attempt (what the observer is shown), until the estimate ends.
+  // With an observer: the frame of a successful recovery attempt (what it is shown), until the
+  // estimate ends.
   std::unique_ptr<frontend::FrameResult> recovered_frame_;
 };
 
