@@ -2,7 +2,6 @@
 
 #include <zlib.h>
 
-#include <array>
 #include <string>
 
 #include "esvo/common/error.hpp"
@@ -50,15 +49,11 @@ std::vector<unsigned char> encode_png_bgr(const std::uint8_t* bgr, int width, in
     throw Error("PNG: zlib compression failed");
   }
   std::vector<unsigned char> out{0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-  std::array<unsigned char, 13> ihdr{};
-  for (int k = 0; k < 4; ++k) {
-    ihdr[static_cast<std::size_t>(k)] = static_cast<unsigned char>(static_cast<std::uint32_t>(width) >> (24 - 8 * k));
-    ihdr[static_cast<std::size_t>(4 + k)] =
-        static_cast<unsigned char>(static_cast<std::uint32_t>(height) >> (24 - 8 * k));
-  }
-  ihdr[8] = 8;  // bits per sample
-  ihdr[9] = 2;  // colour type: RGB
-  // compression 0 (deflate), filter method 0, no interlacing: ihdr[10..12] = 0
+  std::vector<unsigned char> ihdr;
+  put_u32(&ihdr, static_cast<std::uint32_t>(width));
+  put_u32(&ihdr, static_cast<std::uint32_t>(height));
+  // 8 bits per sample, colour type 2 (RGB), compression 0 (deflate), filter method 0, no interlacing.
+  ihdr.insert(ihdr.end(), {8, 2, 0, 0, 0});
   put_chunk(&out, "IHDR", ihdr.data(), ihdr.size());
   put_chunk(&out, "IDAT", packed.data(), packed_size);
   put_chunk(&out, "IEND", nullptr, 0);
