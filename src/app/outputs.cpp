@@ -128,7 +128,8 @@ OrderedJson metrics_json(const RunMetrics& r) {
                  {"late_references", r.late_references},
                  {"intervals_recovered", r.intervals_recovered},
                  {"intervals_bridged", r.intervals_bridged},
-                 {"intervals_lost", r.intervals_lost}};
+                 {"intervals_lost", r.intervals_lost},
+                 {"intervals_quiet", r.intervals_quiet}};
   m["evaluation"] = r.evaluation;
 
   const std::uint64_t events = r.events_left + r.events_right;

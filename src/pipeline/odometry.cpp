@@ -6,6 +6,7 @@
 
 #include "esvo/common/check.hpp"
 #include "esvo/estimation/motion_estimator.hpp"
+#include "esvo/frontend/event_activity.hpp"
 #include "esvo/frontend/stereo_frontend.hpp"
 #include "esvo/geometry/stereo_features.hpp"
 #include "esvo/pipeline/frame_observer.hpp"
@@ -119,6 +120,10 @@ void VisualOdometry::finish(std::int64_t end_us, std::vector<EstimateRecord>* ou
 void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<EstimateRecord>* out) {
   const std::uint64_t n_events = left_since_estimate_;
   const bool quiet = why == Trigger::Interval && n_events < static_cast<std::uint64_t>(config_.trigger.min_events);
+  // Enough events, too few of them the scene's (a hover in sensor noise): a motion is still tried (and
+  // bridged), but should it stay unmeasured, no motion was lost (Recovery::Quiet).
+  const bool noise_only =
+      why == Trigger::Interval && !quiet && scene_events(n_events, t_us) < config_.trigger.min_events;
   if (quiet && !anchored_) {
     // Nothing to anchor the world on yet: wait for more events.
     last_estimate_us_ = t_us;
@@ -148,6 +153,7 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
     give_up_gap(out);
   }
   // The first frame anchors the world; a quiet interval holds the pose. Neither attempts a motion.
+  rec.noise_only = noise_only;
   const StepOutcome step = first || quiet ? hold(&rec) : estimate(frame, prior, step_prior, dt_us, &rec);
   decide_reference(step, &rec);
   lap(Stage::Pose);
@@ -159,6 +165,18 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
   if (snapshot_) end_observation(recovered_frame_ ? *recovered_frame_ : frame, prior, rec);
   recovered_frame_.reset();
   emit(std::move(rec), out);
+}
+
+double VisualOdometry::scene_events(std::uint64_t n_events, std::int64_t t_us) const {
+  const auto n = static_cast<double>(n_events);
+  if (!config_.trigger.discount_noise) return n;
+  // Noise pixels of the interval's last kNoiseWindowUs, scaled to the whole interval (a noise pixel
+  // fires about once per window; a hot pixel's events over the interval scale the same way).
+  const std::int64_t begin_us = std::max(last_estimate_us_, t_us - frontend::kNoiseWindowUs);
+  if (begin_us >= t_us) return n;
+  const frontend::PixelActivity a = frontend::pixel_activity(frontend_->maps(CameraId::Left), begin_us, t_us);
+  const double scale = static_cast<double>(t_us - last_estimate_us_) / static_cast<double>(t_us - begin_us);
+  return n - scale * a.noise_pixels();
 }
 
 void VisualOdometry::emit(EstimateRecord rec, std::vector<EstimateRecord>* out) {
@@ -199,6 +217,7 @@ void VisualOdometry::emit(EstimateRecord rec, std::vector<EstimateRecord>* out) 
       give_up_gap(out);
     }
   }
+  if (rec.recovery == Recovery::Lost && rec.noise_only) rec.recovery = Recovery::Quiet;
   ++recovery_counts_[static_cast<std::size_t>(rec.recovery)];
   out->push_back(std::move(rec));
 }
@@ -219,8 +238,8 @@ void VisualOdometry::give_up_gap(std::vector<EstimateRecord>* out) {
   // without bound (a hover whose noise events make failed estimates: 64 cm on a simulated flight).
   for (EstimateRecord& g : gap_) {
     g.T_world_rect = T_world_gap_begin_;
-    g.recovery = Recovery::Lost;
-    ++recovery_counts_[static_cast<std::size_t>(Recovery::Lost)];
+    g.recovery = g.noise_only ? Recovery::Quiet : Recovery::Lost;
+    ++recovery_counts_[static_cast<std::size_t>(g.recovery)];
     out->push_back(std::move(g));
   }
   clear_gap();

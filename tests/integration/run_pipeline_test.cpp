@@ -256,7 +256,7 @@ TEST(RunPipeline, FailedFramesAreRecoveredOrBridgedBetweenMeasuredPoses) {
     const std::string recovery = lines[i]["recovery"];
     ++counted[recovery];
     const bool failed = lines[i]["status"].get<std::string>().rfind("failed:", 0) == 0;
-    EXPECT_EQ(failed, recovery == "bridged" || recovery == "lost") << lines[i].dump();
+    EXPECT_EQ(failed, recovery == "bridged" || recovery == "lost" || recovery == "quiet") << lines[i].dump();
     if (recovery != "bridged" || lines[i]["reference"].get<bool>() || i == 0) continue;
     // The gap: [a, b] with a the last frame before it and b the measured frame after it.
     std::size_t a = i;
@@ -275,6 +275,7 @@ TEST(RunPipeline, FailedFramesAreRecoveredOrBridgedBetweenMeasuredPoses) {
   EXPECT_EQ(counts["intervals_recovered"].get<int>(), 0);
   EXPECT_EQ(counts["intervals_bridged"].get<int>(), counted["bridged"]);
   EXPECT_EQ(counts["intervals_lost"].get<int>(), counted["lost"]);
+  EXPECT_EQ(counts["intervals_quiet"].get<int>(), counted["quiet"]);
 }
 
 TEST(RunPipeline, DsecLayoutRuns) {

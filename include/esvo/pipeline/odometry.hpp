@@ -7,8 +7,9 @@
 // left frame; the pose integrates as T_world_cam(t) = T_world_cam(t - dt) · T_prev_cur.
 //
 // Trigger (adaptive rate): an estimate after every N left events (`events_per_estimate`); also at
-// t_last + max_interval_us when at least `min_events` new left events arrived; with fewer (a quiet
-// scene, hover) the pose is held and the step is reported as `held`; and, with trigger.max_flow_px,
+// t_last + max_interval_us when at least `min_events` new left events arrived (with discount_noise:
+// new events of the scene, the estimated sensor noise not counted); with fewer (a quiet scene, hover)
+// the pose is held and the step is reported as `held`; and, with trigger.max_flow_px,
 // once the image is predicted to have moved that far. A failed estimate is reported
 // as `failed:<reason>` after a recovery attempt, the pose following `failure_policy` (bridge: the records
 // of failed frames are appended only once a later frame resolves them, interpolated, or the gap is
@@ -65,18 +66,26 @@ enum class EstimateKind { Ok, Held, Failed };
 //   recovered: measured at the recovery attempt (wider search and inlier gate);
 //   bridged: not measured, but a later frame was measured against the same reference across it: the
 //            pose is interpolated between the measured poses on both sides;
-//   lost: not measured; the pose is held (bridge) or follows failure_policy.
-enum class Recovery { None, Recovered, Bridged, Lost };
-inline constexpr config::EnumNames<Recovery, 4> kRecoveryNames{{{"none", Recovery::None},
-                                                                {"recovered", Recovery::Recovered},
-                                                                {"bridged", Recovery::Bridged},
-                                                                {"lost", Recovery::Lost}}};
+//   lost: not measured; the pose is held (bridge) or follows failure_policy;
+//   quiet: not measured either, but the interval's left events were too few once the sensor noise is
+//          discounted (trigger.discount_noise; a hover in background noise): as after a quiet
+//          interval, no motion is taken to be lost.
+enum class Recovery { None, Recovered, Bridged, Lost, Quiet };
+inline constexpr std::size_t kNumRecoveries = 5;
+inline constexpr config::EnumNames<Recovery, kNumRecoveries> kRecoveryNames{{{"none", Recovery::None},
+                                                                             {"recovered", Recovery::Recovered},
+                                                                             {"bridged", Recovery::Bridged},
+                                                                             {"lost", Recovery::Lost},
+                                                                             {"quiet", Recovery::Quiet}}};
 
 struct EstimateRecord {
   std::int64_t t_us = 0;
   EstimateKind kind = EstimateKind::Held;
   std::string status;  // "ok", "held", "failed:<reason>"
   Recovery recovery = Recovery::None;
+  // A max-interval estimate whose left events are mostly sensor noise (trigger.discount_noise): should it
+  // stay unmeasured, its recovery is quiet, not lost. Not written to estimates.jsonl.
+  bool noise_only = false;
   bool reference = false;         // this frame is the reference of the next estimates
   std::uint32_t left_events = 0;  // left events since the previous estimate
   std::uint32_t corners_left = 0;
@@ -121,7 +130,9 @@ class VisualOdometry {
   [[nodiscard]] std::uint64_t frames_without_corners() const noexcept { return frames_without_corners_; }
   [[nodiscard]] std::uint64_t late_references() const noexcept { return late_references_; }
   // Intervals by Recovery (indexed by the enum; none counts every other estimate).
-  [[nodiscard]] const std::array<std::uint64_t, 4>& recovery_counts() const noexcept { return recovery_counts_; }
+  [[nodiscard]] const std::array<std::uint64_t, kNumRecoveries>& recovery_counts() const noexcept {
+    return recovery_counts_;
+  }
 
   // Optional look at chosen estimates (frame_observer.hpp); nullptr (the default): none. Not owned.
   void set_frame_observer(FrameObserver* observer) noexcept { observer_ = observer; }
@@ -137,6 +148,9 @@ class VisualOdometry {
 
   void feed(const StereoEventChunk& chunk, std::int64_t until_us);
   void trigger(std::int64_t t_us, Trigger why, std::vector<EstimateRecord>* out);
+  // The left events of the interval ending at t_us that come from the scene: all of them, or with
+  // trigger.discount_noise those the noise estimate of the left event maps leaves (event_activity.hpp).
+  [[nodiscard]] double scene_events(std::uint64_t n_events, std::int64_t t_us) const;
   // The steps of one estimate, in order.
   // Builds the frame (features, stereo, temporal and circular matches) predicted at `prior`.
   [[nodiscard]] frontend::FrameResult match(std::int64_t t_us, const SE3& prior, EstimateRecord* rec);
@@ -224,7 +238,7 @@ class VisualOdometry {
   std::uint64_t frames_before_anchor_ = 0;
   std::uint64_t frames_without_corners_ = 0;
   std::uint64_t late_references_ = 0;
-  std::array<std::uint64_t, 4> recovery_counts_{};
+  std::array<std::uint64_t, kNumRecoveries> recovery_counts_{};
 
   // failure_policy bridge: the failed frames waiting for a measured frame (with predicted poses), and
   // the pose and time of the frame before them. Kept reference: the frames share the reference that
