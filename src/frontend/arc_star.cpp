@@ -64,6 +64,59 @@ std::size_t ArcStarDetector::detect_block_scalar(const EventChunk& chunk, std::s
   return n;
 }
 
+std::size_t ArcStarDetector::filter_range(const EventChunk& chunk, std::size_t begin, std::size_t end,
+                                          std::array<std::vector<std::uint32_t>, 2>* passed) {
+  ESVO_DCHECK(begin <= end && end <= chunk.size() && end <= 0xffffffffU);
+  const std::int64_t* ts = chunk.t_us.data();
+  const std::uint16_t* xs = chunk.x.data();
+  const std::uint16_t* ys = chunk.y.data();
+  const std::int8_t* ps = chunk.polarity.data();
+  for (std::size_t i = begin; i < end; ++i) {
+    if (i + kUpdatePrefetchDistance < end) {
+      const std::size_t a = i + kUpdatePrefetchDistance;
+      if (xs[a] < width_ && ys[a] < height_) prefetch_line(&t_last_[2 * flat(xs[a], ys[a])]);
+    }
+    if (xs[i] >= width_ || ys[i] >= height_) return i;
+    // update() without its t_ref write (detect_passed() makes it, in the same order per polarity).
+    const int p = ps[i] > 0 ? 1 : 0;
+    ++generation_;
+    std::int64_t* last = &t_last_[2 * flat(xs[i], ys[i])];
+    const std::int64_t mine = last[p];
+    const std::int64_t other = last[1 - p];
+    last[p] = ts[i];
+    if ((ts[i] > mine + filter_ticks_) | (other > mine))
+      (*passed)[static_cast<std::size_t>(p)].push_back(static_cast<std::uint32_t>(i));
+  }
+  return end;
+}
+
+void ArcStarDetector::detect_passed(const EventChunk& chunk, int polarity, const std::vector<std::uint32_t>& passed,
+                                    std::vector<std::uint32_t>* corners) {
+  if (active_isa() == Isa::Avx512) {
+    detect_passed_avx512(chunk, polarity, passed, corners);
+  } else {
+    detect_passed_scalar(chunk, polarity, passed, corners);
+  }
+}
+
+void ArcStarDetector::detect_passed_scalar(const EventChunk& chunk, int polarity,
+                                           const std::vector<std::uint32_t>& passed,
+                                           std::vector<std::uint32_t>* corners) {
+  std::int64_t* refs = t_ref_[static_cast<std::size_t>(polarity)].data();
+  for (std::size_t k = 0; k < passed.size(); ++k) {
+    if (k + kPrefetchDistance < passed.size()) {
+      const std::uint32_t a = passed[k + kPrefetchDistance];
+      prefetch(chunk.x[a], chunk.y[a], polarity == 1);
+    }
+    const std::uint32_t i = passed[k];
+    const int x = chunk.x[i];
+    const int y = chunk.y[i];
+    std::int64_t* ref = refs + flat(x, y);
+    *ref = chunk.t_us[i];
+    if (!near_border(x, y) && corner_test(ref)) corners->push_back(i);
+  }
+}
+
 std::size_t ArcStarDetector::detect_block(const EventChunk& chunk, std::size_t begin, std::size_t end,
                                           std::size_t prefetch_end, std::size_t* corners, std::size_t* done) {
   ESVO_DCHECK(begin <= end && end <= prefetch_end && prefetch_end <= chunk.size());

@@ -50,13 +50,51 @@ void StereoFrontend::process_both(const EventChunk& left, std::size_t left_begin
     if (right_end > right_begin) process_camera(CameraId::Right, right, right_begin, right_end);
     return;
   }
+  if (!detect_left_) {
+    pool_->parallel_for(2, [&](std::size_t i, int) {
+      if (i == 0) {
+        process_camera(CameraId::Left, left, left_begin, left_end);
+      } else {
+        process_camera(CameraId::Right, right, right_begin, right_end);
+      }
+    });
+    return;
+  }
+  // The left Arc* costs several times the right camera's map update: its filter runs beside the right
+  // camera, then its corner tests split by polarity (ArcStarDetector::filter_range / detect_passed).
+  std::size_t left_stop = left_end;
   pool_->parallel_for(2, [&](std::size_t i, int) {
     if (i == 0) {
-      process_camera(CameraId::Left, left, left_begin, left_end);
+      for (std::vector<std::uint32_t>& p : passed_) p.clear();
+      left_stop = left_.maps.filter_range(left, left_begin, left_end, &passed_);
     } else {
       process_camera(CameraId::Right, right, right_begin, right_end);
     }
   });
+  pool_->parallel_for(2, [&](std::size_t p, int) {
+    split_corners_[p].clear();
+    left_.maps.detect_passed(left, static_cast<int>(p), passed_[p], &split_corners_[p]);
+  });
+  // Both polarities' corners in event order, as process_range() reports them.
+  const std::vector<std::uint32_t>& neg = split_corners_[0];
+  const std::vector<std::uint32_t>& pos = split_corners_[1];
+  std::size_t a = 0, b = 0;
+  while (a < neg.size() || b < pos.size()) {
+    const bool take_neg = b == pos.size() || (a < neg.size() && neg[a] < pos[b]);
+    add_corner(left_, left, take_neg ? neg[a++] : pos[b++]);
+  }
+  if (left_stop != left_end) left_.maps.throw_out_of_range(left.x[left_stop], left.y[left_stop]);
+}
+
+void StereoFrontend::add_corner(Camera& c, const EventChunk& chunk, std::size_t i) {
+  const auto cap = static_cast<std::size_t>(config_.features.max_buffered_corners);
+  if (c.corners.size() >= cap) {
+    // Drop the oldest half at once (amortised O(1), deterministic).
+    const std::size_t drop = (c.corners.size() + 1) / 2;
+    c.corners.erase(c.corners.begin(), c.corners.begin() + static_cast<std::ptrdiff_t>(drop));
+    c.dropped += drop;
+  }
+  c.corners.push_back({chunk.t_us[i], chunk.x[i], chunk.y[i]});
 }
 
 void StereoFrontend::process_camera(CameraId camera, const EventChunk& chunk, std::size_t begin, std::size_t end) {
@@ -70,16 +108,7 @@ void StereoFrontend::process_camera(CameraId camera, const EventChunk& chunk, st
     c.maps.update_range(chunk, begin, end);
     return;
   }
-  const auto cap = static_cast<std::size_t>(config_.features.max_buffered_corners);
-  c.maps.process_range(chunk, begin, end, [&](std::size_t i) {
-    if (c.corners.size() >= cap) {
-      // Drop the oldest half at once (amortised O(1), deterministic).
-      const std::size_t drop = (c.corners.size() + 1) / 2;
-      c.corners.erase(c.corners.begin(), c.corners.begin() + static_cast<std::ptrdiff_t>(drop));
-      c.dropped += drop;
-    }
-    c.corners.push_back({chunk.t_us[i], chunk.x[i], chunk.y[i]});
-  });
+  c.maps.process_range(chunk, begin, end, [&](std::size_t i) { add_corner(c, chunk, i); });
 }
 
 std::uint32_t StereoFrontend::select_features(Camera& c, std::int64_t lo, std::int64_t t_us, bool bucketing,

@@ -3,6 +3,7 @@
 // level against its plain C++ twin and against process().
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -289,6 +290,50 @@ TEST_P(ArcStarProcessRange, OutOfRangeEventStopsAfterTheEarlierCorners) {
     EXPECT_EQ(corners, expected);
     EXPECT_EQ(d.generation(), ref.generation());
   }
+}
+
+// filter_range() + detect_passed() per polarity (the two-thread split of process_range(), run here
+// one after the other, negative polarity second so that an order dependence would show), merged in
+// index order: the corners, the maps and the generation of process_range(); `bad`, if set, is an
+// event outside the sensor, where both stop.
+void expect_split_equals_process_range(const EventChunk& chunk, SensorSize s, std::int64_t kappa, std::size_t stop) {
+  ArcStarDetector whole(s, kappa), split(s, kappa);
+  std::vector<std::size_t> expected;
+  if (stop == chunk.size()) {
+    whole.process_range(chunk, 0, chunk.size(), [&](std::size_t i) { expected.push_back(i); });
+  } else {
+    EXPECT_THROW(whole.process_range(chunk, 0, chunk.size(), [&](std::size_t i) { expected.push_back(i); }), DataError);
+  }
+  std::array<std::vector<std::uint32_t>, 2> passed;
+  EXPECT_EQ(split.filter_range(chunk, 0, chunk.size(), &passed), stop);
+  std::array<std::vector<std::uint32_t>, 2> corners;
+  split.detect_passed(chunk, 1, passed[1], &corners[1]);
+  split.detect_passed(chunk, 0, passed[0], &corners[0]);
+  std::vector<std::size_t> merged(corners[0].begin(), corners[0].end());
+  merged.insert(merged.end(), corners[1].begin(), corners[1].end());
+  std::sort(merged.begin(), merged.end());
+  EXPECT_GT(expected.size(), 20u);
+  EXPECT_EQ(merged, expected);
+  EXPECT_EQ(split.generation(), whole.generation());
+  for (int y = 0; y < s.height_px; ++y) {
+    for (int x = 0; x < s.width_px; ++x) {
+      for (const bool positive : {false, true}) {
+        ASSERT_EQ(split.t_last(x, y, positive), whole.t_last(x, y, positive)) << x << "," << y;
+        ASSERT_EQ(split.t_ref(x, y, positive), whole.t_ref(x, y, positive)) << x << "," << y;
+      }
+    }
+  }
+}
+
+TEST_P(ArcStarProcessRange, PolaritySplitGivesTheCornersAndMapsOfProcessRange) {
+  const SensorSize s{64, 48};
+  for (const std::uint64_t seed : {7, 8}) {
+    const EventChunk chunk = sweep_stream(s, 60'000, 30, seed);
+    expect_split_equals_process_range(chunk, s, 50'000, chunk.size());
+  }
+  EventChunk chunk = sweep_stream(s, 20'000, 30, 9);
+  chunk.y[12'345] = 48;
+  expect_split_equals_process_range(chunk, s, 50'000, 12'345);
 }
 
 ESVO_INSTANTIATE_ISA_TESTS(ArcStarProcessRange);

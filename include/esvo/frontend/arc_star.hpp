@@ -44,11 +44,13 @@ class ArcStarDetector {
     }
     // Filter (in update()): only the first event of a burst (or after a polarity change) reaches t_ref.
     if (!update(t, x, y, positive)) return false;
-    const std::int64_t* ref = t_ref_[positive ? 1 : 0].data() + flat(x, y);
-    if (x < kArcStarBorderPx || x >= width_ - kArcStarBorderPx || y < kArcStarBorderPx ||
-        y >= height_ - kArcStarBorderPx) {
-      return false;
-    }
+    if (near_border(x, y)) return false;
+    return corner_test(t_ref_[positive ? 1 : 0].data() + flat(x, y));
+  }
+
+  // The corner test of process() on the circles around `ref` (the event's t_ref entry, already written;
+  // at least kArcStarBorderPx from the border).
+  [[nodiscard]] bool corner_test(const std::int64_t* ref) const {
     std::array<std::int64_t, 2 * kLargeCircleSize> w;
     for (std::size_t i = 0; i < kSmallCircleSize; ++i) {
       const std::int64_t value = ref[small_delta_[i]];
@@ -83,6 +85,22 @@ class ArcStarDetector {
     }
   }
   static constexpr std::size_t kCornerBlock = 512;
+
+  // process_range() in two phases, so that two threads can share one camera's Arc*:
+  // filter_range() makes the t_last updates and the filter decisions of events [begin, end) in order
+  // and appends the indices of the events that pass it to passed[polarity] (t_ref untouched); it
+  // stops before the first event outside the sensor and returns its index (else end).
+  // detect_passed(p, ...) then writes t_ref[p] and runs the corner test for passed[p], in order, and
+  // appends the corners' indices to `corners`. t_ref[p] is written and read by the events of polarity
+  // p only, so detect_passed(0) and detect_passed(1) may run at once (nothing else may touch the
+  // detector meanwhile). Afterwards the maps are those of process_range() on [begin, returned index),
+  // and its corners are the two lists merged in index order. Indices must fit 32 bits.
+  std::size_t filter_range(const EventChunk& chunk, std::size_t begin, std::size_t end,
+                           std::array<std::vector<std::uint32_t>, 2>* passed);
+  void detect_passed(const EventChunk& chunk, int polarity, const std::vector<std::uint32_t>& passed,
+                     std::vector<std::uint32_t>* corners);
+  // The DataError of process() for an event at (x, y) outside the sensor.
+  [[noreturn]] void throw_out_of_range(int x, int y) const;
   static constexpr std::size_t kPrefetchDistance = 8;
   static constexpr std::size_t kUpdatePrefetchDistance = 32;
 
@@ -155,7 +173,6 @@ class ArcStarDetector {
   void reset();
 
  private:
-  [[noreturn]] void throw_out_of_range(int x, int y) const;
   // process_range() on [begin, end): writes the indices of the corners to `corners` (room for
   // end - begin) and returns their count; stops before the first event outside the sensor (*done =
   // its index, else end) without touching the maps for it. Events before prefetch_end (>= end) are
@@ -166,6 +183,10 @@ class ArcStarDetector {
                                   std::size_t* corners, std::size_t* done);
   std::size_t detect_block_avx512(const EventChunk& chunk, std::size_t begin, std::size_t end, std::size_t prefetch_end,
                                   std::size_t* corners, std::size_t* done);
+  void detect_passed_scalar(const EventChunk& chunk, int polarity, const std::vector<std::uint32_t>& passed,
+                            std::vector<std::uint32_t>* corners);
+  void detect_passed_avx512(const EventChunk& chunk, int polarity, const std::vector<std::uint32_t>& passed,
+                            std::vector<std::uint32_t>* corners);
   // The border test of step 2.
   [[nodiscard]] bool near_border(int x, int y) const noexcept {
     return x < kArcStarBorderPx || x >= width_ - kArcStarBorderPx || y < kArcStarBorderPx ||

@@ -161,6 +161,8 @@ class StereoFrontend {
   void match_rows_parallel(const std::vector<FeaturePoint>& features, std::int64_t t_us,
                            std::vector<StereoFeature>* out);
   void process_camera(CameraId camera, const EventChunk& chunk, std::size_t begin, std::size_t end);
+  // Appends event i of `chunk` to c's corner buffer (the oldest half dropped when it is full).
+  void add_corner(Camera& c, const EventChunk& chunk, std::size_t i);
   [[nodiscard]] bool parallel() const noexcept;
   std::uint32_t select_features(Camera& c, std::int64_t lo, std::int64_t t_us, bool bucketing,
                                 std::vector<FeaturePoint>* out);
@@ -195,6 +197,9 @@ class StereoFrontend {
   std::vector<DenseTrack> tracks_;
   std::vector<std::optional<StereoFeature>> stereo_slots_;
   std::vector<std::pair<double, std::uint32_t>> by_row_;  // for_each_by_row()
+  // process_both() on two threads: the left events that pass Arc*'s filter, and their corners, per polarity.
+  std::array<std::vector<std::uint32_t>, 2> passed_;
+  std::array<std::vector<std::uint32_t>, 2> split_corners_;
 };
 
 }  // namespace esvo::frontend

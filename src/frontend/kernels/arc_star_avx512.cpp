@@ -446,6 +446,33 @@ constexpr std::int64_t kLarge32Limit = (std::int64_t{1} << 25) - 1;  // key << 6
   return accept_chain32(key3, keys, ages, 4, kLargeCircleSize - 4);
 }
 
+// The corner test of one event whose t_ref entry is `ref` (written; not near the border): the int32
+// kernels if `narrow`, then the int64 ones, then the walk, each only where the one before returns -1.
+// `w` is scratch for the walk (2 * kLargeCircleSize values).
+[[ESVO_TARGET_AVX512, gnu::always_inline]] inline bool corner_avx512(const std::int64_t* ref, std::int64_t t,
+                                                                     bool narrow, const std::ptrdiff_t* small,
+                                                                     const std::ptrdiff_t* large, std::int64_t* w) {
+  const __m512i s0 = load8(ref, small), s1 = load8(ref, small + 8);
+  int size = narrow ? arc_small32_avx512(s0, s1, t) : -1;
+  if (size < 0) [[unlikely]]
+    size = arc_small_avx512(s0, s1, t);
+  if (size < 0) [[unlikely]] {
+    for (std::size_t k = 0; k < kSmallCircleSize; ++k) w[k] = w[k + kSmallCircleSize] = ref[small[k]];
+    size = arc_length_doubled<kSmallCircleSize, 3>(w);
+  }
+  if (!arc_length_passes(size, kSmallCircleSize, 3, 6)) return false;
+  const __m512i l0 = load8(ref, large), l1 = load8(ref, large + 8);
+  const __m256i l2 = load4(ref, large + 16);
+  size = narrow ? arc_large32_avx512(l0, l1, l2, t) : -1;
+  if (size < 0) [[unlikely]]
+    size = arc_large_avx512(l0, l1, _mm512_zextsi256_si512(l2), t);
+  if (size < 0) [[unlikely]] {
+    for (std::size_t k = 0; k < kLargeCircleSize; ++k) w[k] = w[k + kLargeCircleSize] = ref[large[k]];
+    size = arc_length_doubled<kLargeCircleSize, 4>(w);
+  }
+  return arc_length_passes(size, kLargeCircleSize, 4, 8);
+}
+
 }  // namespace
 
 namespace detail {
@@ -494,28 +521,34 @@ namespace detail {
     const bool positive = ps[i] > 0;
     if (!update(t, x, y, positive) || near_border(x, y)) continue;
     const std::int64_t* ref = t_ref_[positive ? 1 : 0].data() + flat(x, y);
-    const __m512i s0 = load8(ref, small_delta_.data()), s1 = load8(ref, small_delta_.data() + 8);
-    int size = narrow ? arc_small32_avx512(s0, s1, t) : -1;
-    if (size < 0) [[unlikely]]
-      size = arc_small_avx512(s0, s1, t);
-    if (size < 0) [[unlikely]] {
-      for (std::size_t k = 0; k < kSmallCircleSize; ++k) w[k] = w[k + kSmallCircleSize] = ref[small_delta_[k]];
-      size = arc_length_doubled<kSmallCircleSize, 3>(w.data());
-    }
-    if (!arc_length_passes(size, kSmallCircleSize, 3, 6)) continue;
-    const __m512i l0 = load8(ref, large_delta_.data()), l1 = load8(ref, large_delta_.data() + 8);
-    const __m256i l2 = load4(ref, large_delta_.data() + 16);
-    size = narrow ? arc_large32_avx512(l0, l1, l2, t) : -1;
-    if (size < 0) [[unlikely]]
-      size = arc_large_avx512(l0, l1, _mm512_zextsi256_si512(l2), t);
-    if (size < 0) [[unlikely]] {
-      for (std::size_t k = 0; k < kLargeCircleSize; ++k) w[k] = w[k + kLargeCircleSize] = ref[large_delta_[k]];
-      size = arc_length_doubled<kLargeCircleSize, 4>(w.data());
-    }
-    if (arc_length_passes(size, kLargeCircleSize, 4, 8)) corners[n++] = i;
+    if (corner_avx512(ref, t, narrow, small_delta_.data(), large_delta_.data(), w.data())) corners[n++] = i;
   }
   *done = end;
   return n;
+}
+
+// detect_passed() with the vector arc lengths.
+[[ESVO_TARGET_AVX512]] void ArcStarDetector::detect_passed_avx512(const EventChunk& chunk, int polarity,
+                                                                  const std::vector<std::uint32_t>& passed,
+                                                                  std::vector<std::uint32_t>* corners) {
+  std::int64_t* refs = t_ref_[static_cast<std::size_t>(polarity)].data();
+  alignas(64) std::array<std::int64_t, 2 * kLargeCircleSize> w{};
+  const bool narrow = filter_ticks_ < kLarge32Limit;
+  for (std::size_t k = 0; k < passed.size(); ++k) {
+    if (k + kPrefetchDistance < passed.size()) {
+      const std::uint32_t a = passed[k + kPrefetchDistance];
+      prefetch(chunk.x[a], chunk.y[a], polarity == 1);
+    }
+    const std::uint32_t i = passed[k];
+    const int x = chunk.x[i];
+    const int y = chunk.y[i];
+    const std::int64_t t = chunk.t_us[i];
+    std::int64_t* ref = refs + flat(x, y);
+    *ref = t;
+    if (!near_border(x, y) && corner_avx512(ref, t, narrow, small_delta_.data(), large_delta_.data(), w.data())) {
+      corners->push_back(i);
+    }
+  }
 }
 
 }  // namespace esvo::frontend
