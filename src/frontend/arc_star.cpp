@@ -79,13 +79,9 @@ std::size_t ArcStarDetector::filter_range(const EventChunk& chunk, std::size_t b
     if (xs[i] >= width_ || ys[i] >= height_) return i;
     // update() without its t_ref write (detect_passed() makes it, in the same order per polarity).
     const int p = ps[i] > 0 ? 1 : 0;
-    ++generation_;
-    std::int64_t* last = &t_last_[2 * flat(xs[i], ys[i])];
-    const std::int64_t mine = last[p];
-    const std::int64_t other = last[1 - p];
-    last[p] = ts[i];
-    if ((ts[i] > mine + filter_ticks_) | (other > mine))
+    if (update_last(ts[i], flat(xs[i], ys[i]), p)) {
       (*passed)[static_cast<std::size_t>(p)].push_back(static_cast<std::uint32_t>(i));
+    }
   }
   return end;
 }

@@ -117,17 +117,22 @@ class ArcStarDetector {
     }
     const std::size_t pixel = flat(x, y);
     const int p = positive ? 1 : 0;
-    ++generation_;
-    std::int64_t* last = &t_last_[2 * pixel];
-    const std::int64_t mine = last[p];
-    const std::int64_t other = last[1 - p];
-    last[p] = t;
-    const bool pass = (t > mine + filter_ticks_) | (other > mine);
+    const bool pass = update_last(t, pixel, p);
     std::int64_t* ref = &t_ref_[static_cast<std::size_t>(p)][pixel];
     // A mask select (GCC turns `pass ? t : *ref` back into the branch).
     const std::int64_t keep = static_cast<std::int64_t>(pass) - 1;
     *ref = (t & ~keep) | (*ref & keep);
     return pass;
+  }
+  // The t_last half of update() (at flat pixel index `pixel`, polarity p = 0 / 1): returns the filter's
+  // decision, whether the event reaches t_ref (written by the caller).
+  bool update_last(std::int64_t t, std::size_t pixel, int p) {
+    ++generation_;
+    std::int64_t* last = &t_last_[2 * pixel];
+    const std::int64_t mine = last[p];
+    const std::int64_t other = last[1 - p];
+    last[p] = t;
+    return (t > mine + filter_ticks_) | (other > mine);
   }
   // update() on events [begin, end) of `chunk` in order (the map lines prefetched ahead, as in
   // process_range()).
