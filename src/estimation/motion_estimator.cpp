@@ -85,6 +85,10 @@ struct RansacBest {
 // With a pool, a chunk's hypotheses are solved and their inliers counted (exactly: no early exit,
 // which only ever decides "cannot beat the best") in parallel groups of kHypothesisLanes; the
 // scoring below then reads those counts in draw order, so the winner and the count are the same.
+// Matches from which a chunk of RANSAC hypotheses is solved and counted on the pool (fewer: in the
+// calling thread, where the count may stop early).
+constexpr std::uint32_t kParallelRansacPoints = 2000;
+
 RansacBest run_ransac(const std::vector<StereoPoint>& points, const StereoPointsSoA& soa,
                       const RectifiedStereoCamera& camera, const RansacConfig& config, const SE3& prior,
                       double threshold_sq, Rng& rng, RansacReport* report, ThreadPool* pool) {
@@ -98,7 +102,8 @@ RansacBest run_ransac(const std::vector<StereoPoint>& points, const StereoPoints
   std::vector<std::array<const StereoPoint*, 3>> batch(chunk);
   std::vector<Rng> rng_after(chunk, rng);
   std::vector<SolverResult> hyps(chunk);
-  const bool parallel = pool != nullptr && pool->size() > 1;
+  // A fork-join costs a thread's wake-up (~10 us): worth it only for a chunk with many points to count.
+  const bool parallel = pool != nullptr && pool->size() > 1 && n >= kParallelRansacPoints;
   std::vector<std::uint32_t> counted(parallel ? chunk : 0);
   int k = 0;
   while (k < config.iterations && static_cast<double>(k) < needed) {

@@ -9,6 +9,7 @@
 #include <set>
 #include <string>
 
+#include "esvo/common/thread_pool.hpp"
 #include "esvo/estimation/motion_estimator.hpp"
 #include "esvo/estimation/pose_solver.hpp"
 #include "support/se3_matchers.hpp"
@@ -185,6 +186,30 @@ TEST(Ransac, PriorDoesNotChangeTheAnswer) {
   ASSERT_TRUE(e0.ok());
   ASSERT_TRUE(e1.ok());
   EXPECT_THAT(e1.T_cur_prev, SE3Near(e0.T_cur_prev, 1e-6, 1e-7));
+}
+
+// On a pool (2 threads) the same estimate as in the calling thread, bit for bit, with few matches
+// (counted in the calling thread) and with more than kParallelRansacPoints (solved and counted on the
+// pool); with the fixed iteration count and with the adaptive stop.
+TEST(Ransac, APoolGivesTheSameEstimate) {
+  ThreadPool pool(2);
+  for (const int quads : {150, 4000}) {
+    for (const double confidence : {0.0, 0.999}) {
+      EstimationConfig config;
+      config.ransac.confidence = confidence;
+      const test::PoseProblem p = test::make_pose_problem(test::dsec_like(quads, 0.4));
+      Rng a = Rng::derive(4, "ransac", 1);
+      Rng b = Rng::derive(4, "ransac", 1);
+      const MotionEstimate alone = estimate_motion(p.quads, p.camera, config, a, SE3());
+      const MotionEstimate pooled = estimate_motion(p.quads, p.camera, config, b, SE3(), &pool);
+      ASSERT_TRUE(alone.ok()) << quads;
+      EXPECT_EQ(pooled.T_cur_prev.matrix(), alone.T_cur_prev.matrix()) << quads << " " << confidence;
+      EXPECT_EQ(pooled.inlier_indices, alone.inlier_indices);
+      EXPECT_EQ(pooled.ransac.hypotheses, alone.ransac.hypotheses);
+      EXPECT_EQ(pooled.ransac.chosen_samples, alone.ransac.chosen_samples);
+      EXPECT_EQ(a, b);
+    }
+  }
 }
 
 // Adaptive stop: fewer hypotheses on easy data, the same answer, still deterministic; with many
