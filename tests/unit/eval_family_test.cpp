@@ -72,7 +72,7 @@ struct Fixture {
     // mvsec_varied_3 has no run (its simulation failed, say).
     write(dir / "run/dsec_varied_7/metrics.json",
           metrics(0.5, 0.02, 0.1, 1.01, "",
-                  R"(, "intervals_recovered": 2, "intervals_bridged": 1, "intervals_lost": 0)"));
+                  R"(, "intervals_recovered": 2, "intervals_bridged": 1, "intervals_lost": 0, "intervals_quiet": 3)"));
     write(dir / "run/dsec_varied_8/metrics.json",
           metrics(1.5, 0.06, 0.2, 0.97, "",
                   R"(, "intervals_recovered": 0, "intervals_bridged": 0, "intervals_lost": 1)"));
@@ -103,6 +103,9 @@ TEST(EvalFamily, TabulatesEveryRunAndSummarisesAgainstTheTargets) {
   EXPECT_THAT(o.text, HasSubstr("| path err % | 2.00 | 2.00 | 3.00 | worst <= 2.0 | no |"));
   EXPECT_THAT(o.text, HasSubstr("| lost intervals <= 0 | 1/2 | 50 % |"));
   EXPECT_THAT(o.text, HasSubstr("| all of the above | 1/2 | 50 % |"));
+  EXPECT_THAT(o.text, HasSubstr("| dsec_varied_7 | 0 | 0.50 | 0.020 | 10.0 | 1.010 | - | 9/1/0 | 2 | 1 | 0 | 3 |"));
+  EXPECT_THAT(o.text, HasSubstr("intervals over all runs: 2 recovered, 1 bridged, 1 lost (1 of 2 runs), 3 quiet"));
+  EXPECT_THAT(o.text, HasSubstr("intervals over all runs: 0 recovered, 0 bridged, 0 lost (0 of 3 runs), 0 quiet"));
 }
 
 TEST(EvalFamily, OnlySelectsOneKind) {
