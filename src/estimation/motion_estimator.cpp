@@ -77,18 +77,19 @@ struct RansacBest {
   std::array<std::uint32_t, 3> sample{};  // quad indices of the best hypothesis' sample
 };
 
+// Matches from which a chunk of RANSAC hypotheses is solved and counted on the pool (fewer: in the
+// calling thread, where the count may stop early).
+constexpr std::uint32_t kParallelRansacPoints = 2000;
+
 // 3-point hypotheses from the prior; the one with the most inliers (the first on ties).
 // The hypotheses are drawn and solved in chunks (solve_pose3_lanes: bit-identical to solve_pose on
 // each sample), then scored in draw order exactly as one at a time. With the adaptive stop a chunk
 // may draw samples the sequential loop would not have: the rng is then rewound to its state after
 // the last hypothesis used (smaller chunks then bound the solves wasted on unused draws).
-// With a pool, a chunk's hypotheses are solved and their inliers counted (exactly: no early exit,
-// which only ever decides "cannot beat the best") in parallel groups of kHypothesisLanes; the
-// scoring below then reads those counts in draw order, so the winner and the count are the same.
-// Matches from which a chunk of RANSAC hypotheses is solved and counted on the pool (fewer: in the
-// calling thread, where the count may stop early).
-constexpr std::uint32_t kParallelRansacPoints = 2000;
-
+// With a pool and at least kParallelRansacPoints matches, a chunk's hypotheses are solved and their
+// inliers counted (exactly: no early exit, which only ever decides "cannot beat the best") in
+// parallel groups of kHypothesisLanes; the scoring below then reads those counts in draw order, so
+// the winner and the count are the same.
 RansacBest run_ransac(const std::vector<StereoPoint>& points, const StereoPointsSoA& soa,
                       const RectifiedStereoCamera& camera, const RansacConfig& config, const SE3& prior,
                       double threshold_sq, Rng& rng, RansacReport* report, ThreadPool* pool) {
