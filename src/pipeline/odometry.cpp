@@ -120,10 +120,6 @@ void VisualOdometry::finish(std::int64_t end_us, std::vector<EstimateRecord>* ou
 void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<EstimateRecord>* out) {
   const std::uint64_t n_events = left_since_estimate_;
   const bool quiet = why == Trigger::Interval && n_events < static_cast<std::uint64_t>(config_.trigger.min_events);
-  // Enough events, too few of them the scene's (a hover in sensor noise): a motion is still tried (and
-  // bridged), but should it stay unmeasured, no motion was lost (Recovery::Quiet).
-  const bool noise_only =
-      why == Trigger::Interval && !quiet && scene_events(n_events, t_us) < config_.trigger.min_events;
   if (quiet && !anchored_) {
     // Nothing to anchor the world on yet: wait for more events.
     last_estimate_us_ = t_us;
@@ -153,8 +149,12 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
     give_up_gap(out);
   }
   // The first frame anchors the world; a quiet interval holds the pose. Neither attempts a motion.
-  rec.noise_only = noise_only;
   const StepOutcome step = first || quiet ? hold(&rec) : estimate(frame, prior, step_prior, dt_us, &rec);
+  // A failure after enough events, too few of them the scene's (a hover in sensor noise): should it stay
+  // unmeasured (it is still bridged), no motion was lost (Recovery::Quiet). Only failures need the
+  // noise estimate, made here while the maps are still at t_us.
+  rec.noise_only = rec.kind == EstimateKind::Failed && why == Trigger::Interval &&
+                   scene_events(n_events, interval_begin_us_, t_us) < config_.trigger.min_events;
   decide_reference(step, &rec);
   lap(Stage::Pose);
   count_stereo_matches(frame, &rec);
@@ -167,15 +167,15 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
   emit(std::move(rec), out);
 }
 
-double VisualOdometry::scene_events(std::uint64_t n_events, std::int64_t t_us) const {
+double VisualOdometry::scene_events(std::uint64_t n_events, std::int64_t interval_begin_us, std::int64_t t_us) const {
   const auto n = static_cast<double>(n_events);
   if (!config_.trigger.discount_noise) return n;
   // Noise pixels of the interval's last kNoiseWindowUs, scaled to the whole interval (a noise pixel
   // fires about once per window; a hot pixel's events over the interval scale the same way).
-  const std::int64_t begin_us = std::max(last_estimate_us_, t_us - frontend::kNoiseWindowUs);
+  const std::int64_t begin_us = std::max(interval_begin_us, t_us - frontend::kNoiseWindowUs);
   if (begin_us >= t_us) return n;
   const frontend::PixelActivity a = frontend::pixel_activity(frontend_->maps(CameraId::Left), begin_us, t_us);
-  const double scale = static_cast<double>(t_us - last_estimate_us_) / static_cast<double>(t_us - begin_us);
+  const double scale = static_cast<double>(t_us - interval_begin_us) / static_cast<double>(t_us - begin_us);
   return n - scale * a.noise_pixels();
 }
 

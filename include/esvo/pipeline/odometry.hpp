@@ -148,9 +148,10 @@ class VisualOdometry {
 
   void feed(const StereoEventChunk& chunk, std::int64_t until_us);
   void trigger(std::int64_t t_us, Trigger why, std::vector<EstimateRecord>* out);
-  // The left events of the interval ending at t_us that come from the scene: all of them, or with
-  // trigger.discount_noise those the noise estimate of the left event maps leaves (event_activity.hpp).
-  [[nodiscard]] double scene_events(std::uint64_t n_events, std::int64_t t_us) const;
+  // The left events of the interval [interval_begin_us, t_us) that come from the scene: all of them, or
+  // with trigger.discount_noise those the noise estimate of the left event maps leaves
+  // (event_activity.hpp). The maps must be at t_us.
+  [[nodiscard]] double scene_events(std::uint64_t n_events, std::int64_t interval_begin_us, std::int64_t t_us) const;
   // The steps of one estimate, in order.
   // Builds the frame (features, stereo, temporal and circular matches) predicted at `prior`.
   [[nodiscard]] frontend::FrameResult match(std::int64_t t_us, const SE3& prior, EstimateRecord* rec);
