@@ -7,9 +7,9 @@
 // left frame; the pose integrates as T_world_cam(t) = T_world_cam(t - dt) · T_prev_cur.
 //
 // Trigger (adaptive rate): an estimate after every N left events (`events_per_estimate`); also at
-// t_last + max_interval_us when at least `min_events` new left events arrived (with discount_noise:
-// new events of the scene, the estimated sensor noise not counted); with fewer (a quiet scene, hover)
-// the pose is held and the step is reported as `held`; and, with trigger.max_flow_px,
+// t_last + max_interval_us when at least `min_events` new left events arrived; with fewer (a quiet
+// scene, hover) the pose is held and the step is reported as `held` (a failure whose events are
+// mostly sensor noise is `quiet`: trigger.discount_noise); and, with trigger.max_flow_px,
 // once the image is predicted to have moved that far. A failed estimate is reported
 // as `failed:<reason>` after a recovery attempt, the pose following `failure_policy` (bridge: the records
 // of failed frames are appended only once a later frame resolves them, interpolated, or the gap is
