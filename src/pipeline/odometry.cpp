@@ -180,51 +180,93 @@ double VisualOdometry::scene_events(std::uint64_t n_events, std::int64_t interva
 }
 
 void VisualOdometry::emit(EstimateRecord rec, std::vector<EstimateRecord>* out) {
-  if (gap_kind_ == GapKind::ByVelocity) {
-    if (rec.kind == EstimateKind::Ok) {
-      // accept() has closed it (close_gap_by_velocity).
-      ++recovery_counts_[static_cast<std::size_t>(Recovery::Bridged)];
-      out->push_back(std::move(gap_.front()));
-      clear_gap();
-    } else {
-      give_up_gap(out);
+  // fail() marks a failed frame that becomes the reference as interpolated; one that could not
+  // (no corners, decide_reference) kept the old reference after all.
+  if (rec.recovery == Recovery::Interpolated && !rec.reference) rec.recovery = Recovery::Bridged;
+  if (rec.recovery == Recovery::Interpolated) {
+    // The velocities on both sides stand for the gap only if it is short and none of its intervals
+    // was sensor noise (a hover, which they would fill with motion).
+    const bool noise =
+        rec.noise_only || std::any_of(gap_.begin(), gap_.end(), [](const EstimateRecord& g) { return g.noise_only; });
+    if (noise || gap_.size() + 1 > static_cast<std::size_t>(std::max(1, config_.recovery.max_fill_frames))) {
+      rec.recovery = Recovery::Lost;
     }
   }
-  if (rec.recovery == Recovery::Bridged) {
-    // A failed frame waits for a measured frame, with its predicted pose (the reference's pose moved by
-    // the constant-velocity prediction) should the gap be lost. fail() has set the gap's beginning.
-    gap_kind_ = rec.reference ? GapKind::ByVelocity : GapKind::KeptReference;
-    rec.T_world_rect = rec.reference ? T_world_rect_ : T_world_ref_ * T_last_ref_.inverse();
-    gap_.push_back(std::move(rec));
-    return;
-  }
+  const bool waits = rec.recovery == Recovery::Bridged || rec.recovery == Recovery::Interpolated;
   if (!gap_.empty()) {
     if (rec.kind == EstimateKind::Ok) {
-      // Measured across the gap: its frames lie on the SE3 geodesic between the poses on both sides,
-      // at their times; the motion prior is the mean motion over the gap.
-      const SE3 T_begin_end = T_world_gap_begin_.inverse() * rec.T_world_rect;
-      const Vec6 xi = T_begin_end.log();
-      const auto span = static_cast<double>(rec.t_us - gap_begin_us_);
-      for (EstimateRecord& g : gap_) {
-        g.T_world_rect = T_world_gap_begin_ * SE3::exp(static_cast<double>(g.t_us - gap_begin_us_) / span * xi);
-        ++recovery_counts_[static_cast<std::size_t>(Recovery::Bridged)];
-        out->push_back(std::move(g));
-      }
-      clear_gap();
-      last_T_cur_prev_ = T_begin_end.inverse();
-      last_motion_dt_us_ = rec.t_us - gap_begin_us_;
-    } else {
+      close_gap(rec, out);
+    } else if (!waits) {
       give_up_gap(out);
     }
+  }
+  if (waits) {
+    // A failed frame waits for a measured frame. fail() has set the gap's beginning.
+    if (rec.recovery == Recovery::Interpolated) {
+      gap_kind_ = GapKind::ByVelocity;
+      fill_ref_ = gap_.size();
+    } else if (gap_kind_ == GapKind::None) {
+      gap_kind_ = GapKind::KeptReference;
+    }
+    gap_.push_back(std::move(rec));
+    return;
   }
   if (rec.recovery == Recovery::Lost && rec.noise_only) rec.recovery = Recovery::Quiet;
   ++recovery_counts_[static_cast<std::size_t>(rec.recovery)];
   out->push_back(std::move(rec));
 }
 
-void VisualOdometry::close_gap_by_velocity(const SE3& T_cur_ref, std::int64_t dt_us) {
-  EstimateRecord& g = gap_.front();
-  const Vec6 rate_after = T_cur_ref.inverse().log() / static_cast<double>(std::max<std::int64_t>(dt_us, 1));
+void VisualOdometry::close_gap(const EstimateRecord& measured, std::vector<EstimateRecord>* out) {
+  // Poses on the SE3 geodesic from T_a (at t_a) to T_b (at t_b), at time t.
+  const auto geodesic = [](const SE3& T_a, std::int64_t t_a, const SE3& T_b, std::int64_t t_b) {
+    const Vec6 xi = (T_a.inverse() * T_b).log();
+    const auto span = static_cast<double>(t_b - t_a);
+    return [=](std::int64_t t) { return T_a * SE3::exp(static_cast<double>(t - t_a) / span * xi); };
+  };
+  const auto place = [&](EstimateRecord& g, const SE3& T_world_rect, Recovery recovery) {
+    g.T_world_rect = T_world_rect;
+    g.recovery = recovery;
+    ++recovery_counts_[static_cast<std::size_t>(recovery)];
+    out->push_back(std::move(g));
+  };
+  if (gap_kind_ == GapKind::KeptReference) {
+    // Measured across the gap: its frames lie between the poses on both sides, at their times; the
+    // motion prior is the mean motion over the gap.
+    const auto at = geodesic(T_world_gap_begin_, gap_begin_us_, measured.T_world_rect, measured.t_us);
+    for (EstimateRecord& g : gap_) place(g, at(g.t_us), Recovery::Bridged);
+    last_T_cur_prev_ = (T_world_gap_begin_.inverse() * measured.T_world_rect).inverse();
+    last_motion_dt_us_ = measured.t_us - gap_begin_us_;
+  } else {
+    // By velocity: close_gap_by_velocity() has placed the reference gap_[fill_ref_]; the frames up to
+    // it lie between the gap's beginning and it, those after it (kept against it) between it and the
+    // measured frame.
+    const SE3 T_world_ref = gap_[fill_ref_].T_world_rect;
+    const std::int64_t ref_us = gap_[fill_ref_].t_us;
+    const auto before = geodesic(T_world_gap_begin_, gap_begin_us_, T_world_ref, ref_us);
+    const auto after = geodesic(T_world_ref, ref_us, measured.T_world_rect, measured.t_us);
+    for (std::size_t i = 0; i < gap_.size(); ++i) {
+      EstimateRecord& g = gap_[i];
+      if (i < fill_ref_) {
+        place(g, before(g.t_us), Recovery::Interpolated);
+      } else if (i == fill_ref_) {
+        place(g, T_world_ref, Recovery::Interpolated);
+      } else {
+        place(g, after(g.t_us), Recovery::Bridged);
+      }
+    }
+    if (gap_.size() > fill_ref_ + 1) {
+      // The motion prior: the mean motion measured across the frames kept against the reference.
+      last_T_cur_prev_ = (T_world_ref.inverse() * measured.T_world_rect).inverse();
+      last_motion_dt_us_ = measured.t_us - ref_us;
+    }
+  }
+  clear_gap();
+}
+
+void VisualOdometry::close_gap_by_velocity(const SE3& T_cur_ref) {
+  EstimateRecord& g = gap_[fill_ref_];
+  const Vec6 rate_after =
+      T_cur_ref.inverse().log() / static_cast<double>(std::max<std::int64_t>(last_estimate_us_ - g.t_us, 1));
   const Vec6 rate_before = has_motion_ && last_motion_dt_us_ > 0
                                ? Vec6(last_T_cur_prev_.inverse().log() / static_cast<double>(last_motion_dt_us_))
                                : Vec6(Vec6::Zero());
@@ -334,7 +376,7 @@ VisualOdometry::StepOutcome VisualOdometry::accept(const frontend::FrameResult& 
   step.median_flow = median_inlier_flow(frame.quads, me.inlier_indices);
   // Standing still (hover): no measurable image motion since the reference -> exactly none.
   const SE3 T_cur_ref = step.median_flow < kf.still_flow_px ? SE3() : me.T_cur_prev;
-  if (gap_kind_ == GapKind::ByVelocity) close_gap_by_velocity(T_cur_ref, dt_us);
+  if (gap_kind_ == GapKind::ByVelocity) close_gap_by_velocity(T_cur_ref);
   T_world_rect_ = T_world_ref_ * T_cur_ref.inverse();
   last_T_cur_prev_ = T_cur_ref * T_last_ref_.inverse();
   last_motion_dt_us_ = dt_us;
@@ -361,9 +403,8 @@ VisualOdometry::StepOutcome VisualOdometry::fail(const estimation::MotionEstimat
     // The reference stays, so that the next estimate against it measures across this interval
     // (emit() then interpolates this frame's pose) ...
     const RecoveryConfig& rc = config_.recovery;
-    const bool kept_gap = gap_kind_ == GapKind::KeptReference;
-    if (!kept_gap) {
-      // A new gap begins after the previous frame (a gap by velocity still open is given up by emit()).
+    if (gap_kind_ == GapKind::None) {
+      // A new gap begins after the previous frame.
       T_world_gap_begin_ = T_world_rect_;
       gap_begin_us_ = interval_begin_us_;
     }
@@ -372,16 +413,16 @@ VisualOdometry::StepOutcome VisualOdometry::fail(const estimation::MotionEstimat
     const bool good_reference =
         !reference_held_ && reference_stereo_ >= static_cast<std::uint32_t>(config_.keyframe.min_kept_stereo);
     if (frontend_->can_retain_reference() && good_reference &&
-        gap_.size() + 1 < static_cast<std::size_t>(std::max(1, rc.max_bridge_frames))) {
+        kept_in_gap() + 1 < static_cast<std::size_t>(std::max(1, rc.max_bridge_frames))) {
       rec->recovery = Recovery::Bridged;
       step.promote = false;
       return step;
     }
-    // ... else this frame becomes the reference, its pose held for now: with a poor reference, its
-    // motion is bridged by velocity once the next frame is measured against it; after
-    // max_bridge_frames, the gap is lost (held).
+    // ... else this frame becomes the reference, its pose held for now: once a later frame is measured
+    // against it, the gap's motion up to it is interpolated by velocity (emit(), within max_fill_frames;
+    // else the gap is lost, held).
     T_world_rect_ = T_world_gap_begin_;
-    if (!kept_gap) rec->recovery = Recovery::Bridged;
+    rec->recovery = Recovery::Interpolated;
     return step;
   }
   if (config_.failure_policy == FailurePolicy::ConstantVelocity && has_motion_) {

@@ -256,7 +256,8 @@ TEST(RunPipeline, FailedFramesAreRecoveredOrBridgedBetweenMeasuredPoses) {
     const std::string recovery = lines[i]["recovery"];
     ++counted[recovery];
     const bool failed = lines[i]["status"].get<std::string>().rfind("failed:", 0) == 0;
-    EXPECT_EQ(failed, recovery == "bridged" || recovery == "lost" || recovery == "quiet") << lines[i].dump();
+    EXPECT_EQ(failed, recovery == "bridged" || recovery == "interpolated" || recovery == "lost" || recovery == "quiet")
+        << lines[i].dump();
     if (recovery != "bridged" || lines[i]["reference"].get<bool>() || i == 0) continue;
     // The gap: [a, b] with a the last frame before it and b the measured frame after it.
     std::size_t a = i;
@@ -274,8 +275,64 @@ TEST(RunPipeline, FailedFramesAreRecoveredOrBridgedBetweenMeasuredPoses) {
   const Json counts = Json::parse(test::slurp(tmp / "b/metrics.json"))["counts"];
   EXPECT_EQ(counts["intervals_recovered"].get<int>(), 0);
   EXPECT_EQ(counts["intervals_bridged"].get<int>(), counted["bridged"]);
+  EXPECT_EQ(counts["intervals_interpolated"].get<int>(), counted["interpolated"]);
   EXPECT_EQ(counts["intervals_lost"].get<int>(), counted["lost"]);
   EXPECT_EQ(counts["intervals_quiet"].get<int>(), counted["quiet"]);
+}
+
+// A gap whose reference changed (here after every second failed frame: max_bridge_frames 2) is
+// measured by no estimate: its motion up to the new reference r is the mean of the velocity measured
+// just before it and the one measured from r to the next measured frame k; its frames up to r lie on
+// the geodesic from the last measured pose to r, those kept against r on the geodesic from r to k.
+TEST(RunPipeline, GapsWithoutAMeasurementAcrossAreInterpolatedFromBothSides) {
+  test::TempDir tmp;
+  const std::vector<std::string> args{
+      "--set", "/estimation/ransac/min_inliers=300", "--set", "/pipeline/keyframe/min_inliers=0",
+      "--set", "/pipeline/recovery/enabled=false",   "--set", "/pipeline/recovery/max_bridge_frames=2"};
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "i", args).exit_code, 0);
+  const std::vector<Json> lines = test::estimate_lines(tmp / "i");
+  const io::Trajectory traj = io::read_tum(tmp / "i/trajectory.tum");
+  ASSERT_EQ(traj.size(), lines.size());
+  const auto failed = [&](std::size_t i) { return lines[i]["status"].get<std::string>().rfind("failed:", 0) == 0; };
+  const auto ok = [&](std::size_t i) { return lines[i]["status"] == "ok"; };
+  const auto t = [&](std::size_t i) { return static_cast<double>(traj.t_ns[i]); };
+  const auto expect_on_geodesic = [&](std::size_t i, std::size_t a, std::size_t b) {
+    const double s = (t(i) - t(a)) / (t(b) - t(a));
+    const SE3 expected = traj.poses[a] * SE3::exp(s * (traj.poses[a].inverse() * traj.poses[b]).log());
+    EXPECT_LT((expected.translation() - traj.poses[i].translation()).norm(), 1e-5) << lines[i].dump();
+  };
+  int gaps = 0, velocity_checks = 0;
+  for (std::size_t g0 = 2; g0 < lines.size(); ++g0) {
+    if (!failed(g0) || failed(g0 - 1)) continue;
+    std::size_t k = g0;
+    while (k < lines.size() && failed(k)) ++k;
+    if (k == lines.size() || !ok(k)) continue;
+    std::size_t r = g0;  // the gap's last interpolated frame: its reference when k was measured
+    bool resolved = true;
+    for (std::size_t i = g0; i < k; ++i) {
+      const std::string recovery = lines[i]["recovery"];
+      if (recovery == "interpolated") r = i;
+      resolved = resolved && (recovery == "interpolated" || recovery == "bridged");
+    }
+    if (!resolved || lines[r]["recovery"] != "interpolated") continue;
+    ++gaps;
+    EXPECT_TRUE(lines[r]["reference"].get<bool>()) << lines[r].dump();
+    const std::size_t a = g0 - 1;
+    for (std::size_t i = g0; i < k; ++i) {
+      EXPECT_EQ(lines[i]["recovery"], i <= r ? "interpolated" : "bridged") << lines[i].dump();
+      if (i < r) expect_on_geodesic(i, a, r);
+      if (i > r) expect_on_geodesic(i, r, k);
+    }
+    if (!ok(a) || !ok(a - 1)) continue;
+    // The velocity before: the motion from a - 1 to a; after: from r to k.
+    const Vec6 before = (traj.poses[a - 1].inverse() * traj.poses[a]).log() / (t(a) - t(a - 1));
+    const Vec6 after = (traj.poses[r].inverse() * traj.poses[k]).log() / (t(k) - t(r));
+    const SE3 expected = traj.poses[a] * SE3::exp(0.5 * (t(r) - t(a)) * (before + after));
+    EXPECT_LT((expected.translation() - traj.poses[r].translation()).norm(), 1e-5) << lines[r].dump();
+    ++velocity_checks;
+  }
+  EXPECT_GT(gaps, 0) << "no interpolated gap";
+  EXPECT_GT(velocity_checks, 0);
 }
 
 TEST(RunPipeline, DsecLayoutRuns) {

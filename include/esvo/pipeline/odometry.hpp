@@ -13,7 +13,7 @@
 // once the image is predicted to have moved that far. A failed estimate is reported
 // as `failed:<reason>` after a recovery attempt, the pose following `failure_policy` (bridge: the records
 // of failed frames are appended only once a later frame resolves them, interpolated, or the gap is
-// given up as lost; at most recovery.max_bridge_frames records wait). There is no initialisation and no reset:
+// given up as lost; at most recovery.max_fill_frames records wait). There is no initialisation and no reset:
 // the first trigger anchors the world frame (rectified left camera at that time, status `held`).
 //
 // Chunk independence: each camera's event maps are independent and a trigger at time t processes
@@ -66,15 +66,19 @@ enum class EstimateKind { Ok, Held, Failed };
 //   recovered: measured at the recovery attempt (wider search and inlier gate);
 //   bridged: not measured, but a later frame was measured against the same reference across it: the
 //            pose is interpolated between the measured poses on both sides;
+//   interpolated: not measured, nor measured across: the gap's reference changed (max_bridge_frames,
+//            or a reference too poor to keep), and its motion up to the new reference is the mean of
+//            the velocities measured before the gap and after the new reference (max_fill_frames);
 //   lost: not measured; the pose is held (bridge) or follows failure_policy;
 //   quiet: not measured either, but the interval's left events were too few once the sensor noise is
 //          discounted (trigger.discount_noise; a hover in background noise): as after a quiet
 //          interval, no motion is taken to be lost.
-enum class Recovery { None, Recovered, Bridged, Lost, Quiet };
-inline constexpr std::size_t kNumRecoveries = 5;
+enum class Recovery { None, Recovered, Bridged, Interpolated, Lost, Quiet };
+inline constexpr std::size_t kNumRecoveries = 6;
 inline constexpr config::EnumNames<Recovery, kNumRecoveries> kRecoveryNames{{{"none", Recovery::None},
                                                                              {"recovered", Recovery::Recovered},
                                                                              {"bridged", Recovery::Bridged},
+                                                                             {"interpolated", Recovery::Interpolated},
                                                                              {"lost", Recovery::Lost},
                                                                              {"quiet", Recovery::Quiet}}};
 
@@ -174,10 +178,14 @@ class VisualOdometry {
   void emit(EstimateRecord rec, std::vector<EstimateRecord>* out);
   // The waiting records of a gap are lost: the pose held, appended to `out`.
   void give_up_gap(std::vector<EstimateRecord>* out);
-  // A gap by velocity, at the first estimate after it (T_cur_ref: this frame relative to the failed
-  // frame, over dt_us): the failed frame's motion is the mean of the measured velocities before and
-  // after it; it becomes the failed frame's pose and the reference's.
-  void close_gap_by_velocity(const SE3& T_cur_ref, std::int64_t dt_us);
+  // A gap by velocity, at the first estimate measured against its reference (a failed frame;
+  // T_cur_ref: this frame relative to it): the motion from the gap's beginning to that
+  // frame is the mean of the measured velocities before the gap and after the frame; it gives the
+  // frame's pose, which becomes the reference's.
+  void close_gap_by_velocity(const SE3& T_cur_ref);
+  // A measured frame after a gap: places the gap's frames (on the SE3 geodesics between the poses
+  // around them) and appends them to `out`.
+  void close_gap(const EstimateRecord& measured, std::vector<EstimateRecord>* out);
   // Keyframe decision: this frame becomes the reference, or the old one stays.
   void decide_reference(const StepOutcome& step, EstimateRecord* rec);
   // Completes the reference's stereo matching and records the frame's stereo match count.
@@ -241,16 +249,22 @@ class VisualOdometry {
   std::uint64_t late_references_ = 0;
   std::array<std::uint64_t, kNumRecoveries> recovery_counts_{};
 
-  // failure_policy bridge: the failed frames waiting for a measured frame (with predicted poses), and
-  // the pose and time of the frame before them. Kept reference: the frames share the reference that
-  // the next estimate is measured against. By velocity: one failed frame that became the reference (the
-  // old one was too poor to keep); the next estimate measures the motion after it. None: no gap.
+  // failure_policy bridge: the failed frames waiting for a measured frame, and the pose and time of
+  // the frame before them. Kept reference: the frames share the reference from before the gap, which
+  // the next estimate is measured against. By velocity: the failed frame gap_[fill_ref_] became the
+  // reference (after max_bridge_frames kept frames, or the old one was too poor to keep); the frames
+  // after it keep it; the next estimate measures the motion after it. None: no gap.
   enum class GapKind : std::uint8_t { None, KeptReference, ByVelocity };
   std::vector<EstimateRecord> gap_;
   GapKind gap_kind_ = GapKind::None;  // None exactly when gap_ is empty
+  std::size_t fill_ref_ = 0;          // ByVelocity: the reference's index in gap_
   void clear_gap() {
     gap_.clear();
     gap_kind_ = GapKind::None;
+  }
+  // Failed frames in a row kept against the current reference (the frames after fill_ref_ by velocity).
+  [[nodiscard]] std::size_t kept_in_gap() const noexcept {
+    return gap_kind_ == GapKind::ByVelocity ? gap_.size() - fill_ref_ - 1 : gap_.size();
   }
   SE3 T_world_gap_begin_;
   std::int64_t gap_begin_us_ = 0;

@@ -13,8 +13,11 @@ namespace esvo::pipeline {
 //   bridge: the frame keeps the reference, so the next estimate against it measures the motion across
 //           the failed interval; once one succeeds, the poses of the failed frames in between are
 //           interpolated on SE3 between the measured poses on both sides ("bridged"). After
-//           recovery.max_bridge_frames failures in a row the gap holds the pose and the
-//           last failed frame becomes the reference ("lost").
+//           recovery.max_bridge_frames failures in a row (or with a poor reference) the failed frame
+//           becomes the reference; once a later frame is measured against it, the motion from the
+//           last measured pose to it is the mean of the measured velocities before and after
+//           ("interpolated"). A gap longer than recovery.max_fill_frames, or ended by a quiet
+//           interval or the stream's end, holds the pose ("lost").
 //   hold / constant_velocity: the pose is held / moved by the last motion; the failed frame becomes
 //           the reference (unless keyframe.retain_on_failure); every such interval is "lost".
 enum class FailurePolicy { Hold, ConstantVelocity, Bridge };
@@ -104,7 +107,11 @@ struct RecoveryConfig {
   double search_radius_scale = 2.0;  // temporal.search_radius_px times this
   double inlier_threshold_px = 2.0;  // RANSAC inlier gate of the retry
   int min_inliers = 10;              // inliers the retry needs
-  int max_bridge_frames = 5;         // failure_policy bridge: consecutive failed frames before a gap is lost
+  int max_bridge_frames = 5;         // failure_policy bridge: failed frames in a row kept against one reference
+  // failure_policy bridge: the longest gap (failed frames in a row) whose unmeasured motion is
+  // interpolated from the measured velocities on both sides once a frame after it is measured; a
+  // longer gap is lost (its pose held). 1: only a single failed frame whose reference was too poor to keep.
+  int max_fill_frames = 20;
   bool operator==(const RecoveryConfig&) const = default;
 };
 
@@ -170,7 +177,12 @@ void visit_fields(V& v, RecoveryConfig& c) {
           config::greater_than(0.0));
   v.field("min_inliers", c.min_inliers, "retry: inliers needed", config::at_least(3));
   v.field("max_bridge_frames", c.max_bridge_frames,
-          "failure_policy bridge: failed frames in a row before the gap is lost (the pose is held)",
+          "failure_policy bridge: failed frames in a row kept against one reference (measured across by "
+          "the next estimate); one more becomes the reference",
+          config::in_range(1, 1000));
+  v.field("max_fill_frames", c.max_fill_frames,
+          "failure_policy bridge: longest gap whose motion is interpolated from the measured velocities "
+          "on both sides (failed frames in a row); longer gaps are lost (the pose is held)",
           config::in_range(1, 1000));
 }
 template <class V>
