@@ -4,6 +4,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <exception>
+#include <future>
 #include <mutex>
 #include <optional>
 #include <thread>
@@ -262,17 +263,21 @@ RunSummary run_sequence(const config::RunConfig& config, const fs::path& output_
                 format_us_as_seconds(seq.window.begin_us), format_us_as_seconds(seq.window.end_us));
 
   SteadyClock clock;
-  pipeline::VisualOdometry vo(seq.rig, rectification_lut(seq.left_map, seq.rig.left, seq.rig.R_rect_left, seq.rig),
-                              rectification_lut(seq.right_map, seq.rig.right, seq.rig.R_rect_right, seq.rig),
-                              config.frontend, config.estimation, config.pipeline, config.random_seed, &clock);
+  // The two cameras' tables at once when the run has threads to spare (each is a pass over its sensor).
+  const bool threads = resolve_thread_count(config.pipeline.threads) > 1;
+  std::future<RectificationLut> right_lut = std::async(threads ? std::launch::async : std::launch::deferred, [&] {
+    return rectification_lut(seq.right_map, seq.rig.right, seq.rig.R_rect_right, seq.rig);
+  });
+  RectificationLut left_lut = rectification_lut(seq.left_map, seq.rig.left, seq.rig.R_rect_left, seq.rig);
+  pipeline::VisualOdometry vo(seq.rig, std::move(left_lut), right_lut.get(), config.frontend, config.estimation,
+                              config.pipeline, config.random_seed, &clock);
   std::optional<DebugFrameWriter> frame_writer;
   if (debug_frames != nullptr) {
     frame_writer.emplace(*debug_frames, output_dir / "debug_frames");
     vo.set_frame_observer(&*frame_writer);
   }
   EstimateLog log(seq.rig, config.output.write_estimates ? output_dir / "estimates.jsonl" : fs::path());
-  const bool prefetch = resolve_thread_count(config.pipeline.threads) > 1;
-  const double wall_s = run_odometry(seq, config.input.read_chunk_us, prefetch, &vo, &log, progress);
+  const double wall_s = run_odometry(seq, config.input.read_chunk_us, /*prefetch=*/threads, &vo, &log, progress);
   const fs::path trajectory_path = output_dir / "trajectory.tum";
   log.write(trajectory_path, seq.kind);
 

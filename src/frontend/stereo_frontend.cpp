@@ -11,17 +11,28 @@
 namespace esvo::frontend {
 
 StereoFrontend::StereoFrontend(const StereoRig& rig, RectificationLut left_lut, RectificationLut right_lut,
-                               const FrontendConfig& config)
-    : config_(config),
-      rect_cam_(RectifiedStereoCamera::from_rig(rig)),
-      left_{ArcStarDetector(rig.left.size(), config.arc_star.filter_us), std::move(left_lut), {}, {}, 0},
-      right_{ArcStarDetector(rig.right.size(), config.arc_star.filter_us), std::move(right_lut), {}, {}, 0} {
+                               const FrontendConfig& config, ThreadPool* pool)
+    : config_(config), rect_cam_(RectifiedStereoCamera::from_rig(rig)) {
+  left_.lut = std::move(left_lut);
+  right_.lut = std::move(right_lut);
   ESVO_CHECK(left_.lut.raw_size() == rig.left.size()) << "left rectification table does not fit the sensor";
   ESVO_CHECK(right_.lut.raw_size() == rig.right.size()) << "right rectification table does not fit the sensor";
   ESVO_CHECK(left_.lut.rect_size() == right_.lut.rect_size()) << "left/right rectified sizes differ";
   ESVO_CHECK(config.features.max_buffered_corners > 0) << "max_buffered_corners";
-  left_.surface = RectifiedTimeSurface(left_.lut, rig.left.size(), config.time_surface);
-  right_.surface = RectifiedTimeSurface(right_.lut, rig.right.size(), config.time_surface);
+  // Each camera's maps and surface tables (sensor-sized: at DSEC's size a noticeable part of a short
+  // run's serial time), the two cameras at once with a pool.
+  auto build = [&](std::size_t i, int) {
+    Camera& c = i == 0 ? left_ : right_;
+    const SensorSize raw = i == 0 ? rig.left.size() : rig.right.size();
+    c.maps = ArcStarDetector(raw, config.arc_star.filter_us);
+    c.surface = RectifiedTimeSurface(c.lut, raw, config.time_surface);
+  };
+  if (pool != nullptr) {
+    pool->parallel_for(2, build);
+  } else {
+    build(0, 0);
+    build(1, 0);
+  }
   selector_ = FeatureSelector(left_.lut.rect_size(), config.features);
   disparity_ = disparity_range(rect_cam_, config.stereo);
   const auto cap = static_cast<std::size_t>(config.features.max_buffered_corners);

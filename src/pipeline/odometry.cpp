@@ -43,15 +43,14 @@ VisualOdometry::VisualOdometry(const StereoRig& rig, RectificationLut left_lut, 
       config_(pipeline_config),
       seed_(seed),
       clock_(clock),
-      frontend_(
-          std::make_unique<frontend::StereoFrontend>(rig, std::move(left_lut), std::move(right_lut), frontend_config)) {
+      pool_(resolve_thread_count(pipeline_config.threads) > 1
+                ? std::make_unique<ThreadPool>(resolve_thread_count(pipeline_config.threads))
+                : nullptr),
+      frontend_(std::make_unique<frontend::StereoFrontend>(rig, std::move(left_lut), std::move(right_lut),
+                                                           frontend_config, pool_.get())) {
   ESVO_CHECK(config_.trigger.events_per_estimate >= 1) << "events_per_estimate must be >= 1";
   ESVO_CHECK(config_.trigger.max_interval_us > 0) << "max_interval_us must be > 0";
-  const int threads = resolve_thread_count(config_.threads);
-  if (threads > 1) {
-    pool_ = std::make_unique<ThreadPool>(threads);
-    frontend_->set_thread_pool(pool_.get());
-  }
+  if (pool_) frontend_->set_thread_pool(pool_.get());
 }
 
 VisualOdometry::~VisualOdometry() = default;

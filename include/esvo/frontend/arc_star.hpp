@@ -34,6 +34,8 @@ class ArcStarDetector {
   // `filter_ticks` = kappa in the unit of the timestamps fed to process(). Throws ConfigError-free
   // esvo::Error if the sensor is smaller than 1x1 or kappa is negative (caller contract).
   ArcStarDetector(SensorSize sensor, std::int64_t filter_ticks);
+  // An empty detector (no sensor) to assign a real one to.
+  ArcStarDetector() = default;
 
   // Updates the maps with event (t, x, y, polarity: true = positive) and returns whether Arc* flags
   // it as a corner. Throws DataError if (x, y) lies outside the sensor (checked before any access).

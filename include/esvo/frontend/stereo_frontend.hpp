@@ -47,8 +47,9 @@ struct FrameResult {
 class StereoFrontend {
  public:
   // The LUTs are those of rig.left / rig.right (raw sizes must equal the cameras' sensors: esvo::Error).
+  // With `pool` (more than one thread), the two cameras' maps and surfaces are built at once.
   StereoFrontend(const StereoRig& rig, RectificationLut left_lut, RectificationLut right_lut,
-                 const FrontendConfig& config);
+                 const FrontendConfig& config, ThreadPool* pool = nullptr);
 
   // Feeds events [begin, end) of one camera's chunk, in time order (updates the event maps, runs
   // Arc*, keeps the corners; the right camera in stereo.mode dense_row: the maps only). Throws DataError for an event
