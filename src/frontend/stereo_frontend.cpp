@@ -372,16 +372,25 @@ void StereoFrontend::track_dense(const std::vector<PredictedFeature>& predicted,
 
 template <class Row, class Fn>
 void StereoFrontend::for_each_by_row(std::size_t n, Row&& row, Fn&& fn) {
-  by_row_.resize(n);
+  // The items grouped by integer image row (a counting sort: rows outside the image, or not finite,
+  // count as the nearest edge row). Which thread gets an item never changes a result (per-index slots).
+  const int rows = std::max(1, left_.surface.rect_size().height_px);
+  row_of_.resize(n);
+  row_start_.assign(static_cast<std::size_t>(rows) + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {
     const double r = row(i);
-    by_row_[i] = {std::isfinite(r) ? r : 0.0, static_cast<std::uint32_t>(i)};  // a strict weak order for sort
+    const int v =
+        std::isfinite(r) ? static_cast<int>(std::clamp(std::floor(r), 0.0, static_cast<double>(rows - 1))) : 0;
+    row_of_[i] = static_cast<std::uint32_t>(v);
+    ++row_start_[static_cast<std::size_t>(v) + 1];
   }
-  std::sort(by_row_.begin(), by_row_.end());
+  for (std::size_t v = 1; v < row_start_.size(); ++v) row_start_[v] += row_start_[v - 1];
+  by_row_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) by_row_[row_start_[row_of_[i]]++] = static_cast<std::uint32_t>(i);
   // A few blocks per thread, so that a thread that finishes early takes the next one.
   const std::size_t blocks = std::min(n, static_cast<std::size_t>(4 * pool_->size()));
   pool_->parallel_for(blocks, [&](std::size_t b, int worker) {
-    for (std::size_t k = n * b / blocks; k < n * (b + 1) / blocks; ++k) fn(by_row_[k].second, worker);
+    for (std::size_t k = n * b / blocks; k < n * (b + 1) / blocks; ++k) fn(by_row_[k], worker);
   });
 }
 

@@ -197,7 +197,7 @@ class StereoFrontend {
   std::vector<DenseRowScratch> worker_scratch_;  // per pool thread
   std::vector<DenseTrack> tracks_;
   std::vector<std::optional<StereoFeature>> stereo_slots_;
-  std::vector<std::pair<double, std::uint32_t>> by_row_;  // for_each_by_row()
+  std::vector<std::uint32_t> by_row_, row_of_, row_start_;  // for_each_by_row()
   // process_both() on two threads: the left events that pass Arc*'s filter, and their corners, per polarity.
   std::array<std::vector<std::uint32_t>, 2> passed_;
   std::array<std::vector<std::uint32_t>, 2> split_corners_;
