@@ -13,8 +13,9 @@
 // once the image is predicted to have moved that far. A failed estimate is reported
 // as `failed:<reason>` after a recovery attempt, the pose following `failure_policy` (bridge: the records
 // of failed frames are appended only once a later frame resolves them, interpolated, or the gap is
-// given up as lost; at most recovery.max_fill_frames records wait). There is no initialisation and no reset:
-// the first trigger anchors the world frame (rectified left camera at that time, status `held`).
+// given up as lost; at most recovery.max_fill_frames + max_bridge_frames records wait). There is no
+// initialisation and no reset: the first trigger anchors the world frame (rectified left camera at
+// that time, status `held`).
 //
 // Chunk independence: each camera's event maps are independent and a trigger at time t processes
 // exactly the events with timestamp < t of both cameras, so the results do not depend on how the
