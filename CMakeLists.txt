@@ -46,16 +46,14 @@ find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)
 
 # ---------------------------------------------------------------------------------------------
-# Version and git describe, baked in at configure time
-execute_process(COMMAND git describe --always --dirty --tags
-                WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
-                OUTPUT_VARIABLE ESVO_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE
-                ERROR_QUIET RESULT_VARIABLE _git_rc)
-if(NOT _git_rc EQUAL 0 OR ESVO_GIT_DESCRIBE STREQUAL "")
-  set(ESVO_GIT_DESCRIBE "unknown")
-endif()
-configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/common/version.cpp.in
-               ${CMAKE_CURRENT_BINARY_DIR}/generated/version.cpp @ONLY)
+# Version and git describe: written at configure time and again before every build of the library
+# (target esvo_version), so that outputs name the commit a binary was built from
+set(ESVO_VERSION_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/version.cpp)
+set(ESVO_VERSION_ARGS -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR} -DPROJECT_VERSION=${PROJECT_VERSION}
+                      -DOUTPUT=${ESVO_VERSION_CPP} -P ${CMAKE_CURRENT_SOURCE_DIR}/tools/git_version.cmake)
+execute_process(COMMAND ${CMAKE_COMMAND} ${ESVO_VERSION_ARGS})
+add_custom_target(esvo_version COMMAND ${CMAKE_COMMAND} ${ESVO_VERSION_ARGS} BYPRODUCTS ${ESVO_VERSION_CPP}
+                  COMMENT "git describe -> generated/version.cpp" VERBATIM)
 
 # ---------------------------------------------------------------------------------------------
 # Compiler flags (never fast-math, never -march=native: results must not depend on the machine)
@@ -77,7 +75,7 @@ endif()
 # ---------------------------------------------------------------------------------------------
 # The library: one target, visible modules (include/esvo/<module>, src/<module>)
 set(ESVO_MODULES common geometry frontend estimation pipeline io config sim eval app)
-set(ESVO_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/generated/version.cpp)
+set(ESVO_SOURCES ${ESVO_VERSION_CPP})
 foreach(module IN LISTS ESVO_MODULES)
   file(GLOB _module_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/*.cpp
        ${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/kernels/*.cpp)
@@ -85,6 +83,7 @@ foreach(module IN LISTS ESVO_MODULES)
 endforeach()
 
 add_library(esvo STATIC ${ESVO_SOURCES})
+add_dependencies(esvo esvo_version)
 target_include_directories(esvo PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_options(esvo PRIVATE ${ESVO_WARNINGS} -ffp-contract=off)
 target_compile_definitions(esvo PUBLIC JSON_DIAGNOSTICS=1
