@@ -228,36 +228,30 @@ void VisualOdometry::close_gap(const EstimateRecord& measured, std::vector<Estim
     ++recovery_counts_[static_cast<std::size_t>(recovery)];
     out->push_back(std::move(g));
   };
-  if (gap_kind_ == GapKind::KeptReference) {
-    // Measured across the gap: its frames lie between the poses on both sides, at their times; the
-    // motion prior is the mean motion over the gap.
-    const auto at = geodesic(T_world_gap_begin_, gap_begin_us_, measured.T_world_rect, measured.t_us);
-    for (EstimateRecord& g : gap_) place(g, at(g.t_us), Recovery::Bridged);
-    last_T_cur_prev_ = (T_world_gap_begin_.inverse() * measured.T_world_rect).inverse();
-    last_motion_dt_us_ = measured.t_us - gap_begin_us_;
-  } else {
-    // By velocity: close_gap_by_velocity() has placed the reference gap_[fill_ref_]; the frames up to
-    // it lie between the gap's beginning and it, those after it (kept against it) between it and the
-    // measured frame.
-    const SE3 T_world_ref = gap_[fill_ref_].T_world_rect;
-    const std::int64_t ref_us = gap_[fill_ref_].t_us;
-    const auto before = geodesic(T_world_gap_begin_, gap_begin_us_, T_world_ref, ref_us);
-    const auto after = geodesic(T_world_ref, ref_us, measured.T_world_rect, measured.t_us);
-    for (std::size_t i = 0; i < gap_.size(); ++i) {
-      EstimateRecord& g = gap_[i];
-      if (i < fill_ref_) {
-        place(g, before(g.t_us), Recovery::Interpolated);
-      } else if (i == fill_ref_) {
-        place(g, T_world_ref, Recovery::Interpolated);
-      } else {
-        place(g, after(g.t_us), Recovery::Bridged);
-      }
+  // The anchor: the last pose known when the frame was measured against its reference. Kept
+  // reference: the pose before the gap, and every frame of the gap was measured across. By velocity:
+  // the reference gap_[fill_ref_], placed by close_gap_by_velocity(); the frames up to it lie between
+  // the gap's beginning and it (interpolated), those kept against it were measured across.
+  const bool by_velocity = gap_kind_ == GapKind::ByVelocity;
+  const std::size_t first_kept = by_velocity ? fill_ref_ + 1 : 0;
+  const SE3 T_world_anchor = by_velocity ? gap_[fill_ref_].T_world_rect : T_world_gap_begin_;
+  const std::int64_t anchor_us = by_velocity ? gap_[fill_ref_].t_us : gap_begin_us_;
+  const auto before = geodesic(T_world_gap_begin_, gap_begin_us_, T_world_anchor, anchor_us);
+  const auto after = geodesic(T_world_anchor, anchor_us, measured.T_world_rect, measured.t_us);
+  for (std::size_t i = 0; i < gap_.size(); ++i) {
+    EstimateRecord& g = gap_[i];
+    if (i + 1 < first_kept) {
+      place(g, before(g.t_us), Recovery::Interpolated);
+    } else if (i + 1 == first_kept) {
+      place(g, T_world_anchor, Recovery::Interpolated);
+    } else {
+      place(g, after(g.t_us), Recovery::Bridged);
     }
-    if (gap_.size() > fill_ref_ + 1) {
-      // The motion prior: the mean motion measured across the frames kept against the reference.
-      last_T_cur_prev_ = (T_world_ref.inverse() * measured.T_world_rect).inverse();
-      last_motion_dt_us_ = measured.t_us - ref_us;
-    }
+  }
+  if (gap_.size() > first_kept) {
+    // The motion prior: the mean motion measured across the frames kept against the reference.
+    last_T_cur_prev_ = (T_world_anchor.inverse() * measured.T_world_rect).inverse();
+    last_motion_dt_us_ = measured.t_us - anchor_us;
   }
   clear_gap();
 }
