@@ -150,10 +150,13 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
   // The first frame anchors the world; a quiet interval holds the pose. Neither attempts a motion.
   const StepOutcome step = first || quiet ? hold(&rec) : estimate(frame, prior, step_prior, dt_us, &rec);
   // A failure after enough events, too few of them the scene's (a hover in sensor noise): should it stay
-  // unmeasured (it is still bridged), no motion was lost (Recovery::Quiet). Only failures need the
-  // noise estimate, made here while the maps are still at t_us.
-  rec.noise_only = rec.kind == EstimateKind::Failed && why == Trigger::Interval &&
-                   scene_events(n_events, interval_begin_us_, t_us) < config_.trigger.min_events;
+  // unmeasured (it is still bridged), no motion was lost (Recovery::Quiet), and a gap with it is not
+  // filled with motion. Whatever the trigger: in a failure run the flow cap keeps the interval of the
+  // last measured motion, so a hover entered in one is cut into short flow-triggered intervals; their
+  // scene events are counted per max_interval_us, as a max-interval estimate's are. Only failures
+  // need the noise estimate, made here while the maps are still at t_us.
+  rec.noise_only = rec.kind == EstimateKind::Failed &&
+                   config_.trigger.noise_only(scene_events(n_events, interval_begin_us_, t_us), dt_us);
   decide_reference(step, &rec);
   lap(Stage::Pose);
   count_stereo_matches(frame, &rec);

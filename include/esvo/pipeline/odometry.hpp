@@ -88,8 +88,9 @@ struct EstimateRecord {
   EstimateKind kind = EstimateKind::Held;
   std::string status;  // "ok", "held", "failed:<reason>"
   Recovery recovery = Recovery::None;
-  // A max-interval estimate whose left events are mostly sensor noise (trigger.discount_noise): should it
-  // stay unmeasured, its recovery is quiet, not lost. Not written to estimates.jsonl.
+  // A failed estimate whose left events are mostly sensor noise (trigger.discount_noise): should it stay
+  // unmeasured, its recovery is quiet, not lost, and no gap with it is interpolated. Not written to
+  // estimates.jsonl.
   bool noise_only = false;
   bool reference = false;         // this frame is the reference of the next estimates
   std::uint32_t left_events = 0;  // left events since the previous estimate

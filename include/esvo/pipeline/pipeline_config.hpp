@@ -30,13 +30,20 @@ struct TriggerConfig {
   int events_per_estimate = 10'000;        // N left events per estimate (paper: 10 000 MVSEC, 150 000 DSEC)
   std::int64_t max_interval_us = 100'000;  // also estimate when this much time passed ...
   int min_events = 1'000;                  // ... with at least this many new left events
-  // A failed max-interval estimate that stays unmeasured counts as quiet, not lost, when its left
+  // A failed estimate (any trigger) that stays unmeasured counts as quiet, not lost, when its left
   // events less the sensor noise (estimated from the pixels that fired with no active neighbour,
-  // frontend/event_activity.hpp) are fewer than min_events. Background noise and hot pixels (0.3 Hz
-  // per pixel is ~2 800 events per 100 ms on a 346x260 sensor) keep a hover above min_events, and its
-  // estimates fail on noise. The trigger and the poses do not depend on it. false: every such
-  // failure is lost.
+  // frontend/event_activity.hpp), counted per max_interval_us, are fewer than min_events. Background
+  // noise and hot pixels (0.3 Hz per pixel is ~2 800 events per 100 ms on a 346x260 sensor) keep a
+  // hover above min_events, and its estimates fail on noise. A gap with such an interval is not
+  // interpolated (a hover would be filled with motion): its poses are held. The trigger does not
+  // depend on it. false: every such failure is lost, and gaps are interpolated whatever their events.
   bool discount_noise = true;
+  // Whether a failed interval of dt_us, whose left events less the sensor noise are scene_events, was
+  // sensor noise only (see discount_noise): fewer than min_events scene events per max_interval_us.
+  [[nodiscard]] bool noise_only(double scene_events, std::int64_t dt_us) const noexcept {
+    return discount_noise && dt_us > 0 &&
+           scene_events * (static_cast<double>(max_interval_us) / static_cast<double>(dt_us)) < min_events;
+  }
   // Flow cap (0 = off): also estimate once the image has moved about this far since the previous
   // estimate, predicted from the last measured motion (median inlier flow per unit time), but not
   // sooner than min_interval_us. N events cover a fixed image motion only while the scene's event
@@ -142,8 +149,8 @@ void visit_fields(V& v, TriggerConfig& c) {
           config::greater_than<std::int64_t>(0));
   v.field("min_events", c.min_events, "minimum new left events for a max-interval estimate", config::at_least(0));
   v.field("discount_noise", c.discount_noise,
-          "a failed max-interval estimate with fewer than min_events once the sensor noise (estimated from isolated "
-          "pixels) is discounted is quiet, not lost");
+          "a failed estimate with fewer than min_events once the sensor noise (estimated from isolated "
+          "pixels) is discounted is quiet, not lost, and not interpolated");
   v.field("max_flow_px", c.max_flow_px,
           "also estimate once the predicted image flow since the previous estimate reaches this [px]; 0 = off",
           config::at_least(0.0));
