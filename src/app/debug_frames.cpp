@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <numbers>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -253,9 +254,51 @@ std::vector<unsigned char> render_debug_frame_png(const pipeline::FrameSnapshot&
 }
 
 // ---------------------------------------------------------------------------------------------
+// The numbers
+
+namespace {
+
+nlohmann::json matrix_json(const Mat3& R) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int r = 0; r < 3; ++r) rows.push_back({R(r, 0), R(r, 1), R(r, 2)});
+  return rows;
+}
+
+nlohmann::json motion_json(const SE3& T) {
+  const Vec3 t = T.translation();
+  return {{"R", matrix_json(T.rotation_matrix())}, {"t", {t.x(), t.y(), t.z()}}};
+}
+
+}  // namespace
+
+std::string debug_frame_json(const pipeline::FrameSnapshot& s, const SO3& R_rect_raw) {
+  nlohmann::json j;
+  j["schema_version"] = 1;
+  j["estimate_index"] = s.estimate_index;
+  j["t_us"] = s.record.t_us;
+  j["reference_t_us"] = s.reference_t_us;
+  j["status"] = s.record.status;
+  j["camera"] = {{"f", s.camera.f}, {"cx", s.camera.cx}, {"cy", s.camera.cy}, {"baseline_m", s.camera.baseline_m}};
+  j["R_rect_raw"] = matrix_json(R_rect_raw.matrix());
+  j["T_cur_ref_prior"] = motion_json(s.T_cur_ref_prior);
+  j["T_cur_ref_estimate"] = s.T_cur_ref_estimate ? motion_json(*s.T_cur_ref_estimate) : nlohmann::json(nullptr);
+  j["quad_columns"] = {"prev_left_u", "prev_left_v", "prev_right_u", "prev_right_v",
+                       "cur_left_u",  "cur_left_v",  "cur_right_u",  "cur_right_v"};
+  nlohmann::json quads = nlohmann::json::array();
+  for (const QuadMatch& q : s.quads) {
+    quads.push_back({q.prev_left.x(), q.prev_left.y(), q.prev_right.x(), q.prev_right.y(), q.cur_left.x(),
+                     q.cur_left.y(), q.cur_right.x(), q.cur_right.y()});
+  }
+  j["quads"] = std::move(quads);
+  j["inliers"] = s.inliers;
+  return j.dump() + "\n";
+}
+
+// ---------------------------------------------------------------------------------------------
 // The writer
 
-DebugFrameWriter::DebugFrameWriter(DebugFrameSpec spec, fs::path dir) : spec_(std::move(spec)), dir_(std::move(dir)) {}
+DebugFrameWriter::DebugFrameWriter(DebugFrameSpec spec, fs::path dir, const SO3& R_rect_raw)
+    : spec_(std::move(spec)), dir_(std::move(dir)), R_rect_raw_(R_rect_raw) {}
 
 void DebugFrameWriter::on_frame(const pipeline::FrameSnapshot& snapshot) {
   const std::vector<unsigned char> png = render_debug_frame_png(snapshot);
@@ -266,6 +309,8 @@ void DebugFrameWriter::on_frame(const pipeline::FrameSnapshot& snapshot) {
   }
   io::write_file_atomic(dir_ / fmt::format("{:06d}.png", snapshot.estimate_index),
                         std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+  io::write_file_atomic(dir_ / fmt::format("{:06d}.json", snapshot.estimate_index),
+                        debug_frame_json(snapshot, R_rect_raw_));
   ++written_;
 }
 

@@ -273,7 +273,7 @@ RunSummary run_sequence(const config::RunConfig& config, const fs::path& output_
                               config.pipeline, config.random_seed, &clock);
   std::optional<DebugFrameWriter> frame_writer;
   if (debug_frames != nullptr) {
-    frame_writer.emplace(*debug_frames, output_dir / "debug_frames");
+    frame_writer.emplace(*debug_frames, output_dir / "debug_frames", seq.rig.R_rect_left);
     vo.set_frame_observer(&*frame_writer);
   }
   EstimateLog log(seq.rig, config.output.write_estimates ? output_dir / "estimates.jsonl" : fs::path());

@@ -48,6 +48,7 @@ void VisualOdometry::begin_observation() {
   if (!(observer_->wants(estimate_index_) || observer_->wants_failed())) return;
   snapshot_ = std::make_unique<FrameSnapshot>();
   snapshot_->estimate_index = estimate_index_;
+  snapshot_->reference_t_us = ref_t_us_;
   // The reference make_frame() is about to match against (and may then replace).
   for (const frontend::StereoFeature& f : frontend_->previous_features())
     snapshot_->reference.push_back({f.left, f.right});

@@ -63,25 +63,40 @@ TEST(RunDebugFrames, WritesAPictureOfEachChosenEstimateAndChangesNoOutput) {
   }
   EXPECT_EQ(a, b);
 
-  // One PNG per chosen estimate: index 3 and every failed one, named by the 6-digit index.
+  // One PNG and one JSON per chosen estimate: index 3 and every failed one, named by the 6-digit index.
   const std::vector<Json> lines = test::estimate_lines(tmp / "with");
   std::set<std::string> expected;
+  std::vector<std::size_t> chosen;
   for (std::size_t i = 0; i < lines.size(); ++i) {
     if (i == 3 || lines[i]["status"].get<std::string>().starts_with("failed")) {
       expected.insert(fmt::format("{:06d}.png", i));
+      expected.insert(fmt::format("{:06d}.json", i));
+      chosen.push_back(i);
     }
   }
-  ASSERT_GE(expected.size(), 3U) << "the test wants failed estimates besides index 3";
+  ASSERT_GE(chosen.size(), 3U) << "the test wants failed estimates besides index 3";
   std::set<std::string> files;
   for (const auto& e : fs::directory_iterator(tmp / "with/debug_frames")) files.insert(e.path().filename().string());
   EXPECT_EQ(files, expected);
   EXPECT_FALSE(fs::exists(tmp / "without/debug_frames"));
+  // The JSON holds what estimates.jsonl counts: the circular matches and the inliers of that estimate.
+  for (const std::size_t i : chosen) {
+    const Json j = Json::parse(test::slurp(tmp / "with/debug_frames" / fmt::format("{:06d}.json", i)));
+    EXPECT_EQ(j["estimate_index"], i);
+    EXPECT_EQ(j["t_us"], lines[i]["t_us"]);
+    EXPECT_EQ(j["status"], lines[i]["status"]);
+    EXPECT_LT(j["reference_t_us"].get<std::int64_t>(), j["t_us"].get<std::int64_t>());
+    EXPECT_EQ(j["quads"].size(), lines[i]["circular_matches"].get<std::size_t>()) << i;
+    EXPECT_EQ(j["inliers"].size(), lines[i]["inliers"].get<std::size_t>()) << i;
+    EXPECT_EQ(j["T_cur_ref_estimate"].is_null(), lines[i]["status"] != "ok") << i;
+  }
 
   config::RunConfig cfg = config::load_run_config(kMvsecConfig);
   cfg.input.path = sequence().string();
   const io::OpenedSequence seq = io::open_sequence(cfg.input);
   const app::ImageSize size = app::debug_frame_size(seq.rig.rect_size.width_px, seq.rig.rect_size.height_px);
-  for (const std::string& f : expected) {
+  for (const std::size_t i : chosen) {
+    const std::string f = fmt::format("{:06d}.png", i);
     const cv::Mat img = cv::imread((tmp / "with/debug_frames" / f).string(), cv::IMREAD_COLOR);
     ASSERT_FALSE(img.empty()) << f;
     EXPECT_EQ(img.cols, size.width) << f;

@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -109,8 +111,39 @@ TEST(DebugFrameWriter, WritesTheChosenFramesAtomicallyAndCreatesTheDirectoryOnDe
   EXPECT_EQ(writer.written(), 1U);
   std::vector<std::string> files;
   for (const auto& e : fs::directory_iterator(tmp / "frames")) files.push_back(e.path().filename().string());
-  EXPECT_EQ(files, std::vector<std::string>{"000007.png"});
+  std::sort(files.begin(), files.end());
+  EXPECT_EQ(files, (std::vector<std::string>{"000007.json", "000007.png"}));
   EXPECT_FALSE(cv::imread((tmp / "frames/000007.png").string()).empty());
+}
+
+TEST(DebugFrameJson, HoldsTheNumbersBehindThePicture) {
+  pipeline::FrameSnapshot s = synthetic_snapshot();
+  s.reference_t_us = 1'400'000;
+  s.T_cur_ref_prior = SE3(SO3::exp(Vec3(0.0, 0.1, 0.0)), Vec3(0.5, 0.0, 0.0));
+  const SO3 R_rect_raw = SO3::exp(Vec3(0.01, 0.0, 0.0));
+  const nlohmann::json j = nlohmann::json::parse(debug_frame_json(s, R_rect_raw));
+  EXPECT_EQ(j["schema_version"], 1);
+  EXPECT_EQ(j["estimate_index"], 7);
+  EXPECT_EQ(j["t_us"], 1'500'000);
+  EXPECT_EQ(j["reference_t_us"], 1'400'000);
+  EXPECT_EQ(j["status"], "ok");
+  EXPECT_EQ(j["camera"]["f"], 50.0);
+  EXPECT_EQ(j["camera"]["baseline_m"], 0.1);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_EQ(j["R_rect_raw"][r][c].get<double>(), R_rect_raw.matrix()(r, c));
+      EXPECT_EQ(j["T_cur_ref_prior"]["R"][r][c].get<double>(), s.T_cur_ref_prior.rotation_matrix()(r, c));
+    }
+  }
+  EXPECT_EQ(j["T_cur_ref_prior"]["t"], nlohmann::json({0.5, 0.0, 0.0}));
+  EXPECT_EQ(j["T_cur_ref_estimate"]["t"], nlohmann::json({0.0, 0.0, 0.0}));
+  ASSERT_EQ(j["quads"].size(), 1U);
+  EXPECT_EQ(j["quads"][0], nlohmann::json({20.0, 20.0, 15.0, 20.0, 30.0, 20.0, 25.0, 20.0}));
+  EXPECT_EQ(j["quad_columns"].size(), 8U);
+  EXPECT_EQ(j["inliers"], nlohmann::json({0}));
+  // A failed estimate has no estimated motion.
+  s.T_cur_ref_estimate.reset();
+  EXPECT_TRUE(nlohmann::json::parse(debug_frame_json(s, R_rect_raw))["T_cur_ref_estimate"].is_null());
 }
 
 }  // namespace

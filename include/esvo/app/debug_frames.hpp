@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <string>
 #include <string_view>
 #include <utility>
 #include <vector>
@@ -32,11 +33,16 @@ struct ImageSize {
 // The picture of one frame, PNG-encoded.
 [[nodiscard]] std::vector<unsigned char> render_debug_frame_png(const pipeline::FrameSnapshot& snapshot);
 
-// Writes <dir>/<estimate index, 6 digits>.png atomically for each chosen estimate; creates `dir` with
-// the first picture (none chosen: no directory).
+// The numbers behind the picture (README "Debug frames"), as JSON text: times, rectified camera,
+// R_rect_raw (raw left camera -> rectified left frame, to compare with raw-frame poses), the prior and
+// estimated T_cur_ref, the circular matches and the inliers.
+[[nodiscard]] std::string debug_frame_json(const pipeline::FrameSnapshot& snapshot, const SO3& R_rect_raw);
+
+// Writes <dir>/<estimate index, 6 digits>.png and .json atomically for each chosen estimate; creates
+// `dir` with the first one (none chosen: no directory).
 class DebugFrameWriter final : public pipeline::FrameObserver {
  public:
-  DebugFrameWriter(DebugFrameSpec spec, std::filesystem::path dir);
+  DebugFrameWriter(DebugFrameSpec spec, std::filesystem::path dir, const SO3& R_rect_raw = SO3());
   [[nodiscard]] bool wants(std::uint64_t estimate_index) override { return spec_.contains(estimate_index); }
   [[nodiscard]] bool wants_failed() override { return spec_.failed; }
   void on_frame(const pipeline::FrameSnapshot& snapshot) override;
@@ -46,6 +52,7 @@ class DebugFrameWriter final : public pipeline::FrameObserver {
  private:
   DebugFrameSpec spec_;
   std::filesystem::path dir_;
+  SO3 R_rect_raw_;
   std::uint64_t written_ = 0;
 };
 
