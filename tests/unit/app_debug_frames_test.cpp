@@ -102,7 +102,7 @@ TEST(DebugFramePicture, HasTheDocumentedSizeAndDrawsTheQuadsOnTheSurfaces) {
 
 TEST(DebugFrameWriter, WritesTheChosenFramesAtomicallyAndCreatesTheDirectoryOnDemand) {
   test::TempDir tmp;
-  DebugFrameWriter writer(parse_debug_frame_spec("7,9-10"), tmp / "frames");
+  DebugFrameWriter writer(parse_debug_frame_spec("7,9-10"), tmp / "frames", SO3());
   EXPECT_TRUE(writer.wants(7));
   EXPECT_FALSE(writer.wants(8));
   EXPECT_FALSE(writer.wants_failed());

@@ -42,7 +42,8 @@ struct ImageSize {
 // `dir` with the first one (none chosen: no directory).
 class DebugFrameWriter final : public pipeline::FrameObserver {
  public:
-  DebugFrameWriter(DebugFrameSpec spec, std::filesystem::path dir, const SO3& R_rect_raw = SO3());
+  // R_rect_raw: the rig's raw left -> rectified left rotation, written into each JSON file.
+  DebugFrameWriter(DebugFrameSpec spec, std::filesystem::path dir, const SO3& R_rect_raw);
   [[nodiscard]] bool wants(std::uint64_t estimate_index) override { return spec_.contains(estimate_index); }
   [[nodiscard]] bool wants_failed() override { return spec_.failed; }
   void on_frame(const pipeline::FrameSnapshot& snapshot) override;

@@ -31,7 +31,7 @@ struct StereoPair {
 
 struct FrameSnapshot {
   std::uint64_t estimate_index = 0;  // 0-based line of estimates.jsonl
-  std::int64_t reference_t_us = 0;   // time of the reference frame this estimate was matched against
+  std::int64_t reference_t_us = 0;   // time of the reference this estimate was matched against (0: none yet)
   EstimateRecord record;             // what estimates.jsonl reports of the estimate
   RectifiedStereoCamera camera;
   SurfaceImage surface_left, surface_right;  // at record.t_us
