@@ -33,6 +33,7 @@ StereoFrontend::StereoFrontend(const StereoRig& rig, RectificationLut left_lut, 
     build(0, 0);
     build(1, 0);
   }
+  set_thread_pool(pool);
   selector_ = FeatureSelector(left_.lut.rect_size(), config.features);
   disparity_ = disparity_range(rect_cam_, config.stereo);
   const auto cap = static_cast<std::size_t>(config.features.max_buffered_corners);

@@ -32,6 +32,11 @@ double median_inlier_flow(const std::vector<QuadMatch>& quads, const std::vector
   return *mid;
 }
 
+// The run's pool: none for one thread (the sequential code path).
+std::unique_ptr<ThreadPool> make_pool(int threads) {
+  return threads > 1 ? std::make_unique<ThreadPool>(threads) : nullptr;
+}
+
 }  // namespace
 
 VisualOdometry::VisualOdometry(const StereoRig& rig, RectificationLut left_lut, RectificationLut right_lut,
@@ -43,14 +48,11 @@ VisualOdometry::VisualOdometry(const StereoRig& rig, RectificationLut left_lut, 
       config_(pipeline_config),
       seed_(seed),
       clock_(clock),
-      pool_(resolve_thread_count(pipeline_config.threads) > 1
-                ? std::make_unique<ThreadPool>(resolve_thread_count(pipeline_config.threads))
-                : nullptr),
+      pool_(make_pool(resolve_thread_count(pipeline_config.threads))),
       frontend_(std::make_unique<frontend::StereoFrontend>(rig, std::move(left_lut), std::move(right_lut),
                                                            frontend_config, pool_.get())) {
   ESVO_CHECK(config_.trigger.events_per_estimate >= 1) << "events_per_estimate must be >= 1";
   ESVO_CHECK(config_.trigger.max_interval_us > 0) << "max_interval_us must be > 0";
-  if (pool_) frontend_->set_thread_pool(pool_.get());
 }
 
 VisualOdometry::~VisualOdometry() = default;

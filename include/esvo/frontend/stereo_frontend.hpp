@@ -47,7 +47,8 @@ struct FrameResult {
 class StereoFrontend {
  public:
   // The LUTs are those of rig.left / rig.right (raw sizes must equal the cameras' sensors: esvo::Error).
-  // With `pool` (more than one thread), the two cameras' maps and surfaces are built at once.
+  // With `pool` (more than one thread), the two cameras' maps and surfaces are built at once, and the
+  // frontend then runs in parallel on it (set_thread_pool).
   StereoFrontend(const StereoRig& rig, RectificationLut left_lut, RectificationLut right_lut,
                  const FrontendConfig& config, ThreadPool* pool = nullptr);
 
