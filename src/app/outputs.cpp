@@ -129,6 +129,7 @@ OrderedJson metrics_json(const RunMetrics& r) {
                  {"intervals_recovered", r.intervals_recovered},
                  {"intervals_bridged", r.intervals_bridged},
                  {"intervals_interpolated", r.intervals_interpolated},
+                 {"intervals_extrapolated", r.intervals_extrapolated},
                  {"intervals_lost", r.intervals_lost},
                  {"intervals_quiet", r.intervals_quiet}};
   m["evaluation"] = r.evaluation;

@@ -43,10 +43,10 @@ struct RunMetrics {
   EstimateTally tally;
   std::uint64_t dropped_events = 0;
   std::uint64_t frames_before_anchor = 0, frames_without_corners = 0, late_references = 0;
-  // Intervals whose motion was recovered, bridged, interpolated or lost, and unmeasured ones in sensor
-  // noise (pipeline::Recovery).
-  std::uint64_t intervals_recovered = 0, intervals_bridged = 0, intervals_interpolated = 0, intervals_lost = 0,
-                intervals_quiet = 0;
+  // Intervals whose motion was recovered, bridged, interpolated, extrapolated or lost, and unmeasured
+  // ones in sensor noise (pipeline::Recovery).
+  std::uint64_t intervals_recovered = 0, intervals_bridged = 0, intervals_interpolated = 0, intervals_extrapolated = 0,
+                intervals_lost = 0, intervals_quiet = 0;
   OrderedJson evaluation;  // eval::evaluation_to_json (+ hover), or {"skipped": ...} / {"error": ...}
   double wall_s = 0.0;     // wall-clock time of the odometry loop
   std::array<std::int64_t, pipeline::kNumStages> stage_ns{};

@@ -314,6 +314,7 @@ RunSummary run_sequence(const config::RunConfig& config, const fs::path& output_
   metrics.intervals_recovered = recovery[static_cast<std::size_t>(pipeline::Recovery::Recovered)];
   metrics.intervals_bridged = recovery[static_cast<std::size_t>(pipeline::Recovery::Bridged)];
   metrics.intervals_interpolated = recovery[static_cast<std::size_t>(pipeline::Recovery::Interpolated)];
+  metrics.intervals_extrapolated = recovery[static_cast<std::size_t>(pipeline::Recovery::Extrapolated)];
   metrics.intervals_lost = recovery[static_cast<std::size_t>(pipeline::Recovery::Lost)];
   metrics.intervals_quiet = recovery[static_cast<std::size_t>(pipeline::Recovery::Quiet)];
   metrics.evaluation = std::move(evaluation.json);

@@ -110,11 +110,9 @@ void VisualOdometry::finish(std::int64_t end_us, std::vector<EstimateRecord>* ou
       left_since_estimate_ >= static_cast<std::uint64_t>(std::max(1, config_.trigger.min_events))) {
     trigger(end_us, Trigger::End, out);
   }
-  // Nothing after the stream can measure across a gap still open.
-  if (!gap_.empty()) {
-    T_world_rect_ = T_world_gap_begin_;
-    give_up_gap(out);
-  }
+  // Nothing after the stream can measure across a gap still open: a short one goes on at the velocity
+  // measured before it (none if the frame before it was not measured); a longer one is lost.
+  if (!gap_.empty()) extrapolate_gap(out);
 }
 
 // One estimate at t_us: match, anchor or estimate, keyframe decision, Arc* schedule.
@@ -146,8 +144,7 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
   const std::int64_t ref_t_us = ref_t_us_;
   if (quiet && !gap_.empty()) {
     // A quiet interval ends a gap (nothing measures across it).
-    T_world_rect_ = T_world_gap_begin_;
-    give_up_gap(out);
+    T_world_rect_ = end_gap_at_quiet(t_us, out);
   }
   // The first frame anchors the world; a quiet interval holds the pose. Neither attempts a motion.
   const StepOutcome step = first || quiet ? hold(&rec) : estimate(frame, prior, step_prior, dt_us, &rec);
@@ -166,6 +163,7 @@ void VisualOdometry::trigger(std::int64_t t_us, Trigger why, std::vector<Estimat
   schedule_flow_cap(rec, step.median_flow, ref_t_us);
   ++estimate_index_;
   rec.T_world_rect = T_world_rect_;
+  last_measured_ = rec.kind == EstimateKind::Ok;
   if (snapshot_) end_observation(recovered_frame_ ? *recovered_frame_ : frame, prior, rec);
   recovered_frame_.reset();
   emit(std::move(rec), out);
@@ -187,6 +185,17 @@ void VisualOdometry::emit(EstimateRecord rec, std::vector<EstimateRecord>* out) 
   // fail() marks a failed frame that becomes the reference as interpolated; one that could not
   // (no corners, decide_reference) kept the old reference after all.
   if (rec.recovery == Recovery::Interpolated && !rec.reference) rec.recovery = Recovery::Bridged;
+  if (rec.noise_only && std::any_of(gap_.begin(), gap_.end(), [](const EstimateRecord& g) { return !g.noise_only; })) {
+    // A failure on sensor noise ends a gap of the scene's failures; itself quiet.
+    const SE3 T_world_end = end_gap_at_quiet(rec.t_us, out);
+    rec.T_world_rect = T_world_end;
+    T_world_rect_ = T_world_end;
+    if (rec.reference) T_world_ref_ = T_world_end;
+    rec.recovery = Recovery::Quiet;
+    ++recovery_counts_[static_cast<std::size_t>(rec.recovery)];
+    out->push_back(std::move(rec));
+    return;
+  }
   if (rec.recovery == Recovery::Interpolated) {
     // The velocities on both sides stand for the gap only if it is short and none of its intervals
     // was sensor noise (a hover, which they would fill with motion).
@@ -271,6 +280,53 @@ void VisualOdometry::close_gap_by_velocity(const SE3& T_cur_ref) {
   const auto dt_gap = static_cast<double>(g.t_us - gap_begin_us_);
   g.T_world_rect = T_world_gap_begin_ * SE3::exp(0.5 * dt_gap * (rate_before + rate_after));
   T_world_ref_ = g.T_world_rect;
+}
+
+SE3 VisualOdometry::end_gap_at_quiet(std::int64_t end_us, std::vector<EstimateRecord>* out) {
+  const bool scene_failure =
+      std::any_of(gap_.begin(), gap_.end(), [](const EstimateRecord& g) { return !g.noise_only; });
+  if (!scene_failure || gap_.size() > static_cast<std::size_t>(std::max(1, config_.recovery.max_fill_frames))) {
+    give_up_gap(out);
+    return T_world_gap_begin_;
+  }
+  // From the velocity before the gap down to none at end_us, at a constant rate (none when the gap
+  // holds a quiet interval: it began in a hover). The quiet interval is the measurement after the gap:
+  // its scene events say the image stood still.
+  const bool hover = std::any_of(gap_.begin(), gap_.end(), [](const EstimateRecord& g) { return g.noise_only; });
+  const Vec6 rate = hover ? Vec6(Vec6::Zero()) : gap_rate_before_;
+  const auto span = static_cast<double>(std::max<std::int64_t>(end_us - gap_begin_us_, 1));
+  const auto pose_at = [&](std::int64_t t) {
+    const auto tau = static_cast<double>(t - gap_begin_us_);
+    return T_world_gap_begin_ * SE3::exp((tau - 0.5 * tau * tau / span) * rate);
+  };
+  for (EstimateRecord& g : gap_) {
+    g.T_world_rect = pose_at(g.t_us);
+    g.recovery = g.noise_only ? Recovery::Quiet : Recovery::Interpolated;
+    ++recovery_counts_[static_cast<std::size_t>(g.recovery)];
+    out->push_back(std::move(g));
+  }
+  clear_gap();
+  return pose_at(end_us);
+}
+
+void VisualOdometry::extrapolate_gap(std::vector<EstimateRecord>* out) {
+  const bool scene_failure =
+      std::any_of(gap_.begin(), gap_.end(), [](const EstimateRecord& g) { return !g.noise_only; });
+  if (!scene_failure || gap_.size() > static_cast<std::size_t>(std::max(1, config_.recovery.max_bridge_frames))) {
+    T_world_rect_ = T_world_gap_begin_;
+    give_up_gap(out);
+    return;
+  }
+  const bool hover = std::any_of(gap_.begin(), gap_.end(), [](const EstimateRecord& g) { return g.noise_only; });
+  const Vec6 rate = hover ? Vec6(Vec6::Zero()) : gap_rate_before_;
+  for (EstimateRecord& g : gap_) {
+    g.T_world_rect = T_world_gap_begin_ * SE3::exp(static_cast<double>(g.t_us - gap_begin_us_) * rate);
+    g.recovery = g.noise_only ? Recovery::Quiet : Recovery::Extrapolated;
+    ++recovery_counts_[static_cast<std::size_t>(g.recovery)];
+    T_world_rect_ = g.T_world_rect;
+    out->push_back(std::move(g));
+  }
+  clear_gap();
 }
 
 void VisualOdometry::give_up_gap(std::vector<EstimateRecord>* out) {
@@ -405,6 +461,9 @@ VisualOdometry::StepOutcome VisualOdometry::fail(const estimation::MotionEstimat
       // A new gap begins after the previous frame.
       T_world_gap_begin_ = T_world_rect_;
       gap_begin_us_ = interval_begin_us_;
+      gap_rate_before_ = last_measured_ && last_motion_dt_us_ > 0
+                             ? Vec6(last_T_cur_prev_.inverse().log() / static_cast<double>(last_motion_dt_us_))
+                             : Vec6(Vec6::Zero());
     }
     // A reference made in a quiet interval (a hover: from a few hundred events) is the likely cause of
     // the failure, as is one with few stereo features.

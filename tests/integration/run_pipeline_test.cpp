@@ -4,6 +4,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -256,7 +258,8 @@ TEST(RunPipeline, FailedFramesAreRecoveredOrBridgedBetweenMeasuredPoses) {
     const std::string recovery = lines[i]["recovery"];
     ++counted[recovery];
     const bool failed = lines[i]["status"].get<std::string>().rfind("failed:", 0) == 0;
-    EXPECT_EQ(failed, recovery == "bridged" || recovery == "interpolated" || recovery == "lost" || recovery == "quiet")
+    EXPECT_EQ(failed, recovery == "bridged" || recovery == "interpolated" || recovery == "extrapolated" ||
+                          recovery == "lost" || recovery == "quiet")
         << lines[i].dump();
     if (recovery != "bridged" || lines[i]["reference"].get<bool>() || i == 0) continue;
     // The gap: [a, b] with a the last frame before it and b the measured frame after it.
@@ -276,6 +279,7 @@ TEST(RunPipeline, FailedFramesAreRecoveredOrBridgedBetweenMeasuredPoses) {
   EXPECT_EQ(counts["intervals_recovered"].get<int>(), 0);
   EXPECT_EQ(counts["intervals_bridged"].get<int>(), counted["bridged"]);
   EXPECT_EQ(counts["intervals_interpolated"].get<int>(), counted["interpolated"]);
+  EXPECT_EQ(counts["intervals_extrapolated"].get<int>(), counted["extrapolated"]);
   EXPECT_EQ(counts["intervals_lost"].get<int>(), counted["lost"]);
   EXPECT_EQ(counts["intervals_quiet"].get<int>(), counted["quiet"]);
 }
@@ -333,6 +337,76 @@ TEST(RunPipeline, GapsWithoutAMeasurementAcrossAreInterpolatedFromBothSides) {
   }
   EXPECT_GT(gaps, 0) << "no interpolated gap";
   EXPECT_GT(velocity_checks, 0);
+}
+
+// A gap that a quiet interval ends (here the failure just before the hover, whose intervals hold the
+// pose) is not lost: the quiet interval says the image stood still, so the gap's motion slows from
+// the velocity measured before it to none at the quiet frame, at a constant rate.
+TEST(RunPipeline, GapsEndedByAQuietIntervalSlowToAStop) {
+  test::TempDir tmp;
+  const std::vector<std::string> args{"--set", "/estimation/ransac/min_inliers=300",
+                                      "--set", "/pipeline/keyframe/min_inliers=0",
+                                      "--set", "/pipeline/recovery/enabled=false"};
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "q", args).exit_code, 0);
+  const std::vector<Json> lines = test::estimate_lines(tmp / "q");
+  const io::Trajectory traj = io::read_tum(tmp / "q/trajectory.tum");
+  ASSERT_EQ(traj.size(), lines.size());
+  const auto failed = [&](std::size_t i) { return lines[i]["status"].get<std::string>().rfind("failed:", 0) == 0; };
+  const auto quiet = [&](std::size_t i) { return lines[i]["status"] == "held" || lines[i]["recovery"] == "quiet"; };
+  const auto t = [&](std::size_t i) { return static_cast<double>(traj.t_ns[i]); };
+  int gaps = 0;
+  for (std::size_t g0 = 2; g0 < lines.size(); ++g0) {
+    const std::size_t a = g0 - 1;
+    if (!failed(g0) || lines[a]["status"] != "ok" || lines[a - 1]["status"] != "ok") continue;
+    std::size_t k = g0;
+    while (k < lines.size() && failed(k) && !quiet(k)) ++k;
+    if (k == lines.size() || !quiet(k)) continue;
+    ++gaps;
+    const Vec6 before = (traj.poses[a - 1].inverse() * traj.poses[a]).log() / (t(a) - t(a - 1));
+    const double span = t(k) - t(a);
+    const auto expected = [&](std::size_t i) {
+      const double tau = t(i) - t(a);
+      return traj.poses[a] * SE3::exp((tau - 0.5 * tau * tau / span) * before);
+    };
+    for (std::size_t i = g0; i <= k; ++i) {
+      if (i < k) EXPECT_EQ(lines[i]["recovery"], "interpolated") << lines[i].dump();
+      EXPECT_LT((expected(i).translation() - traj.poses[i].translation()).norm(), 1e-5) << lines[i].dump();
+    }
+    EXPECT_GT(before.head<3>().norm() * span, 1e-4) << "the gap's motion is not nil";
+  }
+  EXPECT_GT(gaps, 0) << "no gap ended by a quiet interval";
+  EXPECT_EQ(Json::parse(test::slurp(tmp / "q/metrics.json"))["counts"]["intervals_lost"].get<int>(), 0);
+}
+
+// A gap still open when the stream ends (here the window stops in the failure before the hover) goes
+// on at the velocity measured before it: nothing after it can measure it.
+TEST(RunPipeline, AGapAtTheEndOfTheStreamIsExtrapolated) {
+  test::TempDir tmp;
+  const std::vector<std::string> args{
+      "--set", "/estimation/ransac/min_inliers=300", "--set", "/pipeline/keyframe/min_inliers=0",
+      "--set", "/pipeline/recovery/enabled=false",   "--set", "/input/window/duration_s=0.85"};
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "e", args).exit_code, 0);
+  const std::vector<Json> lines = test::estimate_lines(tmp / "e");
+  const io::Trajectory traj = io::read_tum(tmp / "e/trajectory.tum");
+  ASSERT_EQ(traj.size(), lines.size());
+  std::size_t g0 = lines.size();
+  while (g0 > 0 && lines[g0 - 1]["status"].get<std::string>().rfind("failed:", 0) == 0) --g0;
+  ASSERT_LT(g0, lines.size()) << "the stream does not end in a gap";
+  ASSERT_GE(g0, 2U);
+  const std::size_t a = g0 - 1;
+  ASSERT_EQ(lines[a]["status"], "ok");
+  ASSERT_EQ(lines[a - 1]["status"], "ok");
+  const auto t = [&](std::size_t i) { return static_cast<double>(traj.t_ns[i]); };
+  const Vec6 before = (traj.poses[a - 1].inverse() * traj.poses[a]).log() / (t(a) - t(a - 1));
+  for (std::size_t i = g0; i < lines.size(); ++i) {
+    EXPECT_EQ(lines[i]["recovery"], "extrapolated") << lines[i].dump();
+    const SE3 expected = traj.poses[a] * SE3::exp((t(i) - t(a)) * before);
+    EXPECT_LT((expected.translation() - traj.poses[i].translation()).norm(), 1e-5) << lines[i].dump();
+    EXPECT_GT((traj.poses[a].translation() - traj.poses[i].translation()).norm(), 1e-4) << "the pose moved on";
+  }
+  const Json counts = Json::parse(test::slurp(tmp / "e/metrics.json"))["counts"];
+  EXPECT_EQ(counts["intervals_extrapolated"].get<std::size_t>(), lines.size() - g0);
+  EXPECT_EQ(counts["intervals_lost"].get<int>(), 0);
 }
 
 TEST(RunPipeline, DsecLayoutRuns) {

@@ -71,10 +71,9 @@ struct Fixture {
     write(dir / "run/mvsec_varied_2/metrics.json", metrics(4.0, 0.4, 0.05, 0.98, hover_b));
     // mvsec_varied_3 has no run (its simulation failed, say).
     write(dir / "run/dsec_varied_7/metrics.json",
-          metrics(
-              0.5, 0.02, 0.1, 1.01, "",
-              R"(, "intervals_recovered": 2, "intervals_bridged": 1, "intervals_interpolated": 4, "intervals_lost": 0,)"
-              R"( "intervals_quiet": 3)"));
+          metrics(0.5, 0.02, 0.1, 1.01, "",
+                  R"(, "intervals_recovered": 2, "intervals_bridged": 1, "intervals_interpolated": 4,)"
+                  R"( "intervals_extrapolated": 5, "intervals_lost": 0, "intervals_quiet": 3)"));
     write(dir / "run/dsec_varied_8/metrics.json",
           metrics(1.5, 0.06, 0.2, 0.97, "",
                   R"(, "intervals_recovered": 0, "intervals_bridged": 0, "intervals_lost": 1)"));
@@ -89,9 +88,10 @@ TEST(EvalFamily, TabulatesEveryRunAndSummarisesAgainstTheTargets) {
   const Output o = run_script(f.args());
   EXPECT_EQ(o.exit_code, 1) << o.text;  // one run is missing
   EXPECT_THAT(o.text,
-              HasSubstr("| mvsec_varied_1 | 0 | 2.00 | 0.300 | 3.0 | 1.010 | 0.50 | 9/1/0 | - | - | - | - | - |"));
+              HasSubstr("| mvsec_varied_1 | 0 | 2.00 | 0.300 | 3.0 | 1.010 | 0.50 | 9/1/0 | - | - | - | - | - | - |"));
   EXPECT_THAT(o.text, HasSubstr("| mvsec_varied_3 | 0 | failed |"));
-  EXPECT_THAT(o.text, HasSubstr("| dsec_varied_8 | 0 | 1.50 | 0.060 | 20.0 | 0.970 | - | 9/1/0 | 0 | 0 | - | 1 | - |"));
+  EXPECT_THAT(o.text,
+              HasSubstr("| dsec_varied_8 | 0 | 1.50 | 0.060 | 20.0 | 0.970 | - | 9/1/0 | 0 | 0 | - | - | 1 | - |"));
   // MVSEC-like: mean / median of the two runs there are, the missing one fails the worst target.
   EXPECT_THAT(o.text, HasSubstr("MVSEC-like: 3 runs, 2 with metrics.json"));
   EXPECT_THAT(o.text, HasSubstr("| t % | 3.00 | 3.00 | 4.00 (1 missing) | mean <= 3.0, worst <= 5.0 | no |"));
@@ -106,13 +106,18 @@ TEST(EvalFamily, TabulatesEveryRunAndSummarisesAgainstTheTargets) {
   EXPECT_THAT(o.text, HasSubstr("| path err % | 2.00 | 2.00 | 3.00 | worst <= 2.0 | no |"));
   EXPECT_THAT(o.text, HasSubstr("| lost intervals <= 0 | 1/2 | 50 % |"));
   EXPECT_THAT(o.text, HasSubstr("| all of the above | 1/2 | 50 % |"));
-  EXPECT_THAT(o.text, HasSubstr("| dsec_varied_7 | 0 | 0.50 | 0.020 | 10.0 | 1.010 | - | 9/1/0 | 2 | 1 | 4 | 0 | 3 |"));
+  EXPECT_THAT(o.text,
+              HasSubstr("| dsec_varied_7 | 0 | 0.50 | 0.020 | 10.0 | 1.010 | - | 9/1/0 | 2 | 1 | 4 | 5 | 0 | 3 |"));
   EXPECT_THAT(
       o.text,
-      HasSubstr("intervals over all runs: 2 recovered, 1 bridged, 4 interpolated, 1 lost (1 of 2 runs), 3 quiet"));
+      HasSubstr(
+          "intervals over all runs: 2 recovered, 1 bridged, 4 interpolated, 5 extrapolated, 1 lost (1 of 2 runs), "
+          "3 quiet"));
   EXPECT_THAT(
       o.text,
-      HasSubstr("intervals over all runs: 0 recovered, 0 bridged, 0 interpolated, 0 lost (0 of 3 runs), 0 quiet"));
+      HasSubstr(
+          "intervals over all runs: 0 recovered, 0 bridged, 0 interpolated, 0 extrapolated, 0 lost (0 of 3 runs), "
+          "0 quiet"));
 }
 
 TEST(EvalFamily, OnlySelectsOneKind) {

@@ -70,16 +70,20 @@ enum class EstimateKind { Ok, Held, Failed };
 //   interpolated: not measured, nor measured across: the gap's reference changed (max_bridge_frames,
 //            or a reference too poor to keep), and its motion up to the new reference is the mean of
 //            the velocities measured before the gap and after the new reference (max_fill_frames);
+//            Also a gap a quiet interval ends: its motion slows from the velocity before it to none;
+//   extrapolated: not measured, in a gap still open when the stream ends (at most max_bridge_frames):
+//            moved on at the velocity measured before the gap;
 //   lost: not measured; the pose is held (bridge) or follows failure_policy;
 //   quiet: not measured either, but the interval's left events were too few once the sensor noise is
 //          discounted (trigger.discount_noise; a hover in background noise): as after a quiet
 //          interval, no motion is taken to be lost.
-enum class Recovery { None, Recovered, Bridged, Interpolated, Lost, Quiet };
-inline constexpr std::size_t kNumRecoveries = 6;
+enum class Recovery { None, Recovered, Bridged, Interpolated, Extrapolated, Lost, Quiet };
+inline constexpr std::size_t kNumRecoveries = 7;
 inline constexpr config::EnumNames<Recovery, kNumRecoveries> kRecoveryNames{{{"none", Recovery::None},
                                                                              {"recovered", Recovery::Recovered},
                                                                              {"bridged", Recovery::Bridged},
                                                                              {"interpolated", Recovery::Interpolated},
+                                                                             {"extrapolated", Recovery::Extrapolated},
                                                                              {"lost", Recovery::Lost},
                                                                              {"quiet", Recovery::Quiet}}};
 
@@ -180,6 +184,14 @@ class VisualOdometry {
   void emit(EstimateRecord rec, std::vector<EstimateRecord>* out);
   // The waiting records of a gap are lost: the pose held, appended to `out`.
   void give_up_gap(std::vector<EstimateRecord>* out);
+  // A quiet interval (a hover's: held, or a failure on sensor noise) ends at end_us a gap that holds a
+  // failure of the scene's: the gap's motion slows from the velocity measured before it to none, and
+  // its frames are interpolated on that (within max_fill_frames; else lost). Appends the gap's records
+  // to `out` and returns the pose at end_us.
+  [[nodiscard]] SE3 end_gap_at_quiet(std::int64_t end_us, std::vector<EstimateRecord>* out);
+  // The stream ended in a gap: within max_bridge_frames its frames go on at the velocity measured
+  // before it (extrapolated); else they are lost. Appends them to `out`.
+  void extrapolate_gap(std::vector<EstimateRecord>* out);
   // A gap by velocity, at the first estimate measured against its reference (a failed frame;
   // T_cur_ref: this frame relative to it): the motion from the gap's beginning to that
   // frame is the mean of the measured velocities before the gap and after the frame; it gives the
@@ -270,6 +282,9 @@ class VisualOdometry {
   }
   SE3 T_world_gap_begin_;
   std::int64_t gap_begin_us_ = 0;
+  // The velocity measured just before the gap (its frame was measured; else none) [twist per µs].
+  Vec6 gap_rate_before_ = Vec6::Zero();
+  bool last_measured_ = false;          // the previous frame's motion was measured
   std::int64_t interval_begin_us_ = 0;  // time of the frame before the current one
 
   FrameObserver* observer_ = nullptr;

@@ -16,8 +16,11 @@ namespace esvo::pipeline {
 //           recovery.max_bridge_frames failures in a row (or with a poor reference) the failed frame
 //           becomes the reference; once a later frame is measured against it, the motion from the
 //           last measured pose to it is the mean of the measured velocities before and after
-//           ("interpolated"). A gap longer than recovery.max_fill_frames, or ended by a quiet
-//           interval or the stream's end, holds the pose ("lost").
+//           ("interpolated"). A gap that a quiet interval ends slows from the velocity before it to
+//           none ("interpolated"); one still open at the stream's end goes on at the velocity before
+//           it, if at most recovery.max_bridge_frames long ("extrapolated"). A gap longer than
+//           recovery.max_fill_frames, or with sensor noise before a frame measured after it, holds
+//           the pose ("lost").
 //   hold / constant_velocity: the pose is held / moved by the last motion; the failed frame becomes
 //           the reference (unless keyframe.retain_on_failure); every such interval is "lost".
 enum class FailurePolicy { Hold, ConstantVelocity, Bridge };
@@ -116,8 +119,9 @@ struct RecoveryConfig {
   int min_inliers = 10;              // inliers the retry needs
   int max_bridge_frames = 5;         // failure_policy bridge: failed frames in a row kept against one reference
   // failure_policy bridge: the longest gap (failed frames in a row) whose unmeasured motion is
-  // interpolated from the measured velocities on both sides once a frame after it is measured; a
-  // longer gap is lost (its pose held). 1: only a single failed frame whose reference was too poor to keep.
+  // interpolated from the measured velocities on both sides once a frame after it is measured (or a
+  // quiet interval ends it); a longer gap is lost (its pose held). 1: only a single failed frame whose
+  // reference was too poor to keep.
   int max_fill_frames = 20;
   bool operator==(const RecoveryConfig&) const = default;
 };
@@ -189,7 +193,8 @@ void visit_fields(V& v, RecoveryConfig& c) {
           config::in_range(1, 1000));
   v.field("max_fill_frames", c.max_fill_frames,
           "failure_policy bridge: longest gap whose motion is interpolated from the measured velocities "
-          "on both sides (failed frames in a row); longer gaps are lost (the pose is held)",
+          "on both sides (failed frames in a row; a quiet interval after it: none); longer gaps are lost "
+          "(the pose is held)",
           config::in_range(1, 1000));
 }
 template <class V>
