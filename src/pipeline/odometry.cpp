@@ -528,7 +528,19 @@ void VisualOdometry::count_stereo_matches(const frontend::FrameResult& frame, Es
 
 void VisualOdometry::schedule_flow_cap(const EstimateRecord& rec, double median_flow, std::int64_t ref_t_us) {
   const TriggerConfig& tc = config_.trigger;
-  if (tc.max_flow_px <= 0.0) return;
+  if (rec.kind == EstimateKind::Failed) {
+    // A failure keeps the interval (the motion that made it fail is likely still there), or shortens it.
+    if (!rec.noise_only && tc.failure_interval_scale < 1.0) {
+      const std::int64_t current = flow_interval_us_ > 0 ? flow_interval_us_ : tc.max_interval_us;
+      flow_interval_us_ = std::max(tc.min_interval_us,
+                                   static_cast<std::int64_t>(static_cast<double>(current) * tc.failure_interval_scale));
+    }
+    return;
+  }
+  if (tc.max_flow_px <= 0.0) {
+    flow_interval_us_ = 0;  // max_interval_us
+    return;
+  }
   if (rec.kind == EstimateKind::Held) {
     flow_interval_us_ = 0;  // no motion known: max_interval_us
   } else if (rec.kind == EstimateKind::Ok && rec.t_us > ref_t_us) {
@@ -537,7 +549,6 @@ void VisualOdometry::schedule_flow_cap(const EstimateRecord& rec, double median_
     flow_interval_us_ =
         std::clamp(static_cast<std::int64_t>(std::min(interval, 1e15)), tc.min_interval_us, tc.max_interval_us);
   }
-  // A failed frame keeps the interval: the motion that made it fail is likely still there.
 }
 
 void VisualOdometry::schedule_left_corners(const EstimateRecord& rec, double median_flow, int steps_since_ref) {

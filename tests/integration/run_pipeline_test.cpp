@@ -231,8 +231,10 @@ TEST(RunPipeline, CornersAheadOnlyChangeTrackingFramesCorners) {
 // inlier requirement.
 TEST(RunPipeline, FailedFramesAreRecoveredOrBridgedBetweenMeasuredPoses) {
   test::TempDir tmp;
-  const std::vector<std::string> strict{"--set", "/estimation/ransac/min_inliers=300", "--set",
-                                        "/pipeline/keyframe/min_inliers=0"};
+  // Failures keep their interval here (failure_interval_scale 1): the gaps, not the trigger, are tested.
+  const std::vector<std::string> strict{"--set", "/estimation/ransac/min_inliers=300",
+                                        "--set", "/pipeline/keyframe/min_inliers=0",
+                                        "--set", "/pipeline/trigger/failure_interval_scale=1"};
   ASSERT_EQ(run(mvsec_sequence(), tmp / "r", strict).exit_code, 0);
   std::vector<std::string> no_retry = strict;
   no_retry.insert(no_retry.end(), {"--set", "/pipeline/recovery/enabled=false"});
@@ -291,8 +293,9 @@ TEST(RunPipeline, FailedFramesAreRecoveredOrBridgedBetweenMeasuredPoses) {
 TEST(RunPipeline, GapsWithoutAMeasurementAcrossAreInterpolatedFromBothSides) {
   test::TempDir tmp;
   const std::vector<std::string> args{
-      "--set", "/estimation/ransac/min_inliers=300", "--set", "/pipeline/keyframe/min_inliers=0",
-      "--set", "/pipeline/recovery/enabled=false",   "--set", "/pipeline/recovery/max_bridge_frames=2"};
+      "--set", "/estimation/ransac/min_inliers=300",        "--set", "/pipeline/keyframe/min_inliers=0",
+      "--set", "/pipeline/recovery/enabled=false",          "--set", "/pipeline/recovery/max_bridge_frames=2",
+      "--set", "/pipeline/trigger/failure_interval_scale=1"};
   ASSERT_EQ(run(mvsec_sequence(), tmp / "i", args).exit_code, 0);
   const std::vector<Json> lines = test::estimate_lines(tmp / "i");
   const io::Trajectory traj = io::read_tum(tmp / "i/trajectory.tum");
@@ -344,9 +347,9 @@ TEST(RunPipeline, GapsWithoutAMeasurementAcrossAreInterpolatedFromBothSides) {
 // the velocity measured before it to none at the quiet frame, at a constant rate.
 TEST(RunPipeline, GapsEndedByAQuietIntervalSlowToAStop) {
   test::TempDir tmp;
-  const std::vector<std::string> args{"--set", "/estimation/ransac/min_inliers=300",
-                                      "--set", "/pipeline/keyframe/min_inliers=0",
-                                      "--set", "/pipeline/recovery/enabled=false"};
+  const std::vector<std::string> args{
+      "--set", "/estimation/ransac/min_inliers=300", "--set", "/pipeline/keyframe/min_inliers=0",
+      "--set", "/pipeline/recovery/enabled=false",   "--set", "/pipeline/trigger/failure_interval_scale=1"};
   ASSERT_EQ(run(mvsec_sequence(), tmp / "q", args).exit_code, 0);
   const std::vector<Json> lines = test::estimate_lines(tmp / "q");
   const io::Trajectory traj = io::read_tum(tmp / "q/trajectory.tum");
@@ -383,8 +386,9 @@ TEST(RunPipeline, GapsEndedByAQuietIntervalSlowToAStop) {
 TEST(RunPipeline, AGapAtTheEndOfTheStreamIsExtrapolated) {
   test::TempDir tmp;
   const std::vector<std::string> args{
-      "--set", "/estimation/ransac/min_inliers=300", "--set", "/pipeline/keyframe/min_inliers=0",
-      "--set", "/pipeline/recovery/enabled=false",   "--set", "/input/window/duration_s=0.85"};
+      "--set", "/estimation/ransac/min_inliers=300",        "--set", "/pipeline/keyframe/min_inliers=0",
+      "--set", "/pipeline/recovery/enabled=false",          "--set", "/input/window/duration_s=0.85",
+      "--set", "/pipeline/trigger/failure_interval_scale=1"};
   ASSERT_EQ(run(mvsec_sequence(), tmp / "e", args).exit_code, 0);
   const std::vector<Json> lines = test::estimate_lines(tmp / "e");
   const io::Trajectory traj = io::read_tum(tmp / "e/trajectory.tum");
@@ -407,6 +411,38 @@ TEST(RunPipeline, AGapAtTheEndOfTheStreamIsExtrapolated) {
   const Json counts = Json::parse(test::slurp(tmp / "e/metrics.json"))["counts"];
   EXPECT_EQ(counts["intervals_extrapolated"].get<std::size_t>(), lines.size() - g0);
   EXPECT_EQ(counts["intervals_lost"].get<int>(), 0);
+}
+
+// /pipeline/trigger/failure_interval_scale: after k failures in a row (not sensor noise) the interval
+// is at most max_interval_us * scale^k, not below min_interval_us; at 1 the failures keep theirs.
+TEST(RunPipeline, FailuresShortenTheNextInterval) {
+  test::TempDir tmp;
+  const std::vector<std::string> strict{"--set", "/estimation/ransac/min_inliers=300",
+                                        "--set", "/pipeline/keyframe/min_inliers=0",
+                                        "--set", "/pipeline/recovery/enabled=false"};
+  const auto longest_after_failures = [&](const std::string& scale, const std::string& name) {
+    std::vector<std::string> args = strict;
+    args.insert(args.end(), {"--set", "/pipeline/trigger/failure_interval_scale=" + scale});
+    EXPECT_EQ(run(mvsec_sequence(), tmp / name, args).exit_code, 0);
+    const std::vector<Json> lines = test::estimate_lines(tmp / name);
+    // The largest ratio of an interval to max_interval_us * 0.5^k, k the failures in a row before it.
+    double worst = 0.0;
+    int run_length = 0, checked = 0;
+    for (std::size_t i = 1; i < lines.size(); ++i) {
+      if (run_length >= 2) {
+        const double dt =
+            static_cast<double>(lines[i]["t_us"].get<std::int64_t>() - lines[i - 1]["t_us"].get<std::int64_t>());
+        worst = std::max(worst, dt / std::max(10'000.0, 100'000.0 * std::pow(0.5, run_length)));
+        ++checked;
+      }
+      const bool failed = lines[i]["status"].get<std::string>().rfind("failed:", 0) == 0;
+      run_length = failed && lines[i]["recovery"] != "quiet" ? run_length + 1 : 0;
+    }
+    EXPECT_GT(checked, 0) << "no run of failures";
+    return worst;
+  };
+  EXPECT_LE(longest_after_failures("0.5", "half"), 1.0 + 1e-9);
+  EXPECT_GT(longest_after_failures("1", "off"), 1.5);
 }
 
 TEST(RunPipeline, DsecLayoutRuns) {

@@ -206,7 +206,8 @@ class VisualOdometry {
   void count_stereo_matches(const frontend::FrameResult& frame, EstimateRecord* rec);
   // keyframe.corner_ahead_ratio: whether the left Arc* runs through the next interval.
   void schedule_left_corners(const EstimateRecord& rec, double median_flow, int steps_since_ref);
-  // trigger.max_flow_px: the next flow-capped interval from this frame's motion since the reference.
+  // trigger.max_flow_px: the next flow-capped interval from this frame's motion since the reference;
+  // after a failure, trigger.failure_interval_scale.
   void schedule_flow_cap(const EstimateRecord& rec, double median_flow, std::int64_t ref_t_us);
 
   // The frame observer's snapshot of this estimate, if it may want it: the reference before match()

@@ -54,6 +54,13 @@ struct TriggerConfig {
   // farther than the temporal search reaches. These estimates need no min_events (the image moves).
   double max_flow_px = 0.0;
   std::int64_t min_interval_us = 10'000;
+  // After a failed estimate that was not sensor noise, the next interval is at most this share of the
+  // current one (the flow-capped interval, else max_interval_us), never below min_interval_us; 1 = off.
+  // While tracking is lost the motion is unknown, and a fast turn leaves the image farther than the
+  // temporal search reaches at every interval of the measured rate: shorter ones bring it back within
+  // reach (on a simulated flight at 50 deg/s, 58 lost intervals became none). The next measured
+  // motion sets the interval again.
+  double failure_interval_scale = 1.0;
   bool operator==(const TriggerConfig&) const = default;
   // min_events <= events_per_estimate: a max-interval estimate sees fewer than events_per_estimate
   // new events, so with more required it would always hold the pose.
@@ -160,6 +167,10 @@ void visit_fields(V& v, TriggerConfig& c) {
           config::at_least(0.0));
   v.field("min_interval_us", c.min_interval_us, "the flow cap never triggers sooner than this [µs]",
           config::at_least<std::int64_t>(1));
+  v.field("failure_interval_scale", c.failure_interval_scale,
+          "after a failed estimate (not sensor noise) the next interval is at most this share of the current "
+          "one, not below min_interval_us; 1 = off",
+          config::in_range(0.05, 1.0));
 }
 template <class V>
 void visit_fields(V& v, KeyframeConfig& c) {
