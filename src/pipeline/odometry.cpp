@@ -274,9 +274,7 @@ void VisualOdometry::close_gap_by_velocity(const SE3& T_cur_ref) {
   EstimateRecord& g = gap_[fill_ref_];
   const Vec6 rate_after =
       T_cur_ref.inverse().log() / static_cast<double>(std::max<std::int64_t>(last_estimate_us_ - g.t_us, 1));
-  const Vec6 rate_before = has_motion_ && last_motion_dt_us_ > 0
-                               ? Vec6(last_T_cur_prev_.inverse().log() / static_cast<double>(last_motion_dt_us_))
-                               : Vec6(Vec6::Zero());
+  const Vec6 rate_before = gap_rate_before_;
   const auto dt_gap = static_cast<double>(g.t_us - gap_begin_us_);
   g.T_world_rect = T_world_gap_begin_ * SE3::exp(0.5 * dt_gap * (rate_before + rate_after));
   T_world_ref_ = g.T_world_rect;

@@ -194,8 +194,9 @@ class VisualOdometry {
   void extrapolate_gap(std::vector<EstimateRecord>* out);
   // A gap by velocity, at the first estimate measured against its reference (a failed frame;
   // T_cur_ref: this frame relative to it): the motion from the gap's beginning to that
-  // frame is the mean of the measured velocities before the gap and after the frame; it gives the
-  // frame's pose, which becomes the reference's.
+  // frame is the mean of the measured velocities before the gap (none if the frame before it was not
+  // measured: a quiet one's predecessor's velocity is stale) and after the frame; it gives the frame's
+  // pose, which becomes the reference's.
   void close_gap_by_velocity(const SE3& T_cur_ref);
   // A measured frame after a gap: places the gap's frames (on the SE3 geodesics between the poses
   // around them) and appends them to `out`.
