@@ -372,7 +372,9 @@ TEST(RunPipeline, GapsEndedByAQuietIntervalSlowToAStop) {
       return traj.poses[a] * SE3::exp((tau - 0.5 * tau * tau / span) * before);
     };
     for (std::size_t i = g0; i <= k; ++i) {
-      if (i < k) EXPECT_EQ(lines[i]["recovery"], "interpolated") << lines[i].dump();
+      if (i < k) {
+        EXPECT_EQ(lines[i]["recovery"], "interpolated") << lines[i].dump();
+      }
       EXPECT_LT((expected(i).translation() - traj.poses[i].translation()).norm(), 1e-5) << lines[i].dump();
     }
     EXPECT_GT(before.head<3>().norm() * span, 1e-4) << "the gap's motion is not nil";
