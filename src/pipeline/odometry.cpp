@@ -185,7 +185,7 @@ void VisualOdometry::emit(EstimateRecord rec, std::vector<EstimateRecord>* out) 
   // fail() marks a failed frame that becomes the reference as interpolated; one that could not
   // (no corners, decide_reference) kept the old reference after all.
   if (rec.recovery == Recovery::Interpolated && !rec.reference) rec.recovery = Recovery::Bridged;
-  if (rec.noise_only && std::any_of(gap_.begin(), gap_.end(), [](const EstimateRecord& g) { return !g.noise_only; })) {
+  if (rec.noise_only && gap_has(/*noise_only=*/false)) {
     // A failure on sensor noise ends a gap of the scene's failures; itself quiet.
     const SE3 T_world_end = end_gap_at_quiet(rec.t_us, out);
     rec.T_world_rect = T_world_end;
@@ -199,8 +199,7 @@ void VisualOdometry::emit(EstimateRecord rec, std::vector<EstimateRecord>* out) 
   if (rec.recovery == Recovery::Interpolated) {
     // The velocities on both sides stand for the gap only if it is short and none of its intervals
     // was sensor noise (a hover, which they would fill with motion).
-    const bool noise =
-        rec.noise_only || std::any_of(gap_.begin(), gap_.end(), [](const EstimateRecord& g) { return g.noise_only; });
+    const bool noise = rec.noise_only || gap_has(/*noise_only=*/true);
     if (noise || gap_.size() + 1 > static_cast<std::size_t>(std::max(1, config_.recovery.max_fill_frames))) {
       rec.recovery = Recovery::Lost;
     }
@@ -280,18 +279,24 @@ void VisualOdometry::close_gap_by_velocity(const SE3& T_cur_ref) {
   T_world_ref_ = g.T_world_rect;
 }
 
+bool VisualOdometry::gap_has(bool noise_only) const {
+  return std::any_of(gap_.begin(), gap_.end(), [&](const EstimateRecord& g) { return g.noise_only == noise_only; });
+}
+
+Vec6 VisualOdometry::gap_start_rate() const {
+  // A gap with a quiet interval began in a hover: it starts from none.
+  return gap_has(/*noise_only=*/true) ? Vec6(Vec6::Zero()) : gap_rate_before_;
+}
+
 SE3 VisualOdometry::end_gap_at_quiet(std::int64_t end_us, std::vector<EstimateRecord>* out) {
-  const bool scene_failure =
-      std::any_of(gap_.begin(), gap_.end(), [](const EstimateRecord& g) { return !g.noise_only; });
-  if (!scene_failure || gap_.size() > static_cast<std::size_t>(std::max(1, config_.recovery.max_fill_frames))) {
+  if (!gap_has(/*noise_only=*/false) ||
+      gap_.size() > static_cast<std::size_t>(std::max(1, config_.recovery.max_fill_frames))) {
     give_up_gap(out);
     return T_world_gap_begin_;
   }
-  // From the velocity before the gap down to none at end_us, at a constant rate (none when the gap
-  // holds a quiet interval: it began in a hover). The quiet interval is the measurement after the gap:
-  // its scene events say the image stood still.
-  const bool hover = std::any_of(gap_.begin(), gap_.end(), [](const EstimateRecord& g) { return g.noise_only; });
-  const Vec6 rate = hover ? Vec6(Vec6::Zero()) : gap_rate_before_;
+  // From the velocity before the gap down to none at end_us, at a constant rate. The quiet interval is
+  // the measurement after the gap: its scene events say the image stood still.
+  const Vec6 rate = gap_start_rate();
   const auto span = static_cast<double>(std::max<std::int64_t>(end_us - gap_begin_us_, 1));
   const auto pose_at = [&](std::int64_t t) {
     const auto tau = static_cast<double>(t - gap_begin_us_);
@@ -308,15 +313,13 @@ SE3 VisualOdometry::end_gap_at_quiet(std::int64_t end_us, std::vector<EstimateRe
 }
 
 void VisualOdometry::extrapolate_gap(std::vector<EstimateRecord>* out) {
-  const bool scene_failure =
-      std::any_of(gap_.begin(), gap_.end(), [](const EstimateRecord& g) { return !g.noise_only; });
-  if (!scene_failure || gap_.size() > static_cast<std::size_t>(std::max(1, config_.recovery.max_bridge_frames))) {
+  if (!gap_has(/*noise_only=*/false) ||
+      gap_.size() > static_cast<std::size_t>(std::max(1, config_.recovery.max_bridge_frames))) {
     T_world_rect_ = T_world_gap_begin_;
     give_up_gap(out);
     return;
   }
-  const bool hover = std::any_of(gap_.begin(), gap_.end(), [](const EstimateRecord& g) { return g.noise_only; });
-  const Vec6 rate = hover ? Vec6(Vec6::Zero()) : gap_rate_before_;
+  const Vec6 rate = gap_start_rate();
   for (EstimateRecord& g : gap_) {
     g.T_world_rect = T_world_gap_begin_ * SE3::exp(static_cast<double>(g.t_us - gap_begin_us_) * rate);
     g.recovery = g.noise_only ? Recovery::Quiet : Recovery::Extrapolated;

@@ -70,7 +70,7 @@ enum class EstimateKind { Ok, Held, Failed };
 //   interpolated: not measured, nor measured across: the gap's reference changed (max_bridge_frames,
 //            or a reference too poor to keep), and its motion up to the new reference is the mean of
 //            the velocities measured before the gap and after the new reference (max_fill_frames);
-//            Also a gap a quiet interval ends: its motion slows from the velocity before it to none;
+//            also a gap that a quiet interval ends: its motion slows from the velocity before it to none;
 //   extrapolated: not measured, in a gap still open when the stream ends (at most max_bridge_frames):
 //            moved on at the velocity measured before the gap;
 //   lost: not measured; the pose is held (bridge) or follows failure_policy;
@@ -192,6 +192,10 @@ class VisualOdometry {
   // The stream ended in a gap: within max_bridge_frames its frames go on at the velocity measured
   // before it (extrapolated); else they are lost. Appends them to `out`.
   void extrapolate_gap(std::vector<EstimateRecord>* out);
+  // Whether a record of the gap is (noise_only) / is not (!noise_only) a failure on sensor noise.
+  [[nodiscard]] bool gap_has(bool noise_only) const;
+  // The velocity a quiet-ended or extrapolated gap starts from: gap_rate_before_, none in a hover.
+  [[nodiscard]] Vec6 gap_start_rate() const;
   // A gap by velocity, at the first estimate measured against its reference (a failed frame;
   // T_cur_ref: this frame relative to it): the motion from the gap's beginning to that
   // frame is the mean of the measured velocities before the gap (none if the frame before it was not

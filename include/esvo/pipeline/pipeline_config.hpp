@@ -19,7 +19,7 @@ namespace esvo::pipeline {
 //           ("interpolated"). A gap that a quiet interval ends slows from the velocity before it to
 //           none ("interpolated"); one still open at the stream's end goes on at the velocity before
 //           it, if at most recovery.max_bridge_frames long ("extrapolated"). A gap longer than
-//           recovery.max_fill_frames, or with sensor noise before a frame measured after it, holds
+//           recovery.max_fill_frames, or one with a quiet interval that a measured frame ends, holds
 //           the pose ("lost").
 //   hold / constant_velocity: the pose is held / moved by the last motion; the failed frame becomes
 //           the reference (unless keyframe.retain_on_failure); every such interval is "lost".
