@@ -51,6 +51,17 @@ void expect_same_outputs(const fs::path& a, const fs::path& b) {
   EXPECT_EQ(deterministic_metrics(a), deterministic_metrics(b));
 }
 
+// For the failure tests: most first attempts fail (RANSAC needs 300 inliers, so only frames with more
+// succeed), the reference is never renewed for lack of inliers, and failures keep their interval
+// (failure_interval_scale 1: the gaps, not the trigger, are tested); then `extra`.
+std::vector<std::string> failing_args(std::initializer_list<std::string> extra = {}) {
+  std::vector<std::string> args{"--set", "/estimation/ransac/min_inliers=300",
+                                "--set", "/pipeline/keyframe/min_inliers=0",
+                                "--set", "/pipeline/trigger/failure_interval_scale=1"};
+  args.insert(args.end(), extra);
+  return args;
+}
+
 // The world is anchored at the first frame with enough stereo matches; earlier frames are counted,
 // not written as estimates.
 TEST(RunPipeline, WorldAnchorWaitsForEnoughStereoMatches) {
@@ -231,10 +242,7 @@ TEST(RunPipeline, CornersAheadOnlyChangeTrackingFramesCorners) {
 // inlier requirement.
 TEST(RunPipeline, FailedFramesAreRecoveredOrBridgedBetweenMeasuredPoses) {
   test::TempDir tmp;
-  // Failures keep their interval here (failure_interval_scale 1): the gaps, not the trigger, are tested.
-  const std::vector<std::string> strict{"--set", "/estimation/ransac/min_inliers=300",
-                                        "--set", "/pipeline/keyframe/min_inliers=0",
-                                        "--set", "/pipeline/trigger/failure_interval_scale=1"};
+  const std::vector<std::string> strict = failing_args();
   ASSERT_EQ(run(mvsec_sequence(), tmp / "r", strict).exit_code, 0);
   std::vector<std::string> no_retry = strict;
   no_retry.insert(no_retry.end(), {"--set", "/pipeline/recovery/enabled=false"});
@@ -292,10 +300,8 @@ TEST(RunPipeline, FailedFramesAreRecoveredOrBridgedBetweenMeasuredPoses) {
 // the geodesic from the last measured pose to r, those kept against r on the geodesic from r to k.
 TEST(RunPipeline, GapsWithoutAMeasurementAcrossAreInterpolatedFromBothSides) {
   test::TempDir tmp;
-  const std::vector<std::string> args{
-      "--set", "/estimation/ransac/min_inliers=300",        "--set", "/pipeline/keyframe/min_inliers=0",
-      "--set", "/pipeline/recovery/enabled=false",          "--set", "/pipeline/recovery/max_bridge_frames=2",
-      "--set", "/pipeline/trigger/failure_interval_scale=1"};
+  const std::vector<std::string> args =
+      failing_args({"--set", "/pipeline/recovery/enabled=false", "--set", "/pipeline/recovery/max_bridge_frames=2"});
   ASSERT_EQ(run(mvsec_sequence(), tmp / "i", args).exit_code, 0);
   const std::vector<Json> lines = test::estimate_lines(tmp / "i");
   const io::Trajectory traj = io::read_tum(tmp / "i/trajectory.tum");
@@ -347,9 +353,7 @@ TEST(RunPipeline, GapsWithoutAMeasurementAcrossAreInterpolatedFromBothSides) {
 // the velocity measured before it to none at the quiet frame, at a constant rate.
 TEST(RunPipeline, GapsEndedByAQuietIntervalSlowToAStop) {
   test::TempDir tmp;
-  const std::vector<std::string> args{
-      "--set", "/estimation/ransac/min_inliers=300", "--set", "/pipeline/keyframe/min_inliers=0",
-      "--set", "/pipeline/recovery/enabled=false",   "--set", "/pipeline/trigger/failure_interval_scale=1"};
+  const std::vector<std::string> args = failing_args({"--set", "/pipeline/recovery/enabled=false"});
   ASSERT_EQ(run(mvsec_sequence(), tmp / "q", args).exit_code, 0);
   const std::vector<Json> lines = test::estimate_lines(tmp / "q");
   const io::Trajectory traj = io::read_tum(tmp / "q/trajectory.tum");
@@ -387,10 +391,8 @@ TEST(RunPipeline, GapsEndedByAQuietIntervalSlowToAStop) {
 // on at the velocity measured before it: nothing after it can measure it.
 TEST(RunPipeline, AGapAtTheEndOfTheStreamIsExtrapolated) {
   test::TempDir tmp;
-  const std::vector<std::string> args{
-      "--set", "/estimation/ransac/min_inliers=300",        "--set", "/pipeline/keyframe/min_inliers=0",
-      "--set", "/pipeline/recovery/enabled=false",          "--set", "/input/window/duration_s=0.85",
-      "--set", "/pipeline/trigger/failure_interval_scale=1"};
+  const std::vector<std::string> args =
+      failing_args({"--set", "/pipeline/recovery/enabled=false", "--set", "/input/window/duration_s=0.85"});
   ASSERT_EQ(run(mvsec_sequence(), tmp / "e", args).exit_code, 0);
   const std::vector<Json> lines = test::estimate_lines(tmp / "e");
   const io::Trajectory traj = io::read_tum(tmp / "e/trajectory.tum");
@@ -419,9 +421,7 @@ TEST(RunPipeline, AGapAtTheEndOfTheStreamIsExtrapolated) {
 // is at most max_interval_us * scale^k, not below min_interval_us; at 1 the failures keep theirs.
 TEST(RunPipeline, FailuresShortenTheNextInterval) {
   test::TempDir tmp;
-  const std::vector<std::string> strict{"--set", "/estimation/ransac/min_inliers=300",
-                                        "--set", "/pipeline/keyframe/min_inliers=0",
-                                        "--set", "/pipeline/recovery/enabled=false"};
+  const std::vector<std::string> strict = failing_args({"--set", "/pipeline/recovery/enabled=false"});
   const auto longest_after_failures = [&](const std::string& scale, const std::string& name) {
     std::vector<std::string> args = strict;
     args.insert(args.end(), {"--set", "/pipeline/trigger/failure_interval_scale=" + scale});
