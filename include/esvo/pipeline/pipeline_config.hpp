@@ -19,8 +19,8 @@ namespace esvo::pipeline {
 //           ("interpolated"). A gap that a quiet interval ends slows from the velocity before it to
 //           none ("interpolated"); one still open at the stream's end goes on at the velocity before
 //           it, if at most recovery.max_bridge_frames long ("extrapolated"). A gap longer than
-//           recovery.max_fill_frames, or one with a quiet interval that a measured frame ends, holds
-//           the pose ("lost").
+//           recovery.max_fill_frames, or one whose reference changed and which holds a quiet interval,
+//           holds the pose ("lost").
 //   hold / constant_velocity: the pose is held / moved by the last motion; the failed frame becomes
 //           the reference (unless keyframe.retain_on_failure); every such interval is "lost".
 enum class FailurePolicy { Hold, ConstantVelocity, Bridge };
