@@ -235,12 +235,6 @@ void VisualOdometry::close_gap(const EstimateRecord& measured, std::vector<Estim
     const auto span = static_cast<double>(t_b - t_a);
     return [=](std::int64_t t) { return T_a * SE3::exp(static_cast<double>(t - t_a) / span * xi); };
   };
-  const auto place = [&](EstimateRecord& g, const SE3& T_world_rect, Recovery recovery) {
-    g.T_world_rect = T_world_rect;
-    g.recovery = recovery;
-    ++recovery_counts_[static_cast<std::size_t>(recovery)];
-    out->push_back(std::move(g));
-  };
   // The anchor: the last pose known when the frame was measured against its reference. Kept
   // reference: the pose before the gap, and every frame of the gap was measured across. By velocity:
   // the reference gap_[fill_ref_], placed by close_gap_by_velocity(); the frames up to it lie between
@@ -254,11 +248,11 @@ void VisualOdometry::close_gap(const EstimateRecord& measured, std::vector<Estim
   for (std::size_t i = 0; i < gap_.size(); ++i) {
     EstimateRecord& g = gap_[i];
     if (i + 1 < first_kept) {
-      place(g, before(g.t_us), Recovery::Interpolated);
+      place(g, before(g.t_us), Recovery::Interpolated, out);
     } else if (i + 1 == first_kept) {
-      place(g, T_world_anchor, Recovery::Interpolated);
+      place(g, T_world_anchor, Recovery::Interpolated, out);
     } else {
-      place(g, after(g.t_us), Recovery::Bridged);
+      place(g, after(g.t_us), Recovery::Bridged, out);
     }
   }
   if (gap_.size() > first_kept) {
@@ -302,12 +296,8 @@ SE3 VisualOdometry::end_gap_at_quiet(std::int64_t end_us, std::vector<EstimateRe
     const auto tau = static_cast<double>(t - gap_begin_us_);
     return T_world_gap_begin_ * SE3::exp((tau - 0.5 * tau * tau / span) * rate);
   };
-  for (EstimateRecord& g : gap_) {
-    g.T_world_rect = pose_at(g.t_us);
-    g.recovery = g.noise_only ? Recovery::Quiet : Recovery::Interpolated;
-    ++recovery_counts_[static_cast<std::size_t>(g.recovery)];
-    out->push_back(std::move(g));
-  }
+  for (EstimateRecord& g : gap_)
+    place(g, pose_at(g.t_us), g.noise_only ? Recovery::Quiet : Recovery::Interpolated, out);
   clear_gap();
   return pose_at(end_us);
 }
@@ -321,11 +311,8 @@ void VisualOdometry::extrapolate_gap(std::vector<EstimateRecord>* out) {
   }
   const Vec6 rate = gap_start_rate();
   for (EstimateRecord& g : gap_) {
-    g.T_world_rect = T_world_gap_begin_ * SE3::exp(static_cast<double>(g.t_us - gap_begin_us_) * rate);
-    g.recovery = g.noise_only ? Recovery::Quiet : Recovery::Extrapolated;
-    ++recovery_counts_[static_cast<std::size_t>(g.recovery)];
-    T_world_rect_ = g.T_world_rect;
-    out->push_back(std::move(g));
+    T_world_rect_ = T_world_gap_begin_ * SE3::exp(static_cast<double>(g.t_us - gap_begin_us_) * rate);
+    place(g, T_world_rect_, g.noise_only ? Recovery::Quiet : Recovery::Extrapolated, out);
   }
   clear_gap();
 }
@@ -333,13 +320,16 @@ void VisualOdometry::extrapolate_gap(std::vector<EstimateRecord>* out) {
 void VisualOdometry::give_up_gap(std::vector<EstimateRecord>* out) {
   // The pose is held over a lost gap: extrapolating the last motion through a run of failures drifts
   // without bound (a hover whose noise events make failed estimates: 64 cm on a simulated flight).
-  for (EstimateRecord& g : gap_) {
-    g.T_world_rect = T_world_gap_begin_;
-    g.recovery = g.noise_only ? Recovery::Quiet : Recovery::Lost;
-    ++recovery_counts_[static_cast<std::size_t>(g.recovery)];
-    out->push_back(std::move(g));
-  }
+  for (EstimateRecord& g : gap_) place(g, T_world_gap_begin_, g.noise_only ? Recovery::Quiet : Recovery::Lost, out);
   clear_gap();
+}
+
+void VisualOdometry::place(EstimateRecord& g, const SE3& T_world_rect, Recovery recovery,
+                           std::vector<EstimateRecord>* out) {
+  g.T_world_rect = T_world_rect;
+  g.recovery = recovery;
+  ++recovery_counts_[static_cast<std::size_t>(recovery)];
+  out->push_back(std::move(g));
 }
 
 void VisualOdometry::lap(Stage stage) {

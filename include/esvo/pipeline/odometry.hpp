@@ -184,6 +184,8 @@ class VisualOdometry {
   void emit(EstimateRecord rec, std::vector<EstimateRecord>* out);
   // The waiting records of a gap are lost: the pose held, appended to `out`.
   void give_up_gap(std::vector<EstimateRecord>* out);
+  // A waiting record of a gap, resolved: its pose and recovery set and counted, moved to `out`.
+  void place(EstimateRecord& g, const SE3& T_world_rect, Recovery recovery, std::vector<EstimateRecord>* out);
   // A quiet interval (a hover's: held, or a failure on sensor noise) ends at end_us a gap that holds a
   // failure of the scene's: the gap's motion slows from the velocity measured before it to none, and
   // its frames are interpolated on that (within max_fill_frames; else lost). Appends the gap's records
