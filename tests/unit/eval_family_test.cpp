@@ -1,5 +1,6 @@
 // tools/eval_family on fixture metrics.json files (--no-run): the per-run rows, the mean / median /
-// worst against the targets, the share of runs within each per-run target, a missing run; --help.
+// worst against the targets, the share of runs within each per-run target, the reference's motion in
+// quiet intervals, a missing run; --help.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -74,6 +75,11 @@ struct Fixture {
           metrics(0.5, 0.02, 0.1, 1.01, "",
                   R"(, "intervals_recovered": 2, "intervals_bridged": 1, "intervals_interpolated": 4,)"
                   R"( "intervals_extrapolated": 5, "intervals_lost": 0, "intervals_quiet": 3)"));
+    // dsec_varied_7's ground truth moves at 1 m/s; two of its records are quiet, 100 ms each.
+    write(dir / "sim/dsec_varied_7/groundtruth.tum", "# t x y z qx qy qz qw\n1.0 0 0 0 0 0 0 1\n2.0 1 0 0 0 0 0 1\n");
+    write(dir / "run/dsec_varied_7/estimates.jsonl",
+          "{\"t_us\": 1000000, \"recovery\": \"none\"}\n{\"t_us\": 1100000, \"recovery\": \"quiet\"}\n"
+          "{\"t_us\": 1200000, \"recovery\": \"interpolated\"}\n{\"t_us\": 1300000, \"recovery\": \"quiet\"}\n");
     write(dir / "run/dsec_varied_8/metrics.json",
           metrics(1.5, 0.06, 0.2, 0.97, "",
                   R"(, "intervals_recovered": 0, "intervals_bridged": 0, "intervals_lost": 1)"));
@@ -87,11 +93,12 @@ TEST(EvalFamily, TabulatesEveryRunAndSummarisesAgainstTheTargets) {
   const Fixture f;
   const Output o = run_script(f.args());
   EXPECT_EQ(o.exit_code, 1) << o.text;  // one run is missing
-  EXPECT_THAT(o.text,
-              HasSubstr("| mvsec_varied_1 | 0 | 2.00 | 0.300 | 3.0 | 1.010 | 0.50 | 9/1/0 | - | - | - | - | - | - |"));
+  EXPECT_THAT(
+      o.text,
+      HasSubstr("| mvsec_varied_1 | 0 | 2.00 | 0.300 | 3.0 | 1.010 | 0.50 | 9/1/0 | - | - | - | - | - | - | - |"));
   EXPECT_THAT(o.text, HasSubstr("| mvsec_varied_3 | 0 | failed |"));
   EXPECT_THAT(o.text,
-              HasSubstr("| dsec_varied_8 | 0 | 1.50 | 0.060 | 20.0 | 0.970 | - | 9/1/0 | 0 | 0 | - | - | 1 | - |"));
+              HasSubstr("| dsec_varied_8 | 0 | 1.50 | 0.060 | 20.0 | 0.970 | - | 9/1/0 | 0 | 0 | - | - | 1 | - | - |"));
   // MVSEC-like: mean / median of the two runs there are, the missing one fails the worst target.
   EXPECT_THAT(o.text, HasSubstr("MVSEC-like: 3 runs, 2 with metrics.json"));
   EXPECT_THAT(o.text, HasSubstr("| t % | 3.00 | 3.00 | 4.00 (1 missing) | mean <= 3.0, worst <= 5.0 | no |"));
@@ -106,18 +113,19 @@ TEST(EvalFamily, TabulatesEveryRunAndSummarisesAgainstTheTargets) {
   EXPECT_THAT(o.text, HasSubstr("| path err % | 2.00 | 2.00 | 3.00 | worst <= 2.0 | no |"));
   EXPECT_THAT(o.text, HasSubstr("| lost intervals <= 0 | 1/2 | 50 % |"));
   EXPECT_THAT(o.text, HasSubstr("| all of the above | 1/2 | 50 % |"));
-  EXPECT_THAT(o.text,
-              HasSubstr("| dsec_varied_7 | 0 | 0.50 | 0.020 | 10.0 | 1.010 | - | 9/1/0 | 2 | 1 | 4 | 5 | 0 | 3 |"));
+  EXPECT_THAT(
+      o.text,
+      HasSubstr("| dsec_varied_7 | 0 | 0.50 | 0.020 | 10.0 | 1.010 | - | 9/1/0 | 2 | 1 | 4 | 5 | 0 | 3 | 20.0 |"));
   EXPECT_THAT(
       o.text,
       HasSubstr(
           "intervals over all runs: 2 recovered, 1 bridged, 4 interpolated, 5 extrapolated, 1 lost (1 of 2 runs), "
-          "3 quiet"));
+          "3 quiet (the reference moved 20.0 cm in them, at most 20.0 in a run)"));
   EXPECT_THAT(
       o.text,
       HasSubstr(
           "intervals over all runs: 0 recovered, 0 bridged, 0 interpolated, 0 extrapolated, 0 lost (0 of 3 runs), "
-          "0 quiet"));
+          "0 quiet\n"));
 }
 
 TEST(EvalFamily, OnlySelectsOneKind) {
