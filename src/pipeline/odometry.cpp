@@ -196,9 +196,19 @@ void VisualOdometry::emit(EstimateRecord rec, std::vector<EstimateRecord>* out) 
     out->push_back(std::move(rec));
     return;
   }
+  if (rec.kind == EstimateKind::Failed && !rec.noise_only && !gap_.empty() && !gap_has(/*noise_only=*/false)) {
+    // A failure of the scene's after failures on sensor noise: those stay quiet (held), and a new gap
+    // begins at the last of them, from rest. One gap never holds both, so a hover's quiet intervals do
+    // not make the failures after them lost, nor are they filled with the motion after them.
+    const std::int64_t quiet_end_us = gap_.back().t_us;
+    give_up_gap(out);
+    gap_begin_us_ = quiet_end_us;
+    gap_rate_before_ = Vec6::Zero();
+  }
   if (rec.recovery == Recovery::Interpolated) {
     // The velocities on both sides stand for the gap only if it is short and none of its intervals
-    // was sensor noise (a hover, which they would fill with motion).
+    // was sensor noise (a hover, which they would fill with motion; such a gap is quiet failures
+    // only, the case above has split off the others).
     const bool noise = rec.noise_only || gap_has(/*noise_only=*/true);
     if (noise || gap_.size() + 1 > static_cast<std::size_t>(std::max(1, config_.recovery.max_fill_frames))) {
       rec.recovery = Recovery::Lost;

@@ -387,6 +387,56 @@ TEST(RunPipeline, GapsEndedByAQuietIntervalSlowToAStop) {
   EXPECT_EQ(Json::parse(test::slurp(tmp / "q/metrics.json"))["counts"]["intervals_lost"].get<int>(), 0);
 }
 
+// Failures on sensor noise (here the hover's, tried once min_events lets its intervals be estimated)
+// followed by failures of the scene's: the first stay quiet, their pose held; the others make a new
+// gap that starts from rest at the last quiet frame and is interpolated, not lost.
+TEST(RunPipeline, FailuresAfterQuietOnesStartAGapFromRest) {
+  test::TempDir tmp;
+  const std::vector<std::string> args =
+      failing_args({"--set", "/pipeline/recovery/enabled=false", "--set", "/pipeline/trigger/min_events=1000"});
+  ASSERT_EQ(run(mvsec_sequence(), tmp / "s", args).exit_code, 0);
+  const std::vector<Json> lines = test::estimate_lines(tmp / "s");
+  const io::Trajectory traj = io::read_tum(tmp / "s/trajectory.tum");
+  ASSERT_EQ(traj.size(), lines.size());
+  const auto failed = [&](std::size_t i) { return lines[i]["status"].get<std::string>().rfind("failed:", 0) == 0; };
+  const auto quiet = [&](std::size_t i) { return failed(i) && lines[i]["recovery"] == "quiet"; };
+  const auto t = [&](std::size_t i) { return static_cast<double>(traj.t_ns[i]); };
+  int gaps = 0;
+  for (std::size_t q = 1; q + 1 < lines.size(); ++q) {
+    if (!quiet(q) || !failed(q + 1) || quiet(q + 1)) continue;
+    std::size_t k = q + 1;
+    while (k < lines.size() && failed(k) && !quiet(k)) ++k;
+    if (k == lines.size() || lines[k]["status"] != "ok") continue;
+    ++gaps;
+    // The quiet frames hold one pose (the first's: a gap of the scene's failures before them ends there).
+    std::size_t a = q;
+    while (a > 0 && quiet(a - 1)) --a;
+    for (std::size_t i = a + 1; i <= q; ++i) {
+      EXPECT_LT((traj.poses[i].translation() - traj.poses[a].translation()).norm(), 1e-9) << lines[i].dump();
+    }
+    // The new gap: its last interpolated frame r (the reference k was measured against) lies where the
+    // mean of no velocity and the velocity after it takes it from q; the frames before r on the way.
+    std::size_t r = q + 1;
+    for (std::size_t i = q + 1; i < k; ++i) {
+      const std::string recovery = lines[i]["recovery"];
+      EXPECT_TRUE(recovery == "interpolated" || recovery == "bridged") << lines[i].dump();
+      if (recovery == "interpolated") r = i;
+    }
+    ASSERT_EQ(lines[r]["recovery"], "interpolated") << lines[r].dump();
+    const Vec6 after = (traj.poses[r].inverse() * traj.poses[k]).log() / (t(k) - t(r));
+    const SE3 expected_r = traj.poses[q] * SE3::exp(0.5 * (t(r) - t(q)) * after);
+    EXPECT_LT((expected_r.translation() - traj.poses[r].translation()).norm(), 1e-5) << lines[r].dump();
+    for (std::size_t i = q + 1; i < r; ++i) {
+      const double f = (t(i) - t(q)) / (t(r) - t(q));
+      const SE3 expected = traj.poses[q] * SE3::exp(f * (traj.poses[q].inverse() * traj.poses[r]).log());
+      EXPECT_LT((expected.translation() - traj.poses[i].translation()).norm(), 1e-5) << lines[i].dump();
+    }
+    EXPECT_GT((traj.poses[k].translation() - traj.poses[q].translation()).norm(), 1e-4) << "the gap is not nil";
+  }
+  EXPECT_GT(gaps, 0) << "no failure of the scene's after quiet ones";
+  EXPECT_EQ(Json::parse(test::slurp(tmp / "s/metrics.json"))["counts"]["intervals_lost"].get<int>(), 0);
+}
+
 // A gap still open when the stream ends (here the window stops in the failure before the hover) goes
 // on at the velocity measured before it: nothing after it can measure it.
 TEST(RunPipeline, AGapAtTheEndOfTheStreamIsExtrapolated) {

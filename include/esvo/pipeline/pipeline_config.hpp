@@ -18,9 +18,10 @@ namespace esvo::pipeline {
 //           last measured pose to it is the mean of the measured velocities before and after
 //           ("interpolated"). A gap that a quiet interval ends slows from the velocity before it to
 //           none ("interpolated"); one still open at the stream's end goes on at the velocity before
-//           it, if at most recovery.max_bridge_frames long ("extrapolated"). A gap longer than
-//           recovery.max_fill_frames, or one whose reference changed and which holds a quiet interval,
-//           holds the pose ("lost").
+//           it, if at most recovery.max_bridge_frames long ("extrapolated"). A failure of the scene's
+//           after failures on sensor noise ("quiet", held) begins a new gap, from rest, at the last of
+//           them. A gap longer than recovery.max_fill_frames, or one of quiet failures whose
+//           reference changed, holds the pose ("lost"; "quiet" for the quiet failures).
 //   hold / constant_velocity: the pose is held / moved by the last motion; the failed frame becomes
 //           the reference (unless keyframe.retain_on_failure); every such interval is "lost".
 enum class FailurePolicy { Hold, ConstantVelocity, Bridge };
