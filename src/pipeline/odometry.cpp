@@ -207,10 +207,9 @@ void VisualOdometry::emit(EstimateRecord rec, std::vector<EstimateRecord>* out) 
   }
   if (rec.recovery == Recovery::Interpolated) {
     // The velocities on both sides stand for the gap only if it is short and none of its intervals
-    // was sensor noise (a hover, which they would fill with motion; such a gap is quiet failures
-    // only, the case above has split off the others).
-    const bool noise = rec.noise_only || gap_has(/*noise_only=*/true);
-    if (noise || gap_.size() + 1 > static_cast<std::size_t>(std::max(1, config_.recovery.max_fill_frames))) {
+    // was sensor noise (a hover, which they would fill with motion). A gap is failures on sensor
+    // noise only or of the scene's only (the two cases above), so the frame itself decides.
+    if (rec.noise_only || gap_.size() + 1 > static_cast<std::size_t>(std::max(1, config_.recovery.max_fill_frames))) {
       rec.recovery = Recovery::Lost;
     }
   }
